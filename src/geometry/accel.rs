@@ -1,0 +1,354 @@
+//! The obvhs CWBVHs over spheres and triangles, and the two queries the renderer asks:
+//! closest hit (camera rays) and any hit (shadow rays).
+//!
+//! Primitives are stored in the order of the BVH's leaves, so a traversal reads them
+//! sequentially; [`Accel::original_index`] maps back to the input order.
+
+use std::time::{Duration, Instant};
+
+use glam::Vec3;
+use obvhs::{
+    Boundable, BvhBuildParams,
+    cwbvh::{CwBvh, builder::build_cwbvh},
+    ray::RayHit,
+};
+
+use super::{Mesh, MeshStats, Ray, Sphere, Triangle, TriangleInfo};
+
+/// A CWBVH over one kind of primitive, with the primitives in BVH order.
+#[derive(Clone, Debug)]
+pub struct Accel<P> {
+    bvh: CwBvh,
+    primitives: Vec<P>,
+}
+
+impl<P: Boundable + Clone> Accel<P> {
+    /// Builds the BVH; `None` when there is nothing to build it over.
+    pub fn build(primitives: &[P]) -> Option<Self> {
+        if primitives.is_empty() {
+            return None;
+        }
+        let mut build_time = Duration::ZERO;
+        let bvh = build_cwbvh(primitives, BvhBuildParams::medium_build(), &mut build_time);
+        let primitives = bvh
+            .primitive_indices
+            .iter()
+            .map(|&i| primitives[i as usize].clone())
+            .collect();
+        Some(Self { bvh, primitives })
+    }
+}
+
+impl<P> Accel<P> {
+    /// The primitive at BVH position `index`.
+    #[inline]
+    pub fn get(&self, index: u32) -> &P {
+        &self.primitives[index as usize]
+    }
+
+    /// The input position of the primitive at BVH position `index`.
+    pub fn original_index(&self, index: u32) -> u32 {
+        self.bvh.primitive_indices[index as usize]
+    }
+
+    /// Number of primitives.
+    pub fn len(&self) -> usize {
+        self.primitives.len()
+    }
+
+    /// Whether there are none (never true for a built `Accel`).
+    pub fn is_empty(&self) -> bool {
+        self.primitives.is_empty()
+    }
+
+    /// The bounds of everything in it, as (min, max).
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let b = self.bvh.total_aabb;
+        (b.min.into(), b.max.into())
+    }
+}
+
+/// What a closest-hit query found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HitKind {
+    /// The sphere at this BVH position.
+    Sphere(u32),
+    /// The triangle at this BVH position, with the barycentric weights of its vertices 1 and 2.
+    Triangle {
+        /// BVH position of the triangle.
+        index: u32,
+        /// Weight of vertex 1.
+        b1: f32,
+        /// Weight of vertex 2.
+        b2: f32,
+    },
+}
+
+/// A closest hit: distance and primitive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the ray.
+    pub t: f32,
+    /// What was hit.
+    pub kind: HitKind,
+}
+
+/// Counts of traversal work, for benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TraversalStats {
+    /// Closest-hit queries.
+    pub closest: u64,
+    /// Any-hit queries.
+    pub any: u64,
+}
+
+/// All of a scene's geometry: one BVH per primitive kind, either absent when the scene has none.
+#[derive(Clone, Debug)]
+pub struct Geometry {
+    spheres: Option<Accel<Sphere>>,
+    triangles: Option<Accel<Triangle>>,
+    /// For each triangle in BVH order, its mesh and face.
+    triangle_info: Vec<TriangleInfo>,
+    /// The meshes, with their normals, in scene order.
+    pub meshes: Vec<Mesh>,
+    /// Size of the scene's bounds (at least 1e-30), used to scale ray offsets.
+    pub scale: f32,
+    /// What building found in the meshes.
+    pub mesh_stats: MeshStats,
+    /// Seconds spent building the BVHs.
+    pub build_seconds: f64,
+}
+
+impl Geometry {
+    /// Builds the BVHs over `spheres` and the faces of `meshes`. Degenerate (zero-area or
+    /// non-finite) triangles are left out and counted in [`Geometry::mesh_stats`].
+    pub fn build(spheres: &[Sphere], meshes: Vec<Mesh>) -> Self {
+        let start = Instant::now();
+        let mut stats = MeshStats::default();
+        let mut triangles = Vec::new();
+        let mut info = Vec::new();
+        for (m, mesh) in meshes.iter().enumerate() {
+            for f in 0..mesh.faces.len() {
+                let triangle = Triangle {
+                    vertices: mesh.face_positions(f),
+                };
+                let area = triangle.double_area();
+                if !(area > 0.0 && area.is_finite()) || triangle.normal() == Vec3::ZERO {
+                    stats.degenerate_triangles += 1;
+                    continue;
+                }
+                triangles.push(triangle);
+                info.push(TriangleInfo {
+                    mesh: m as u32,
+                    face: f as u32,
+                });
+            }
+        }
+        let spheres = Accel::build(spheres);
+        let triangles = Accel::build(&triangles);
+        let triangle_info = match &triangles {
+            Some(t) => (0..t.len() as u32)
+                .map(|i| info[t.original_index(i) as usize])
+                .collect(),
+            None => Vec::new(),
+        };
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for (a, b) in spheres
+            .as_ref()
+            .map(Accel::bounds)
+            .into_iter()
+            .chain(triangles.as_ref().map(Accel::bounds))
+        {
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        let extent = (hi - lo).max_element();
+        let scale = if extent.is_finite() && extent > 1e-30 {
+            extent
+        } else {
+            1.0
+        };
+        Self {
+            spheres,
+            triangles,
+            triangle_info,
+            meshes,
+            scale,
+            mesh_stats: stats,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Whether there are any triangles.
+    pub fn has_triangles(&self) -> bool {
+        self.triangles.is_some()
+    }
+
+    /// Number of spheres and of (non-degenerate) triangles.
+    pub fn counts(&self) -> (usize, usize) {
+        (
+            self.spheres.as_ref().map_or(0, Accel::len),
+            self.triangles.as_ref().map_or(0, Accel::len),
+        )
+    }
+
+    /// The sphere at a BVH position from a [`Hit`].
+    #[inline]
+    pub fn sphere(&self, index: u32) -> &Sphere {
+        self.spheres
+            .as_ref()
+            .expect("a sphere hit implies spheres")
+            .get(index)
+    }
+
+    /// The triangle at a BVH position from a [`Hit`], with its mesh and face.
+    #[inline]
+    pub fn triangle(&self, index: u32) -> (&Triangle, TriangleInfo) {
+        let t = self
+            .triangles
+            .as_ref()
+            .expect("a triangle hit implies triangles")
+            .get(index);
+        (t, self.triangle_info[index as usize])
+    }
+
+    /// The nearest hit along `ray` in `(tmin, tmax)`.
+    #[inline]
+    pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut tmax = ray.tmax;
+        if let Some(triangles) = &self.triangles {
+            let shear = ray.shear();
+            let mut hit = RayHit::none();
+            triangles.bvh.ray_traverse(ray.to_obvhs(), &mut hit, |r, id| {
+                let query = Ray { tmax: r.tmax, ..*ray };
+                match triangles.primitives[id].intersect(&query, &shear) {
+                    Some(h) => {
+                        best = Some(Hit {
+                            t: h.t,
+                            kind: HitKind::Triangle {
+                                index: id as u32,
+                                b1: h.b1,
+                                b2: h.b2,
+                            },
+                        });
+                        h.t
+                    }
+                    None => f32::INFINITY,
+                }
+            });
+            if let Some(h) = best {
+                tmax = h.t;
+            }
+        }
+        if let Some(spheres) = &self.spheres {
+            let mut hit = RayHit::none();
+            let query = Ray { tmax, ..*ray };
+            spheres.bvh.ray_traverse(query.to_obvhs(), &mut hit, |r, id| {
+                let t = spheres.primitives[id].intersect(&Ray { tmax: r.tmax, ..*ray });
+                if t < r.tmax {
+                    best = Some(Hit {
+                        t,
+                        kind: HitKind::Sphere(id as u32),
+                    });
+                }
+                t
+            });
+        }
+        best
+    }
+
+    /// Whether anything lies along `ray` in `(tmin, tmax)`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        if let Some(spheres) = &self.spheres
+            && !spheres.bvh.ray_traverse_miss(ray.to_obvhs(), |_, id| {
+                spheres.primitives[id].intersect(ray)
+            })
+        {
+            return true;
+        }
+        if let Some(triangles) = &self.triangles {
+            let shear = ray.shear();
+            return !triangles.bvh.ray_traverse_miss(ray.to_obvhs(), |_, id| {
+                triangles.primitives[id]
+                    .intersect(ray, &shear)
+                    .map_or(f32::INFINITY, |h| h.t)
+            });
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sphere(x: f32) -> Sphere {
+        Sphere {
+            center: Vec3::new(x, 0.0, 0.0),
+            radius: 0.5,
+            material: 0,
+        }
+    }
+
+    #[test]
+    fn closest_hit_picks_the_nearest_of_many() {
+        let spheres: Vec<Sphere> = (0..50).map(|i| sphere(i as f32 * 2.0)).collect();
+        let g = Geometry::build(&spheres, Vec::new());
+        let ray = Ray::new(Vec3::new(-10.0, 0.0, 0.0), Vec3::X, f32::INFINITY);
+        let hit = g.closest_hit(&ray).unwrap();
+        assert!((hit.t - 9.5).abs() < 1e-5, "{hit:?}");
+        let HitKind::Sphere(i) = hit.kind else {
+            panic!("expected a sphere")
+        };
+        assert_eq!(g.sphere(i).center.x, 0.0);
+        // A ray starting between spheres 3 and 4 hits sphere 4.
+        let ray = Ray::new(Vec3::new(7.0, 0.0, 0.0), Vec3::X, f32::INFINITY);
+        assert!((g.closest_hit(&ray).unwrap().t - 0.5).abs() < 1e-5);
+        assert!(g.occluded(&ray));
+        let short = Ray::new(Vec3::new(7.0, 0.0, 0.0), Vec3::X, 0.4);
+        assert!(!g.occluded(&short));
+    }
+
+    #[test]
+    fn axis_parallel_rays_with_negative_zero_components_hit() {
+        let spheres: Vec<Sphere> = (0..3).map(|i| sphere(i as f32 * 3.0)).collect();
+        let g = Geometry::build(&spheres, Vec::new());
+        for (origin, direction) in [
+            (Vec3::new(0.0, 0.0, 5.0), -Vec3::Z),
+            (Vec3::new(0.0, 5.0, 0.0), -Vec3::Y),
+            (Vec3::new(20.0, 0.0, 0.0), -Vec3::X),
+        ] {
+            let ray = Ray::new(origin, direction, f32::INFINITY);
+            assert!(g.closest_hit(&ray).is_some(), "{origin} {direction}");
+            assert!(g.occluded(&ray), "{origin} {direction}");
+        }
+    }
+
+    #[test]
+    fn single_triangle_and_sphere_in_front() {
+        let mesh = Mesh {
+            positions: vec![
+                Vec3::new(-1.0, -1.0, -5.0),
+                Vec3::new(1.0, -1.0, -5.0),
+                Vec3::new(0.0, 1.0, -5.0),
+            ],
+            faces: vec![[0, 1, 2], [0, 0, 1]],
+            ..Default::default()
+        };
+        let g = Geometry::build(&[], vec![mesh.clone()]);
+        assert_eq!(g.mesh_stats.degenerate_triangles, 1);
+        let ray = Ray::new(Vec3::ZERO, -Vec3::Z, f32::INFINITY);
+        let hit = g.closest_hit(&ray).unwrap();
+        assert!((hit.t - 5.0).abs() < 1e-6);
+        let s = Sphere {
+            center: Vec3::new(0.0, 0.0, -2.0),
+            radius: 0.5,
+            material: 0,
+        };
+        let g = Geometry::build(&[s], vec![mesh]);
+        assert!((g.closest_hit(&ray).unwrap().t - 1.5).abs() < 1e-6);
+    }
+}

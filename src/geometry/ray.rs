@@ -1,0 +1,58 @@
+//! A ray with the per-ray constants that the triangle and box tests share.
+
+use glam::Vec3;
+
+use super::triangle::RayShear;
+
+/// A ray `origin + t · direction` for `t` in `(tmin, tmax)`; `direction` is a unit vector.
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    /// Where the ray starts.
+    pub origin: Vec3,
+    /// Unit direction.
+    pub direction: Vec3,
+    /// Hits at or below this distance are ignored.
+    pub tmin: f32,
+    /// Hits at or beyond this distance are ignored.
+    pub tmax: f32,
+}
+
+impl Ray {
+    /// A ray from `origin` along the unit vector `direction` up to `tmax`.
+    #[inline]
+    pub fn new(origin: Vec3, direction: Vec3, tmax: f32) -> Self {
+        Self {
+            origin,
+            direction,
+            tmin: 0.0,
+            tmax,
+        }
+    }
+
+    /// The point at distance `t`.
+    #[inline]
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.origin + t * self.direction
+    }
+
+    /// The obvhs form of this ray, for box tests during traversal.
+    ///
+    /// Negative zeros in the direction are made positive: obvhs 0.4 picks the traversal octant
+    /// from the sign bits, and a `-0.0` component (as in `-Vec3::Z`) makes it miss boxes that
+    /// the ray passes through.
+    #[inline]
+    pub(crate) fn to_obvhs(self) -> obvhs::ray::Ray {
+        obvhs::ray::Ray::new(
+            self.origin.into(),
+            (self.direction + Vec3::ZERO).into(),
+            self.tmin,
+            self.tmax,
+        )
+    }
+
+    /// The shear constants of the watertight triangle test for this ray.
+    #[inline]
+    pub fn shear(&self) -> RayShear {
+        RayShear::new(self.direction)
+    }
+}

@@ -1,0 +1,218 @@
+//! Light sources: point, directional and spot lights with optional distance falloff.
+
+use glam::Vec3;
+
+/// How a point or spot light's intensity falls off with distance `d`.
+///
+/// In RON: left out (no falloff), `InverseSquare` (1/d²) or
+/// `Attenuation(constant: 1.0, linear: 0.1, quadratic: 0.01)` (1/(c + l·d + q·d²)).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Falloff {
+    /// Intensity constant with distance.
+    #[default]
+    None,
+    /// Physical falloff, 1/d².
+    InverseSquare,
+    /// The classic OpenGL attenuation 1/(c + l·d + q·d²).
+    Attenuation {
+        /// Constant term `c`.
+        constant: f32,
+        /// Linear term `l`.
+        linear: f32,
+        /// Quadratic term `q`.
+        quadratic: f32,
+    },
+}
+
+impl Falloff {
+    /// The attenuation factor at distance `d`.
+    #[inline]
+    pub fn factor(&self, d: f32) -> f32 {
+        match *self {
+            Falloff::None => 1.0,
+            Falloff::InverseSquare => 1.0 / (d * d),
+            Falloff::Attenuation {
+                constant,
+                linear,
+                quadratic,
+            } => 1.0 / (constant + d * (linear + d * quadratic)),
+        }
+    }
+}
+
+/// A light source, as the shader sees it.
+///
+/// In RON:
+///
+/// ```ron
+/// Point(position: (3.0, 6.0, 4.0), color: (30.0, 30.0, 28.0), falloff: InverseSquare),
+/// Directional(direction: (-0.4, -1.0, -0.6), color: (0.1, 0.1, 0.1)),
+/// Spot(position: (0.0, 5.5, 1.0), direction: (0.0, -1.0, -0.15), color: (45.0, 40.0, 35.0),
+///      cutoff: 32.0, beam: 22.0, falloff: InverseSquare),
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Light {
+    /// A point light radiating equally in all directions.
+    Point {
+        /// Where the light is.
+        position: Vec3,
+        /// Its colour `C`.
+        color: Vec3,
+        /// Its distance falloff.
+        falloff: Falloff,
+    },
+    /// A light infinitely far away; `direction` is the unit direction in which the light travels.
+    Directional {
+        /// Unit direction of travel.
+        direction: Vec3,
+        /// Its colour `C`.
+        color: Vec3,
+    },
+    /// A point light restricted to a cone around `direction`.
+    Spot {
+        /// Where the light is.
+        position: Vec3,
+        /// Unit axis of the cone.
+        direction: Vec3,
+        /// Its colour `C`.
+        color: Vec3,
+        /// Half-angle of the cone in radians: zero intensity outside.
+        cutoff: f32,
+        /// Half-angle of full intensity in radians; between `beam` and `cutoff` a linear ramp in angle.
+        beam: f32,
+        /// Its distance falloff.
+        falloff: Falloff,
+    },
+}
+
+/// What one light delivers at a point: the unit direction towards it, the distance to it
+/// (infinite for directional lights) and the colour arriving, `s · att(d) · C`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSample {
+    /// Unit vector from the point towards the light, `l`.
+    pub direction: Vec3,
+    /// Distance to the light; `f32::INFINITY` for directional lights.
+    pub distance: f32,
+    /// The light's colour scaled by spot factor and falloff.
+    pub color: Vec3,
+}
+
+impl Light {
+    /// The light arriving at `point`, or `None` where it delivers nothing (outside a spot's cone,
+    /// or at the light's own position).
+    #[inline]
+    pub fn illuminate(&self, point: Vec3) -> Option<LightSample> {
+        match *self {
+            Light::Point {
+                position,
+                color,
+                falloff,
+            } => {
+                let (direction, distance) = towards(point, position)?;
+                Some(LightSample {
+                    direction,
+                    distance,
+                    color: color * falloff.factor(distance),
+                })
+            }
+            Light::Directional { direction, color } => Some(LightSample {
+                direction: -direction,
+                distance: f32::INFINITY,
+                color,
+            }),
+            Light::Spot {
+                position,
+                direction: axis,
+                color,
+                cutoff,
+                beam,
+                falloff,
+            } => {
+                let (direction, distance) = towards(point, position)?;
+                let spot = spot_factor(axis.dot(-direction), cutoff, beam);
+                if spot <= 0.0 {
+                    return None;
+                }
+                Some(LightSample {
+                    direction,
+                    distance,
+                    color: color * (spot * falloff.factor(distance)),
+                })
+            }
+        }
+    }
+
+    /// The light's colour `C`, before falloff and spot factor.
+    pub fn color(&self) -> Vec3 {
+        match *self {
+            Light::Point { color, .. }
+            | Light::Directional { color, .. }
+            | Light::Spot { color, .. } => color,
+        }
+    }
+}
+
+/// Unit direction and distance from `from` to `to`, `None` when they coincide.
+#[inline]
+fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f32)> {
+    let offset = to - from;
+    let distance = offset.length();
+    if distance > 0.0 && distance.is_finite() {
+        Some((offset / distance, distance))
+    } else {
+        None
+    }
+}
+
+/// The spot factor for a direction at cosine `cos_theta` from the axis: 1 inside `beam`,
+/// 0 outside `cutoff` and `(cutoff − θ)/(cutoff − beam)` between (angles in radians).
+#[inline]
+pub fn spot_factor(cos_theta: f32, cutoff: f32, beam: f32) -> f32 {
+    let theta = cos_theta.clamp(-1.0, 1.0).acos();
+    if theta <= beam {
+        1.0
+    } else if theta >= cutoff {
+        0.0
+    } else {
+        (cutoff - theta) / (cutoff - beam)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn falloff_factors() {
+        assert_eq!(Falloff::None.factor(7.0), 1.0);
+        assert!((Falloff::InverseSquare.factor(4.0) - 1.0 / 16.0).abs() < 1e-7);
+        let att = Falloff::Attenuation {
+            constant: 1.0,
+            linear: 0.5,
+            quadratic: 0.25,
+        };
+        assert!((att.factor(2.0) - 1.0 / 3.0).abs() < 1e-7);
+    }
+
+    #[test]
+    fn spot_ramp_is_linear_in_angle() {
+        let (cutoff, beam) = (30f32.to_radians(), 20f32.to_radians());
+        assert_eq!(spot_factor(10f32.to_radians().cos(), cutoff, beam), 1.0);
+        assert_eq!(spot_factor(31f32.to_radians().cos(), cutoff, beam), 0.0);
+        let mid = spot_factor(25f32.to_radians().cos(), cutoff, beam);
+        assert!((mid - 0.5).abs() < 1e-4, "{mid}");
+        let quarter = spot_factor(27.5f32.to_radians().cos(), cutoff, beam);
+        assert!((quarter - 0.25).abs() < 1e-4, "{quarter}");
+    }
+
+    #[test]
+    fn directional_light_points_against_travel() {
+        let light = Light::Directional {
+            direction: Vec3::new(0.0, -1.0, 0.0),
+            color: Vec3::ONE,
+        };
+        let s = light.illuminate(Vec3::ZERO).unwrap();
+        assert_eq!(s.direction, Vec3::Y);
+        assert!(s.distance.is_infinite());
+    }
+}

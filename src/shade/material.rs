@@ -1,0 +1,47 @@
+//! Phong material coefficients.
+
+use glam::Vec3;
+
+/// The Phong reflectance of a surface: ambient `ka`, diffuse `kd`, specular `ks` and the
+/// specular `exponent`.
+///
+/// In RON (`ka`, `ks` default to black, `exponent` to 1):
+///
+/// ```ron
+/// "shiny": (kd: (0.1, 0.2, 0.7), ks: (0.6, 0.6, 0.6), exponent: 80.0)
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Ambient reflectance, multiplied with the scene's ambient light.
+    pub ka: Vec3,
+    /// Lambertian diffuse reflectance.
+    pub kd: Vec3,
+    /// Specular reflectance.
+    pub ks: Vec3,
+    /// Specular exponent `p` in `max(r·v, 0)^p`.
+    pub exponent: f32,
+}
+
+impl Material {
+    /// A material with the given coefficients.
+    pub fn new(ka: Vec3, kd: Vec3, ks: Vec3, exponent: f32) -> Self {
+        Self {
+            ka,
+            kd,
+            ks,
+            exponent,
+        }
+    }
+
+    /// Whether the specular lobe contributes at all; when it does not, the shader skips it.
+    #[inline]
+    pub fn has_specular(&self) -> bool {
+        self.ks != Vec3::ZERO
+    }
+
+    /// Whether the diffuse lobe contributes at all.
+    #[inline]
+    pub fn has_diffuse(&self) -> bool {
+        self.kd != Vec3::ZERO
+    }
+}

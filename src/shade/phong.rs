@@ -1,0 +1,144 @@
+//! The Phong formula itself: one light at a time, and the sum over all lights.
+
+use glam::Vec3;
+
+use super::{Light, LightSample, Material};
+
+/// The light reflected towards `view` from one light sample, before visibility:
+/// `C ⊙ (kd · max(n·l, 0) + ks · max(r·v, 0)^exponent)` with `r = 2(n·l)n − l`, and zero where
+/// `n·l ≤ 0`. `normal`, `view` and `sample.direction` are unit vectors.
+#[inline]
+pub fn shade_light(material: &Material, normal: Vec3, view: Vec3, sample: &LightSample) -> Vec3 {
+    let l = sample.direction;
+    let n_dot_l = normal.dot(l);
+    if n_dot_l <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let mut reflectance = material.kd * n_dot_l;
+    if material.has_specular() {
+        let r = 2.0 * n_dot_l * normal - l;
+        let r_dot_v = r.dot(view).max(0.0);
+        // powf(0, 0) is 1, which is the formula's value for exponent 0.
+        reflectance += material.ks * r_dot_v.powf(material.exponent);
+    }
+    sample.color * reflectance
+}
+
+/// The full Phong formula at `point`: ambient plus every light's contribution, each multiplied by
+/// `visibility(light_index, sample)`, which the front end answers (1 = unoccluded, 0 = in shadow).
+/// `visibility` is only asked about lights that would contribute, so a front end pays for no
+/// shadow ray that cannot change the result.
+#[inline]
+pub fn shade(
+    point: Vec3,
+    normal: Vec3,
+    view: Vec3,
+    material: &Material,
+    ambient: Vec3,
+    lights: &[Light],
+    mut visibility: impl FnMut(usize, &LightSample) -> f32,
+) -> Vec3 {
+    let mut color = material.ka * ambient;
+    for (index, light) in lights.iter().enumerate() {
+        let Some(sample) = light.illuminate(point) else {
+            continue;
+        };
+        let contribution = shade_light(material, normal, view, &sample);
+        if contribution == Vec3::ZERO {
+            continue;
+        }
+        let v = visibility(index, &sample);
+        if v > 0.0 {
+            color += v * contribution;
+        }
+    }
+    color
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shade::Falloff;
+
+    fn material() -> Material {
+        Material::new(
+            Vec3::splat(0.5),
+            Vec3::new(0.8, 0.4, 0.2),
+            Vec3::splat(0.5),
+            10.0,
+        )
+    }
+
+    #[test]
+    fn head_on_light_gives_kd_plus_ks() {
+        let light = Light::Point {
+            position: Vec3::new(0.0, 0.0, 2.0),
+            color: Vec3::ONE,
+            falloff: Falloff::None,
+        };
+        let c = shade(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Z,
+            &material(),
+            Vec3::splat(0.1),
+            &[light],
+            |_, _| 1.0,
+        );
+        let expected = Vec3::splat(0.05) + Vec3::new(0.8, 0.4, 0.2) + Vec3::splat(0.5);
+        assert!((c - expected).abs().max_element() < 1e-6, "{c}");
+    }
+
+    #[test]
+    fn specular_at_known_angle() {
+        // Light at 45°, viewer at 45° on the other side: mirror direction, r·v = 1.
+        // Viewer along the normal: r·v = cos 45°.
+        let l = Vec3::new(1.0, 0.0, 1.0).normalize();
+        let sample = LightSample {
+            direction: l,
+            distance: 1.0,
+            color: Vec3::ONE,
+        };
+        let m = Material::new(Vec3::ZERO, Vec3::ZERO, Vec3::ONE, 4.0);
+        let mirror = shade_light(&m, Vec3::Z, Vec3::new(-1.0, 0.0, 1.0).normalize(), &sample);
+        assert!((mirror.x - 1.0).abs() < 1e-6);
+        let normal_view = shade_light(&m, Vec3::Z, Vec3::Z, &sample);
+        assert!((normal_view.x - 0.25).abs() < 1e-6, "{normal_view}"); // (√½)^4
+    }
+
+    #[test]
+    fn no_light_from_behind_and_shadow_removes_light() {
+        let light = Light::Directional {
+            direction: Vec3::Z,
+            color: Vec3::ONE,
+        };
+        let m = material();
+        let behind = shade(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, Vec3::ZERO, &[light], |_, _| 1.0);
+        assert_eq!(behind, Vec3::ZERO);
+        let front = Light::Directional {
+            direction: -Vec3::Z,
+            color: Vec3::ONE,
+        };
+        let mut asked = 0;
+        let shadowed = shade(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, Vec3::ZERO, &[light, front], |_, _| {
+            asked += 1;
+            0.0
+        });
+        assert_eq!(shadowed, Vec3::ZERO);
+        assert_eq!(asked, 1, "visibility asked only for the light that contributes");
+    }
+
+    #[test]
+    fn exponent_zero_and_huge_stay_finite() {
+        let sample = LightSample {
+            direction: Vec3::Z,
+            distance: 1.0,
+            color: Vec3::splat(1e6),
+        };
+        for exponent in [0.0, 1e4] {
+            let m = Material::new(Vec3::ZERO, Vec3::ONE, Vec3::ONE, exponent);
+            let c = shade_light(&m, Vec3::Z, Vec3::new(0.0, 1.0, 0.0), &sample);
+            assert!(c.is_finite(), "{exponent}: {c}");
+        }
+    }
+}
