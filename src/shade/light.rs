@@ -142,6 +142,17 @@ impl Light {
         }
     }
 
+    /// The unit direction from `point` towards the light and the distance to it (infinite for
+    /// directional lights), whether or not the light reaches the point; `None` at the light's
+    /// own position. This is what a front end aims a shadow ray along.
+    #[inline]
+    pub fn direction_from(&self, point: Vec3) -> Option<(Vec3, f32)> {
+        match *self {
+            Light::Point { position, .. } | Light::Spot { position, .. } => towards(point, position),
+            Light::Directional { direction, .. } => Some((-direction, f32::INFINITY)),
+        }
+    }
+
     /// The light's colour `C`, before falloff and spot factor.
     pub fn color(&self) -> Vec3 {
         match *self {

@@ -24,4 +24,4 @@ mod phong;
 
 pub use light::{Falloff, Light, LightSample};
 pub use material::Material;
-pub use phong::{shade, shade_light};
+pub use phong::{ShadingVertex, shade, shade_gouraud, shade_light};

@@ -25,7 +25,8 @@ pub fn shade_light(material: &Material, normal: Vec3, view: Vec3, sample: &Light
 }
 
 /// The full Phong formula at `point`: ambient plus every light's contribution, each multiplied by
-/// `visibility(light_index, sample)`, which the front end answers (1 = unoccluded, 0 = in shadow).
+/// `visibility(light_index, direction, distance)`, which the front end answers (1 = unoccluded,
+/// 0 = in shadow) for the unit direction towards the light and the distance to it.
 /// `visibility` is only asked about lights that would contribute, so a front end pays for no
 /// shadow ray that cannot change the result.
 #[inline]
@@ -36,7 +37,7 @@ pub fn shade(
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
-    mut visibility: impl FnMut(usize, &LightSample) -> f32,
+    mut visibility: impl FnMut(usize, Vec3, f32) -> f32,
 ) -> Vec3 {
     let mut color = material.ka * ambient;
     for (index, light) in lights.iter().enumerate() {
@@ -47,9 +48,57 @@ pub fn shade(
         if contribution == Vec3::ZERO {
             continue;
         }
-        let v = visibility(index, &sample);
+        let v = visibility(index, sample.direction, sample.distance);
         if v > 0.0 {
             color += v * contribution;
+        }
+    }
+    color
+}
+
+/// One vertex of a Gouraud-shaded triangle: where it is, its unit normal (facing the viewer's
+/// side) and the unit vector from it towards the viewer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadingVertex {
+    /// Vertex position.
+    pub position: Vec3,
+    /// Unit vertex normal.
+    pub normal: Vec3,
+    /// Unit view vector at the vertex.
+    pub view: Vec3,
+}
+
+/// Gouraud shading: each light's contribution is evaluated at the three `vertices` and
+/// interpolated with `weights` at `point`, then multiplied by the visibility of that light from
+/// `point` (so shadows stay sharp per pixel rather than being interpolated from the vertices).
+/// Ambient is constant over the triangle.
+#[inline]
+pub fn shade_gouraud(
+    point: Vec3,
+    vertices: &[ShadingVertex; 3],
+    weights: [f32; 3],
+    material: &Material,
+    ambient: Vec3,
+    lights: &[Light],
+    mut visibility: impl FnMut(usize, Vec3, f32) -> f32,
+) -> Vec3 {
+    let mut color = material.ka * ambient;
+    for (index, light) in lights.iter().enumerate() {
+        let mut contribution = Vec3::ZERO;
+        for (vertex, weight) in vertices.iter().zip(weights) {
+            if let Some(sample) = light.illuminate(vertex.position) {
+                contribution += weight * shade_light(material, vertex.normal, vertex.view, &sample);
+            }
+        }
+        if contribution.cmple(Vec3::ZERO).all() {
+            continue;
+        }
+        let Some((direction, distance)) = light.direction_from(point) else {
+            continue;
+        };
+        let v = visibility(index, direction, distance);
+        if v > 0.0 {
+            color += v * contribution.max(Vec3::ZERO);
         }
     }
     color
@@ -83,7 +132,7 @@ mod tests {
             &material(),
             Vec3::splat(0.1),
             &[light],
-            |_, _| 1.0,
+            |_, _, _| 1.0,
         );
         let expected = Vec3::splat(0.05) + Vec3::new(0.8, 0.4, 0.2) + Vec3::splat(0.5);
         assert!((c - expected).abs().max_element() < 1e-6, "{c}");
@@ -113,14 +162,14 @@ mod tests {
             color: Vec3::ONE,
         };
         let m = material();
-        let behind = shade(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, Vec3::ZERO, &[light], |_, _| 1.0);
+        let behind = shade(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, Vec3::ZERO, &[light], |_, _, _| 1.0);
         assert_eq!(behind, Vec3::ZERO);
         let front = Light::Directional {
             direction: -Vec3::Z,
             color: Vec3::ONE,
         };
         let mut asked = 0;
-        let shadowed = shade(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, Vec3::ZERO, &[light, front], |_, _| {
+        let shadowed = shade(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, Vec3::ZERO, &[light, front], |_, _, _| {
             asked += 1;
             0.0
         });
@@ -140,5 +189,27 @@ mod tests {
             let c = shade_light(&m, Vec3::Z, Vec3::new(0.0, 1.0, 0.0), &sample);
             assert!(c.is_finite(), "{exponent}: {c}");
         }
+    }
+
+    #[test]
+    fn gouraud_with_equal_vertices_equals_phong_at_the_vertex() {
+        let light = Light::Directional {
+            direction: Vec3::new(-0.3, -0.4, -1.0).normalize(),
+            color: Vec3::ONE,
+        };
+        let m = material();
+        let v = ShadingVertex {
+            position: Vec3::ZERO,
+            normal: Vec3::Z,
+            view: Vec3::new(0.2, 0.1, 1.0).normalize(),
+        };
+        let phong = shade(v.position, v.normal, v.view, &m, Vec3::ONE, &[light], |_, _, _| 1.0);
+        let g = shade_gouraud(Vec3::ZERO, &[v; 3], [0.2, 0.3, 0.5], &m, Vec3::ONE, &[light], |_, _, _| 1.0);
+        assert!((g - phong).abs().max_element() < 1e-6, "{g} {phong}");
+        // Interpolation is linear in the vertex colours: a dark vertex halves the colour.
+        let dark = ShadingVertex { normal: -Vec3::Z, ..v };
+        let half = shade_gouraud(Vec3::ZERO, &[v, dark, v], [0.25, 0.5, 0.25], &m, Vec3::ZERO, &[light], |_, _, _| 1.0);
+        let full = shade(v.position, v.normal, v.view, &m, Vec3::ZERO, &[light], |_, _, _| 1.0);
+        assert!((half - 0.5 * full).abs().max_element() < 1e-6);
     }
 }

@@ -1,0 +1,270 @@
+//! The command line: `phongrt [render|sphere|compare|export-mitsuba|bench] ...`.
+//!
+//! `main.rs` only calls [`main`]; each subcommand is a function here that reads its arguments,
+//! calls the library and prints a summary. Exit status: 0 on success, 2 for bad input (scene,
+//! mesh, image or output path), 1 for an internal failure, 130 when interrupted.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use clap::{Parser, Subcommand};
+
+use crate::geometry::Geometry;
+use crate::image::{ImageFormat, OutputError, check_output_path, write_image};
+use crate::render::{self, RenderError, RenderOptions, RenderStats};
+use crate::scene::{InputError, Scene};
+use crate::sphere_demo::SphereDemo;
+
+/// Set by Ctrl-C; renders stop at the next tile.
+pub static CANCEL: AtomicBool = AtomicBool::new(false);
+
+/// phongrt: a CPU ray tracer for Phong-shaded scenes.
+///
+/// With no command, renders the embedded default scene to renders/default.png.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene file to PNG and/or EXR.
+    Render(RenderArgs),
+    /// Draw the assignment's shaded sphere from its equation (no ray tracing).
+    Sphere {
+        /// Output image (.png or .exr).
+        #[arg(short, long, default_value = "renders/sphere.png")]
+        output: PathBuf,
+        /// Image edge in pixels.
+        #[arg(long, default_value_t = 256)]
+        size: u32,
+    },
+}
+
+/// Arguments of `phongrt render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// The scene file (RON).
+    pub scene: PathBuf,
+    /// Output image, .png (sRGB) or .exr (linear float); may be given more than once.
+    #[arg(short, long = "output", required = true)]
+    pub outputs: Vec<PathBuf>,
+    /// Samples per pixel (overrides the scene's film.samples).
+    #[arg(long)]
+    pub samples: Option<u32>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Tile edge in pixels.
+    #[arg(long, default_value_t = render::DEFAULT_TILE)]
+    pub tile: u32,
+    /// Film size WxH (overrides the scene, for quick previews).
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X', '×'])
+        .ok_or_else(|| format!("expected WxH, e.g. 640x480, got `{s}`"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&n| n > 0)
+            .ok_or_else(|| format!("`{v}` is not a positive whole number"))
+    };
+    Ok((parse(w)?, parse(h)?))
+}
+
+/// Everything that can end a command early.
+#[derive(Debug, thiserror::Error)]
+pub enum AppError {
+    /// Bad input: exit status 2.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// A bad command-line value: exit status 2.
+    #[error("{0}")]
+    Usage(String),
+    /// An image could not be written: exit status 1.
+    #[error("{0}")]
+    Output(#[from] OutputError),
+    /// Ctrl-C: exit status 130.
+    #[error("interrupted; no image was written")]
+    Interrupted,
+    /// Anything else: exit status 1.
+    #[error("{0}")]
+    Internal(String),
+}
+
+impl From<RenderError> for AppError {
+    fn from(e: RenderError) -> Self {
+        match e {
+            RenderError::Interrupted => AppError::Interrupted,
+            RenderError::Threads(_) => AppError::Usage(e.to_string()),
+        }
+    }
+}
+
+impl AppError {
+    /// The process exit status for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            AppError::Input(_) | AppError::Usage(_) => 2,
+            AppError::Output(_) | AppError::Internal(_) => 1,
+            AppError::Interrupted => 130,
+        }
+    }
+}
+
+/// Runs the command line and returns the exit status.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
+    match run(cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+/// Runs one parsed command.
+pub fn run(cli: Cli) -> Result<(), AppError> {
+    match cli.command {
+        None => render_default(),
+        Some(Command::Render(args)) => render_command(&args),
+        Some(Command::Sphere { output, size }) => sphere_command(&output, size),
+    }
+}
+
+fn render_default() -> Result<(), AppError> {
+    let output = PathBuf::from("renders/default.png");
+    std::fs::create_dir_all("renders")
+        .map_err(|e| AppError::Internal(format!("cannot create renders/: {e}")))?;
+    let scene = Scene::default_scene();
+    render_scene(scene, &[output], &RenderArgsTail::default())
+}
+
+/// The render flags that apply after the scene is loaded.
+#[derive(Debug, Default)]
+struct RenderArgsTail {
+    samples: Option<u32>,
+    threads: Option<usize>,
+    tile: Option<u32>,
+    size: Option<(u32, u32)>,
+}
+
+fn render_command(args: &RenderArgs) -> Result<(), AppError> {
+    // Check outputs first, so a long render is never thrown away at the end.
+    for o in &args.outputs {
+        check_output_path(o)?;
+    }
+    let scene = Scene::load(&args.scene)?;
+    render_scene(
+        scene,
+        &args.outputs,
+        &RenderArgsTail {
+            samples: args.samples,
+            threads: args.threads,
+            tile: Some(args.tile),
+            size: args.size,
+        },
+    )
+}
+
+fn apply_overrides(scene: &mut Scene, tail: &RenderArgsTail) -> Result<(), AppError> {
+    if let Some(s) = tail.samples {
+        scene.film.samples = s;
+    }
+    if let Some((w, h)) = tail.size {
+        scene.film.width = w;
+        scene.film.height = h;
+    }
+    if scene.film.samples == 0 {
+        return Err(AppError::Usage("--samples must be at least 1".into()));
+    }
+    crate::scene::check_film_limits(
+        scene.film.width as u64,
+        scene.film.height as u64,
+        scene.film.samples as u64,
+    )
+    .map_err(|(_, m)| AppError::Usage(m))?;
+    if tail.threads == Some(0) {
+        return Err(AppError::Usage("--threads must be at least 1".into()));
+    }
+    if tail.tile == Some(0) {
+        return Err(AppError::Usage("--tile must be at least 1".into()));
+    }
+    Ok(())
+}
+
+fn render_scene(mut scene: Scene, outputs: &[PathBuf], tail: &RenderArgsTail) -> Result<(), AppError> {
+    let formats = outputs
+        .iter()
+        .map(|o| check_output_path(o))
+        .collect::<Result<Vec<ImageFormat>, _>>()?;
+    apply_overrides(&mut scene, tail)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    let start = std::time::Instant::now();
+    let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
+    if geometry.mesh_stats.degenerate_triangles > 0 {
+        eprintln!(
+            "warning: {} degenerate (zero-area) triangles were skipped",
+            geometry.mesh_stats.degenerate_triangles
+        );
+    }
+    let options = RenderOptions {
+        tile: tail.tile.unwrap_or(render::DEFAULT_TILE),
+        threads: tail.threads,
+        progress: true,
+        cancel: Some(&CANCEL),
+    };
+    let (image, stats) = render::render(&scene, &geometry, &options)?;
+    for (o, f) in outputs.iter().zip(formats) {
+        write_image(&image, o, f)?;
+    }
+    let names: Vec<String> = outputs.iter().map(|o| o.display().to_string()).collect();
+    println!("{}: {}", names.join(", "), summary(&scene, &stats, start.elapsed().as_secs_f64()));
+    Ok(())
+}
+
+/// The one-line summary of a render.
+pub fn summary(scene: &Scene, stats: &RenderStats, total_seconds: f64) -> String {
+    let rays = (stats.rays.camera + stats.rays.shadow) as f64;
+    format!(
+        "{}x{}, {} spp, {} tiles, {:.3} s ({:.3} s total), {:.0} tiles/s, {:.2} Mrays/s ({} camera + {} shadow rays, {} threads)",
+        scene.film.width,
+        scene.film.height,
+        scene.film.samples,
+        stats.tiles,
+        stats.seconds,
+        total_seconds,
+        stats.tiles as f64 / stats.seconds.max(1e-9),
+        rays / stats.seconds.max(1e-9) / 1e6,
+        stats.rays.camera,
+        stats.rays.shadow,
+        stats.threads,
+    )
+}
+
+fn sphere_command(output: &Path, size: u32) -> Result<(), AppError> {
+    let format = check_output_path(output)?;
+    if size == 0 || size as u64 > crate::scene::MAX_EDGE {
+        return Err(AppError::Usage(format!(
+            "--size must be between 1 and {}",
+            crate::scene::MAX_EDGE
+        )));
+    }
+    let image = SphereDemo::new(size).draw();
+    write_image(&image, output, format)?;
+    println!("{}: {size}x{size} sphere drawn from its equation", output.display());
+    Ok(())
+}

@@ -1,0 +1,167 @@
+//! Writing PNG and EXR files safely, and reading EXR references.
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use super::Image;
+use crate::scene::{InputError, InputErrorKind};
+
+/// The image formats written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// 8-bit sRGB PNG.
+    Png,
+    /// Linear 32-bit float OpenEXR.
+    Exr,
+}
+
+/// Failure to write an image that was valid to ask for (disk full, permissions changed).
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: cannot write image: {message}")]
+pub struct OutputError {
+    /// The image that was not written.
+    pub path: String,
+    /// Why.
+    pub message: String,
+}
+
+/// Checks, before any rendering, that `path` can receive an image: a known extension and an
+/// existing folder. Returns its format.
+pub fn check_output_path(path: &Path) -> Result<ImageFormat, InputError> {
+    let error = |m: String| InputError::new(InputErrorKind::Output, path, m);
+    let format = match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png") => ImageFormat::Png,
+        Some("exr") => ImageFormat::Exr,
+        Some(other) => {
+            return Err(error(format!(
+                "unknown image extension `.{other}`: expected .png or .exr"
+            )));
+        }
+        None => {
+            return Err(error(
+                "output has no extension: expected a .png or .exr file".to_string(),
+            ));
+        }
+    };
+    let parent = parent_dir(path);
+    if !parent.is_dir() {
+        return Err(error(format!(
+            "output folder `{}` does not exist",
+            parent.display()
+        )));
+    }
+    if path.is_dir() {
+        return Err(error("output is a directory".to_string()));
+    }
+    Ok(format)
+}
+
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Writes `image` to `path` in `format`: to a temporary file beside it, then renamed into place,
+/// so the destination is either the old file or the complete new one.
+pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<(), OutputError> {
+    let fail = |m: String| OutputError {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "image".into());
+    let extension = match format {
+        ImageFormat::Png => "png",
+        ImageFormat::Exr => "exr",
+    };
+    let temporary = parent_dir(path).join(format!(
+        ".{name}.tmp-{}.{extension}",
+        std::process::id()
+    ));
+    let written = match format {
+        ImageFormat::Png => {
+            let bytes = image.to_srgb8();
+            image::save_buffer_with_format(
+                &temporary,
+                &bytes,
+                image.width,
+                image.height,
+                image::ExtendedColorType::Rgb8,
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| e.to_string())
+        }
+        ImageFormat::Exr => exr::prelude::write_rgb_file(
+            &temporary,
+            image.width as usize,
+            image.height as usize,
+            |x, y| {
+                let p = image.get(x as u32, y as u32);
+                (p.x, p.y, p.z)
+            },
+        )
+        .map_err(|e| e.to_string()),
+    };
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(fail(e));
+    }
+    std::fs::rename(&temporary, path).map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        fail(e.to_string())
+    })
+}
+
+/// Reads the first RGB(A) layer of an EXR file as a linear image.
+pub fn read_exr(path: &Path) -> Result<Image, InputError> {
+    let result = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |resolution, _| Image::new(resolution.width() as u32, resolution.height() as u32),
+        |image: &mut Image, position, (r, g, b, _a): (f32, f32, f32, f32)| {
+            image.set(position.x() as u32, position.y() as u32, Vec3::new(r, g, b));
+        },
+    );
+    result
+        .map(|i| i.layer_data.channel_data.pixels)
+        .map_err(|e| InputError::new(InputErrorKind::Unreadable, path, format!("cannot read EXR image: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exr_round_trip_is_exact() {
+        let dir = std::env::temp_dir().join(format!("phongrt-exr-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut image = Image::new(3, 2);
+        image.set(2, 1, Vec3::new(0.25, 1e-7, 1234.5));
+        image.set(0, 0, Vec3::new(1.0, 0.5, 0.125));
+        let path = dir.join("a.exr");
+        write_image(&image, &path, ImageFormat::Exr).unwrap();
+        assert_eq!(read_exr(&path).unwrap(), image);
+        let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(leftovers.len(), 1, "no temporary file left behind");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn output_path_checks() {
+        assert!(check_output_path(Path::new("x.png")).is_ok());
+        assert!(check_output_path(Path::new("x.EXR")).is_ok());
+        let e = check_output_path(Path::new("x.jpg")).unwrap_err();
+        assert!(e.message.contains(".jpg"), "{e}");
+        let e = check_output_path(Path::new("/no/such/folder/x.png")).unwrap_err();
+        assert!(e.message.contains("does not exist"), "{e}");
+    }
+}

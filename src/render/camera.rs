@@ -1,0 +1,143 @@
+//! Cameras: the pinhole camera of scene files, and an orthographic one for front ends that need it.
+//!
+//! In RON: `camera: (position: (0.0, 2.0, 7.0), look_at: (0.0, 0.8, 0.0), up: (0.0, 1.0, 0.0), fov: 42.0)`.
+//! `fov` is the horizontal field of view. Pixel (0, 0) is the top-left; +x in the image is the
+//! camera's right (`forward × up`).
+
+use glam::Vec3;
+
+use crate::geometry::Ray;
+use crate::scene::CameraSpec;
+
+/// How rays leave the film.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// A pinhole at `position`; `tan_half_fov` is tan(fov/2) for the horizontal fov.
+    Perspective {
+        /// tan of half the horizontal field of view.
+        tan_half_fov: f32,
+    },
+    /// Parallel rays along `forward`; the film is `half_width` wide each side of `position`.
+    Orthographic {
+        /// Half the film's width in world units.
+        half_width: f32,
+    },
+}
+
+/// A camera with an orthonormal frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye (perspective) or film centre (orthographic).
+    pub position: Vec3,
+    /// Unit viewing direction.
+    pub forward: Vec3,
+    /// Unit right vector, `forward × up`.
+    pub right: Vec3,
+    /// Unit up vector, orthogonal to `forward` and `right`.
+    pub up: Vec3,
+    /// The projection.
+    pub projection: Projection,
+    width: f32,
+    height: f32,
+}
+
+impl Camera {
+    /// The pinhole camera of a scene, for a `width` × `height` film.
+    pub fn perspective(spec: &CameraSpec, width: u32, height: u32) -> Self {
+        let tan_half_fov = (spec.fov_degrees.to_radians() * 0.5).tan();
+        Self::new(
+            spec.position,
+            spec.forward,
+            spec.up,
+            Projection::Perspective { tan_half_fov },
+            width,
+            height,
+        )
+    }
+
+    /// A camera with the given frame and projection.
+    pub fn new(
+        position: Vec3,
+        forward: Vec3,
+        up: Vec3,
+        projection: Projection,
+        width: u32,
+        height: u32,
+    ) -> Self {
+        let forward = forward.normalize();
+        let right = forward.cross(up).normalize();
+        let up = right.cross(forward);
+        Self {
+            position,
+            forward,
+            right,
+            up,
+            projection,
+            width: width as f32,
+            height: height as f32,
+        }
+    }
+
+    /// The ray through film position (`x`, `y`) in pixels, measured from the top-left corner.
+    #[inline]
+    pub fn ray(&self, x: f32, y: f32) -> Ray {
+        // Film coordinates in [-1, 1] horizontally, scaled by the aspect ratio vertically.
+        let sx = 2.0 * x / self.width - 1.0;
+        let sy = (1.0 - 2.0 * y / self.height) * (self.height / self.width);
+        match self.projection {
+            Projection::Perspective { tan_half_fov } => {
+                let d = self.forward + tan_half_fov * (sx * self.right + sy * self.up);
+                Ray::new(self.position, d.normalize(), f32::INFINITY)
+            }
+            Projection::Orthographic { half_width } => Ray::new(
+                self.position + half_width * (sx * self.right + sy * self.up),
+                self.forward,
+                f32::INFINITY,
+            ),
+        }
+    }
+
+    /// The unit vector from `point` towards the viewer.
+    #[inline]
+    pub fn view_from(&self, point: Vec3) -> Vec3 {
+        match self.projection {
+            Projection::Perspective { .. } => (self.position - point).normalize_or(-self.forward),
+            Projection::Orthographic { .. } => -self.forward,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera() -> Camera {
+        let spec = CameraSpec {
+            position: Vec3::ZERO,
+            forward: -Vec3::Z,
+            up: Vec3::Y,
+            fov_degrees: 90.0,
+        };
+        Camera::perspective(&spec, 200, 100)
+    }
+
+    #[test]
+    fn centre_and_edges_follow_the_horizontal_fov() {
+        let c = camera();
+        let centre = c.ray(100.0, 50.0);
+        assert!((centre.direction - -Vec3::Z).length() < 1e-6);
+        // The right edge of the film is at 45° for a 90° horizontal fov.
+        let right = c.ray(200.0, 50.0).direction;
+        assert!((right - Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6, "{right}");
+        // The top edge is at atan(0.5): half the width, since the film is 2:1.
+        let top = c.ray(100.0, 0.0).direction;
+        assert!((top - Vec3::new(0.0, 0.5, -1.0).normalize()).length() < 1e-6, "{top}");
+    }
+
+    #[test]
+    fn image_x_is_camera_right() {
+        let c = camera();
+        assert!(c.right.x > 0.99);
+        assert!(c.ray(150.0, 50.0).direction.x > 0.0);
+    }
+}

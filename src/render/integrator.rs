@@ -1,0 +1,146 @@
+//! From a camera ray to a colour: the closest hit, the surface frame at it (flat, smooth or
+//! Gouraud normals, facing the viewer), and the shader, with shadow rays for visibility.
+
+use glam::Vec3;
+
+use super::Camera;
+use crate::geometry::{
+    Geometry, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
+};
+use crate::scene::Scene;
+use crate::shade::{ShadingVertex, shade, shade_gouraud};
+
+/// Rays traced, for statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    /// Camera (primary) rays.
+    pub camera: u64,
+    /// Shadow rays.
+    pub shadow: u64,
+}
+
+impl std::ops::AddAssign for RayCounts {
+    fn add_assign(&mut self, o: Self) {
+        self.camera += o.camera;
+        self.shadow += o.shadow;
+    }
+}
+
+/// Shadow rays to point and spot lights end this fraction short of the light.
+const SHADOW_RAY_SHORTENING: f32 = 1e-4;
+
+/// Everything a ray needs to find its colour.
+pub struct Integrator<'a> {
+    /// The scene: materials, lights, background.
+    pub scene: &'a Scene,
+    /// Its geometry.
+    pub geometry: &'a Geometry,
+    /// The camera, for view vectors at Gouraud vertices.
+    pub camera: Camera,
+}
+
+impl Integrator<'_> {
+    /// The colour seen along `ray`.
+    #[inline]
+    pub fn trace(&self, ray: &Ray, counts: &mut RayCounts) -> Vec3 {
+        counts.camera += 1;
+        let Some(hit) = self.geometry.closest_hit(ray) else {
+            return self.scene.background;
+        };
+        let scene = self.scene;
+        let view = -ray.direction;
+        let scale = self.geometry.scale;
+        let shadows = scene.shadows;
+        let geometry = self.geometry;
+        // A shadow test from `origin` (offset along the geometric normal `ng` to the side of the
+        // light); `ng` faces the viewer.
+        let mut visible = |origin: Vec3, ng: Vec3, direction: Vec3, distance: f32| -> f32 {
+            if !shadows {
+                return 1.0;
+            }
+            counts.shadow += 1;
+            let side = if ng.dot(direction) >= 0.0 { ng } else { -ng };
+            let start = offset_ray_origin(origin, side, scale);
+            let tmax = if distance.is_finite() {
+                distance * (1.0 - SHADOW_RAY_SHORTENING)
+            } else {
+                f32::INFINITY
+            };
+            let shadow_ray = Ray::new(start, direction, tmax);
+            if geometry.occluded(&shadow_ray) { 0.0 } else { 1.0 }
+        };
+        match hit.kind {
+            HitKind::Sphere(index) => {
+                let sphere = geometry.sphere(index);
+                let mut n = sphere.normal_at(ray.at(hit.t));
+                // Re-project onto the surface: more accurate than o + t·d far from the origin.
+                let point = sphere.center + sphere.radius * n;
+                if n.dot(view) < 0.0 {
+                    n = -n;
+                }
+                let material = &scene.materials[sphere.material as usize];
+                shade(point, n, view, material, scene.ambient, &scene.lights, |_, l, d| {
+                    visible(point, n, l, d)
+                })
+            }
+            HitKind::Triangle { index, b1, b2 } => {
+                let (triangle, info) = geometry.triangle(index);
+                let mesh = &geometry.meshes[info.mesh as usize];
+                let material = &scene.materials[mesh.material as usize];
+                let point = triangle.point(b1, b2);
+                let mut ng = triangle.normal().normalize();
+                let sign = if ng.dot(view) < 0.0 { -1.0 } else { 1.0 };
+                ng *= sign;
+                let weights = [1.0 - b1 - b2, b1, b2];
+                match mesh.effective_shading() {
+                    Shading::Flat => {
+                        shade(point, ng, view, material, scene.ambient, &scene.lights, |_, l, d| {
+                            visible(point, ng, l, d)
+                        })
+                    }
+                    Shading::Smooth => {
+                        let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
+                        let interpolated =
+                            weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2];
+                        let mut n = interpolated.normalize_or(ng);
+                        if n.dot(view) < 0.0 {
+                            n = -n;
+                        }
+                        let origin = shadow_terminator_origin(
+                            point,
+                            triangle.vertices,
+                            normals,
+                            weights,
+                        );
+                        shade(point, n, view, material, scene.ambient, &scene.lights, |_, l, d| {
+                            visible(origin, ng, l, d)
+                        })
+                    }
+                    Shading::Gouraud => {
+                        let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
+                        let vertices = [0, 1, 2].map(|k| ShadingVertex {
+                            position: triangle.vertices[k],
+                            normal: normals[k],
+                            view: self.camera.view_from(triangle.vertices[k]),
+                        });
+                        let origin = shadow_terminator_origin(
+                            point,
+                            triangle.vertices,
+                            normals,
+                            weights,
+                        );
+                        shade_gouraud(
+                            point,
+                            &vertices,
+                            weights,
+                            material,
+                            scene.ambient,
+                            &scene.lights,
+                            |_, l, d| visible(origin, ng, l, d),
+                        )
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,89 @@
+//! Where in a pixel each sample goes: a 2D Sobol (0,2)-sequence with per-pixel Owen scrambling
+//! (Burley, "Practical Hash-based Owen Scrambling", JCGT 2020), seeded by the pixel alone, so an
+//! image never depends on thread scheduling or tile order. One sample per pixel is the pixel's
+//! centre.
+
+/// The position of sample `index` of `count` inside pixel (`x`, `y`), as offsets in [0, 1)².
+#[inline]
+pub fn sample_offset(x: u32, y: u32, index: u32, count: u32) -> (f32, f32) {
+    if count <= 1 {
+        return (0.5, 0.5);
+    }
+    let seed = hash(x.wrapping_mul(0x9E37_79B9) ^ hash(y ^ 0x85EB_CA6B));
+    let u = owen_scramble(index.reverse_bits(), hash(seed ^ 0x68E3_1DA4));
+    let v = owen_scramble(sobol_dimension_2(index), hash(seed ^ 0xB529_7A4D));
+    (to_unit(u), to_unit(v))
+}
+
+/// Maps 32 bits to [0, 1), exactly representable, never 1.
+#[inline]
+fn to_unit(bits: u32) -> f32 {
+    (bits >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+}
+
+/// The second Sobol dimension (the first is the bit-reversed index).
+#[inline]
+fn sobol_dimension_2(mut index: u32) -> u32 {
+    let mut v = 1u32 << 31;
+    let mut result = 0;
+    while index != 0 {
+        if index & 1 != 0 {
+            result ^= v;
+        }
+        index >>= 1;
+        v ^= v >> 1;
+    }
+    result
+}
+
+/// Nested uniform (Owen) scrambling of a [0, 1) fixed-point value via Laine and Karras's hash.
+#[inline]
+fn owen_scramble(value: u32, seed: u32) -> u32 {
+    let mut x = value.reverse_bits();
+    x ^= x.wrapping_mul(0x3d20_adea);
+    x = x.wrapping_add(seed);
+    x = x.wrapping_mul((seed >> 16) | 1);
+    x ^= x.wrapping_mul(0x0552_6c56);
+    x ^= x.wrapping_mul(0x53a2_2864);
+    x.reverse_bits()
+}
+
+/// A 32-bit integer hash (lowbias32).
+#[inline]
+fn hash(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^= x >> 16;
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sixteen_samples_are_stratified_in_4x4_and_16x1() {
+        for (x, y) in [(0, 0), (17, 3), (1000, 999)] {
+            let points: Vec<(f32, f32)> = (0..16).map(|i| sample_offset(x, y, i, 16)).collect();
+            let mut grid = [0; 16];
+            let mut rows = [0; 16];
+            let mut cols = [0; 16];
+            for &(u, v) in &points {
+                assert!((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v));
+                grid[(u * 4.0) as usize * 4 + (v * 4.0) as usize] += 1;
+                rows[(v * 16.0) as usize] += 1;
+                cols[(u * 16.0) as usize] += 1;
+            }
+            assert!(grid.iter().all(|&c| c == 1), "{grid:?}");
+            assert!(rows.iter().all(|&c| c == 1) && cols.iter().all(|&c| c == 1));
+        }
+    }
+
+    #[test]
+    fn pixels_get_different_patterns_and_one_sample_is_the_centre() {
+        assert_ne!(sample_offset(0, 0, 0, 4), sample_offset(1, 0, 0, 4));
+        assert_eq!(sample_offset(5, 5, 0, 1), (0.5, 0.5));
+    }
+}

@@ -1,0 +1,228 @@
+//! The scene file's records exactly as written, before validation: what serde reads from RON.
+//!
+//! Numbers are read as f64 so that validation can move the world next to the camera before
+//! rounding to f32. Every record denies unknown fields. The whole format:
+//!
+//! ```ron
+//! Scene(
+//!     camera: (position: (0.0, 2.0, 7.0), look_at: (0.0, 0.8, 0.0), up: (0.0, 1.0, 0.0), fov: 42.0),
+//!     film: (width: 320, height: 240, samples: 16),
+//!     background: (0.0, 0.0, 0.0),
+//!     ambient: (0.02, 0.02, 0.02),
+//!     shadows: true,
+//!     materials: { "red": (ka: (1.0, 0.2, 0.2), kd: (0.75, 0.12, 0.1), ks: (0.0, 0.0, 0.0), exponent: 1.0) },
+//!     objects: [
+//!         Sphere(center: (-1.6, 1.0, 0.0), radius: 1.0, material: "red"),
+//!         Mesh(path: "meshes/bunny.ply", material: "red", shading: Smooth,
+//!              transform: [Scale((2.0, 2.0, 2.0)), Rotate(axis: (0.0, 1.0, 0.0), degrees: 30.0), Translate((0.0, 0.5, 0.0))]),
+//!     ],
+//!     lights: [
+//!         Point(position: (3.0, 6.0, 4.0), color: (30.0, 30.0, 28.0), falloff: InverseSquare),
+//!         Point(position: (-4.0, 3.0, 2.0), color: (0.6, 0.5, 0.4), falloff: Attenuation(constant: 1.0, linear: 0.1, quadratic: 0.01)),
+//!         Directional(direction: (-0.4, -1.0, -0.6), color: (0.1, 0.1, 0.1)),
+//!         Spot(position: (0.0, 5.5, 1.0), direction: (0.0, -1.0, -0.15), color: (45.0, 40.0, 35.0),
+//!              cutoff: 32.0, beam: 22.0, falloff: InverseSquare),
+//!     ],
+//! )
+//! ```
+//!
+//! | field | meaning | default |
+//! |---|---|---|
+//! | `camera.fov` | horizontal field of view, degrees, in (0, 180) | required |
+//! | `camera.up` | up direction | `(0, 1, 0)` |
+//! | `film.samples` | samples per pixel | 1 |
+//! | `background`, `ambient` | colour of rays that miss; ambient light | black |
+//! | `shadows` | trace shadow rays | `true` |
+//! | `ka`, `ks`, `exponent` | material ambient, specular, specular exponent | black, black, 1 |
+//! | `falloff` | `InverseSquare` or `Attenuation(constant, linear, quadratic)` | none |
+//! | `beam` | spot half-angle of full intensity, degrees | equal to `cutoff` |
+//! | `shading` | `Flat`, `Smooth` or `Gouraud` | `Smooth` with vertex normals, else `Flat` |
+//! | `transform` | `Scale`, `Rotate`, `Translate`, applied in order | identity |
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+
+use crate::geometry::Shading;
+
+/// Three numbers: a point, direction or colour.
+pub type Triple = (f64, f64, f64);
+
+/// The whole scene file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Scene")]
+pub struct SceneDescription {
+    /// The pinhole camera.
+    pub camera: CameraDescription,
+    /// Image size and sampling.
+    pub film: FilmDescription,
+    /// Colour of rays that hit nothing.
+    #[serde(default)]
+    pub background: Option<Triple>,
+    /// Ambient light colour.
+    #[serde(default)]
+    pub ambient: Option<Triple>,
+    /// Whether shadow rays are traced.
+    #[serde(default = "yes")]
+    pub shadows: bool,
+    /// Materials by name.
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDescription>,
+    /// Spheres and meshes.
+    #[serde(default)]
+    pub objects: Vec<ObjectDescription>,
+    /// Lights.
+    #[serde(default)]
+    pub lights: Vec<LightDescription>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `camera: (position: .., look_at: .., up: .., fov: ..)`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDescription {
+    /// Eye position.
+    pub position: Triple,
+    /// Point looked at.
+    pub look_at: Triple,
+    /// Up direction, +y when left out.
+    #[serde(default)]
+    pub up: Option<Triple>,
+    /// Horizontal field of view in degrees.
+    pub fov: f64,
+}
+
+/// `film: (width: .., height: .., samples: ..)`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilmDescription {
+    /// Image width in pixels.
+    pub width: u64,
+    /// Image height in pixels.
+    pub height: u64,
+    /// Samples per pixel, 1 when left out.
+    #[serde(default)]
+    pub samples: Option<u64>,
+}
+
+/// A material: `(ka: .., kd: .., ks: .., exponent: ..)`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDescription {
+    /// Ambient reflectance, black when left out.
+    #[serde(default)]
+    pub ka: Option<Triple>,
+    /// Diffuse reflectance.
+    pub kd: Triple,
+    /// Specular reflectance, black when left out.
+    #[serde(default)]
+    pub ks: Option<Triple>,
+    /// Specular exponent, 1 when left out.
+    #[serde(default)]
+    pub exponent: Option<f64>,
+}
+
+/// An object in the `objects` list.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ObjectDescription {
+    /// `Sphere(center: .., radius: .., material: "..")`.
+    Sphere {
+        /// Centre.
+        center: Triple,
+        /// Radius, positive.
+        radius: f64,
+        /// Material name.
+        material: String,
+    },
+    /// `Mesh(path: "..", material: "..", shading: .., transform: [..])`.
+    Mesh {
+        /// OBJ or PLY file, relative to the scene file.
+        path: String,
+        /// Material name.
+        material: String,
+        /// Shading mode.
+        #[serde(default)]
+        shading: Option<Shading>,
+        /// Transforms applied in order.
+        #[serde(default)]
+        transform: Vec<TransformDescription>,
+    },
+}
+
+/// One step of a mesh transform.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum TransformDescription {
+    /// `Scale((x, y, z))`.
+    Scale(Triple),
+    /// `Rotate(axis: (x, y, z), degrees: a)`, counter-clockwise about the axis.
+    Rotate {
+        /// Rotation axis.
+        axis: Triple,
+        /// Angle in degrees.
+        degrees: f64,
+    },
+    /// `Translate((x, y, z))`.
+    Translate(Triple),
+}
+
+/// Distance falloff: `InverseSquare` or `Attenuation(constant: .., linear: .., quadratic: ..)`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum FalloffDescription {
+    /// 1/d².
+    InverseSquare,
+    /// 1/(c + l·d + q·d²).
+    Attenuation {
+        /// Constant term.
+        constant: f64,
+        /// Linear term.
+        linear: f64,
+        /// Quadratic term.
+        quadratic: f64,
+    },
+}
+
+/// A light in the `lights` list.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum LightDescription {
+    /// `Point(position: .., color: .., falloff: ..)`.
+    Point {
+        /// Position.
+        position: Triple,
+        /// Colour.
+        color: Triple,
+        /// Falloff, none when left out.
+        #[serde(default)]
+        falloff: Option<FalloffDescription>,
+    },
+    /// `Directional(direction: .., color: ..)`; `direction` is where the light travels.
+    Directional {
+        /// Direction of travel.
+        direction: Triple,
+        /// Colour.
+        color: Triple,
+    },
+    /// `Spot(position: .., direction: .., color: .., cutoff: .., beam: .., falloff: ..)`.
+    Spot {
+        /// Position.
+        position: Triple,
+        /// Axis of the cone.
+        direction: Triple,
+        /// Colour.
+        color: Triple,
+        /// Half-angle in degrees outside which the spot is dark, in (0, 90].
+        cutoff: f64,
+        /// Half-angle in degrees of full intensity, at most `cutoff`; `cutoff` when left out.
+        #[serde(default)]
+        beam: Option<f64>,
+        /// Falloff, none when left out.
+        #[serde(default)]
+        falloff: Option<FalloffDescription>,
+    },
+}

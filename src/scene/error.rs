@@ -1,0 +1,116 @@
+//! Errors in user input, each carrying the file and, where it came from text, line and column.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A line and column in a text file, both counted from 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Location {
+    /// Line, from 1.
+    pub line: usize,
+    /// Column, from 1.
+    pub column: usize,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}", self.line, self.column)
+    }
+}
+
+/// What kind of mistake an [`InputError`] reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputErrorKind {
+    /// The file could not be read.
+    Unreadable,
+    /// The text is not valid syntax for its format.
+    Syntax,
+    /// The text parses but a value is not allowed.
+    Invalid,
+    /// A mesh file is missing, malformed or unusable.
+    Mesh,
+    /// The work asked for exceeds a documented limit.
+    Limit,
+    /// An output path cannot be written.
+    Output,
+}
+
+/// A mistake in something the user gave us: a scene file, a mesh file, an image or an output
+/// path. Displays as `FILE:LINE:COLUMN: MESSAGE` (line and column where known).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub struct InputError {
+    /// What kind of mistake.
+    pub kind: InputErrorKind,
+    /// The file concerned.
+    pub file: PathBuf,
+    /// Where in it, for text.
+    pub location: Option<Location>,
+    /// What is wrong, and what was expected.
+    pub message: String,
+}
+
+impl InputError {
+    /// An error with no position in the file.
+    pub fn new(kind: InputErrorKind, file: &Path, message: impl Into<String>) -> Self {
+        Self {
+            kind,
+            file: file.to_path_buf(),
+            location: None,
+            message: message.into(),
+        }
+    }
+
+    /// The same error at `location`.
+    pub fn at(mut self, location: Option<Location>) -> Self {
+        self.location = location;
+        self
+    }
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(location) = self.location {
+            write!(f, ":{location}")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+/// ", did you mean `X`?" for the candidate closest to `found`, or nothing when none is close.
+pub fn suggestion<'a>(found: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    let best = candidates
+        .into_iter()
+        .map(|c| (strsim::jaro_winkler(found, c), c))
+        .filter(|(score, _)| *score > 0.7)
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    match best {
+        Some((_, name)) => format!("; did you mean `{name}`?"),
+        None => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggests_the_closest_name() {
+        assert_eq!(
+            suggestion("radus", ["center", "radius", "material"]),
+            "; did you mean `radius`?"
+        );
+        assert_eq!(suggestion("zzzz", ["center"]), "");
+    }
+
+    #[test]
+    fn display_has_file_line_column() {
+        let e = InputError::new(InputErrorKind::Invalid, Path::new("a.ron"), "bad").at(Some(
+            Location {
+                line: 3,
+                column: 7,
+            },
+        ));
+        assert_eq!(e.to_string(), "a.ron:3:7: bad");
+    }
+}

@@ -1,0 +1,333 @@
+//! Reading triangle meshes from Wavefront OBJ (tobj, triangulated) and PLY, ASCII or binary
+//! (ply-rs-bw). Vertex normals are kept when the file has them. Errors name the file and, for
+//! text, the line.
+//!
+//! In a scene: `Mesh(path: "meshes/floor.obj", material: "shiny")`; the path is relative to the
+//! scene file.
+
+use std::io::Cursor;
+use std::path::Path;
+
+use glam::{DVec3, Vec3};
+use ply_rs_bw::{
+    parser::Parser,
+    ply::{DefaultElement, Encoding, Property},
+};
+
+use super::error::{InputError, InputErrorKind, Location};
+
+/// A mesh as read from a file: positions in f64 (before any transform), optional vertex normals
+/// (one per position, or none) and triangles.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshData {
+    /// Vertex positions.
+    pub positions: Vec<DVec3>,
+    /// Vertex normals as written in the file (not yet checked), or empty.
+    pub normals: Vec<Vec3>,
+    /// Triangles as vertex indices, all in range.
+    pub faces: Vec<[u32; 3]>,
+}
+
+/// Largest mesh file read, in bytes (4 GiB); larger files are refused before reading.
+pub const MAX_MESH_FILE_BYTES: u64 = 4 << 30;
+
+fn mesh_error(path: &Path, message: impl Into<String>) -> InputError {
+    InputError::new(InputErrorKind::Mesh, path, message)
+}
+
+/// Reads the mesh at `path`, as OBJ or PLY by its extension (or, failing that, its first bytes).
+pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
+    let metadata = std::fs::metadata(path)
+        .map_err(|e| mesh_error(path, format!("cannot open mesh file: {e}")))?;
+    if metadata.is_dir() {
+        return Err(mesh_error(path, "is a directory, not a mesh file"));
+    }
+    if metadata.len() > MAX_MESH_FILE_BYTES {
+        return Err(InputError::new(
+            InputErrorKind::Limit,
+            path,
+            format!(
+                "mesh file is {} bytes; the limit is {MAX_MESH_FILE_BYTES}",
+                metadata.len()
+            ),
+        ));
+    }
+    let bytes =
+        std::fs::read(path).map_err(|e| mesh_error(path, format!("cannot read mesh file: {e}")))?;
+    if bytes.is_empty() {
+        return Err(mesh_error(path, "mesh file is empty"));
+    }
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let mesh = match extension.as_deref() {
+        Some("obj") => parse_obj(path, &bytes)?,
+        Some("ply") => parse_ply(path, &bytes)?,
+        _ if bytes.starts_with(b"ply") => parse_ply(path, &bytes)?,
+        _ => {
+            return Err(mesh_error(
+                path,
+                "is not a mesh file this renderer reads: expected an .obj or .ply file",
+            ));
+        }
+    };
+    if mesh.faces.is_empty() {
+        return Err(mesh_error(path, "mesh file has no triangles"));
+    }
+    Ok(mesh)
+}
+
+/// Parses OBJ text.
+pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
+        mesh_error(path, "OBJ file is not text (invalid UTF-8)").at(Some(Location {
+            line,
+            column: 1,
+        }))
+    })?;
+    let options = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let (models, _materials) = tobj::load_obj_buf(&mut Cursor::new(text), &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| {
+        let location = locate_obj_error(text, &e);
+        mesh_error(path, format!("malformed OBJ: {e}")).at(location)
+    })?;
+    let mut mesh = MeshData::default();
+    let mut all_have_normals = true;
+    for model in &models {
+        let m = &model.mesh;
+        let base = mesh.positions.len() as u64;
+        let count = m.positions.len() / 3;
+        mesh.positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)),
+        );
+        all_have_normals &= m.normals.len() == m.positions.len();
+        for tri in m.indices.chunks_exact(3) {
+            if tri.iter().any(|&i| i as usize >= count) {
+                return Err(mesh_error(path, "OBJ face refers to a vertex that does not exist"));
+            }
+            mesh.faces.push([0, 1, 2].map(|k| (base + tri[k] as u64) as u32));
+        }
+    }
+    if all_have_normals && !mesh.positions.is_empty() {
+        for model in &models {
+            mesh.normals.extend(
+                model
+                    .mesh
+                    .normals
+                    .chunks_exact(3)
+                    .map(|n| Vec3::new(n[0], n[1], n[2])),
+            );
+        }
+    }
+    Ok(mesh)
+}
+
+/// Finds the line of an OBJ that tobj rejected, by checking lines the way tobj does.
+fn locate_obj_error(text: &str, error: &tobj::LoadError) -> Option<Location> {
+    use tobj::LoadError as E;
+    let (mut v, mut vn, mut vt) = (0i64, 0i64, 0i64);
+    let floats = |rest: &[&str], n: usize| {
+        rest.len() >= n && rest[..n].iter().all(|t| t.parse::<f32>().is_ok())
+    };
+    for (i, line) in text.lines().enumerate() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let Some((&head, rest)) = words.split_first() else {
+            continue;
+        };
+        let bad = match head {
+            "v" => {
+                v += 1;
+                matches!(error, E::PositionParseError) && !floats(rest, 3)
+            }
+            "vn" => {
+                vn += 1;
+                matches!(error, E::NormalParseError) && !floats(rest, 3)
+            }
+            "vt" => {
+                vt += 1;
+                matches!(error, E::TexcoordParseError) && !floats(rest, 1)
+            }
+            "f" => rest.iter().any(|corner| {
+                let parts: Vec<&str> = corner.split('/').collect();
+                let index = |k: usize, count: i64| -> Option<bool> {
+                    let s = parts.get(k).filter(|s| !s.is_empty())?;
+                    Some(match s.parse::<i64>() {
+                        Ok(i) => {
+                            let i = if i < 0 { count + i + 1 } else { i };
+                            i < 1 || i > count
+                        }
+                        Err(_) => true,
+                    })
+                };
+                match error {
+                    E::FaceParseError | E::InvalidPolygon => {
+                        parts.len() > 3
+                            || parts[0].parse::<i64>().is_err()
+                            || rest.len() < 3
+                    }
+                    E::FaceVertexOutOfBounds => index(0, v).unwrap_or(false),
+                    E::FaceTexCoordOutOfBounds => index(1, vt).unwrap_or(false),
+                    E::FaceNormalOutOfBounds => index(2, vn).unwrap_or(false),
+                    _ => false,
+                }
+            }),
+            _ => false,
+        };
+        if bad {
+            return Some(Location {
+                line: i + 1,
+                column: 1,
+            });
+        }
+    }
+    None
+}
+
+fn scalar(p: &Property) -> Option<f64> {
+    Some(match *p {
+        Property::Char(x) => x as f64,
+        Property::UChar(x) => x as f64,
+        Property::Short(x) => x as f64,
+        Property::UShort(x) => x as f64,
+        Property::Int(x) => x as f64,
+        Property::UInt(x) => x as f64,
+        Property::Float(x) => x as f64,
+        Property::Double(x) => x,
+        _ => return None,
+    })
+}
+
+fn index_list(p: &Property) -> Option<Vec<i64>> {
+    Some(match p {
+        Property::ListChar(v) => v.iter().map(|&x| x as i64).collect(),
+        Property::ListUChar(v) => v.iter().map(|&x| x as i64).collect(),
+        Property::ListShort(v) => v.iter().map(|&x| x as i64).collect(),
+        Property::ListUShort(v) => v.iter().map(|&x| x as i64).collect(),
+        Property::ListInt(v) => v.iter().map(|&x| x as i64).collect(),
+        Property::ListUInt(v) => v.iter().map(|&x| x as i64).collect(),
+        _ => return None,
+    })
+}
+
+/// Parses a PLY file (ASCII or binary). Polygons are split into triangle fans.
+pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
+    let parser = Parser::<DefaultElement>::new();
+    let ply = parser
+        .read_ply(&mut Cursor::new(bytes))
+        .map_err(|e| {
+            let location = e.line().map(|line| Location { line, column: 1 });
+            mesh_error(path, format!("malformed PLY: {e}")).at(location)
+        })?;
+    let header_lines = bytes
+        .split(|&b| b == b'\n')
+        .position(|l| l.starts_with(b"end_header"))
+        .map_or(0, |i| i + 1);
+    let ascii = ply.header.encoding == Encoding::Ascii;
+    let vertices = ply
+        .payload
+        .get("vertex")
+        .ok_or_else(|| mesh_error(path, "PLY file has no `vertex` element"))?;
+    let faces = ply
+        .payload
+        .get("face")
+        .ok_or_else(|| mesh_error(path, "PLY file has no `face` element"))?;
+    let mut mesh = MeshData::default();
+    let has_normals = vertices
+        .first()
+        .is_some_and(|v| v.contains_key("nx") && v.contains_key("ny") && v.contains_key("nz"));
+    let element_location = |element: usize| {
+        ascii.then_some(Location {
+            line: header_lines + element + 1,
+            column: 1,
+        })
+    };
+    for (i, v) in vertices.iter().enumerate() {
+        let get = |name: &str| v.get(name).and_then(scalar);
+        let (Some(x), Some(y), Some(z)) = (get("x"), get("y"), get("z")) else {
+            return Err(mesh_error(
+                path,
+                format!("PLY vertex {i} lacks numeric x, y and z properties"),
+            )
+            .at(element_location(i)));
+        };
+        mesh.positions.push(DVec3::new(x, y, z));
+        if has_normals {
+            let n = [get("nx"), get("ny"), get("nz")].map(|c| c.unwrap_or(f64::NAN) as f32);
+            mesh.normals.push(Vec3::from_array(n));
+        }
+    }
+    let count = mesh.positions.len() as i64;
+    for (i, f) in faces.iter().enumerate() {
+        let list = f
+            .get("vertex_indices")
+            .or_else(|| f.get("vertex_index"))
+            .and_then(index_list)
+            .ok_or_else(|| {
+                mesh_error(
+                    path,
+                    format!("PLY face {i} has no integer list `vertex_indices`"),
+                )
+                .at(element_location(vertices.len() + i))
+            })?;
+        if let Some(&bad) = list.iter().find(|&&k| k < 0 || k >= count) {
+            return Err(mesh_error(
+                path,
+                format!("PLY face {i} refers to vertex {bad}, but the file has {count} vertices"),
+            )
+            .at(element_location(vertices.len() + i)));
+        }
+        for k in 1..list.len().saturating_sub(1) {
+            mesh.faces
+                .push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
+        }
+    }
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn obj_quad_is_triangulated_with_normals() {
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\n";
+        let mesh = parse_obj(Path::new("q.obj"), text.as_bytes()).unwrap();
+        assert_eq!(mesh.faces.len(), 2);
+        assert_eq!(mesh.normals.len(), mesh.positions.len());
+        assert!(mesh.normals.iter().all(|n| *n == Vec3::Z));
+    }
+
+    #[test]
+    fn obj_out_of_range_index_names_the_line() {
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\nf 1 2 9\n";
+        let e = parse_obj(Path::new("bad.obj"), text.as_bytes()).unwrap_err();
+        assert_eq!(e.location.map(|l| l.line), Some(5), "{e}");
+    }
+
+    #[test]
+    fn ascii_ply_with_quad() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
+        let mesh = parse_ply(Path::new("q.ply"), text.as_bytes()).unwrap();
+        assert_eq!(mesh.faces, vec![[0, 1, 2], [0, 2, 3]]);
+        assert!(mesh.normals.is_empty());
+    }
+
+    #[test]
+    fn ply_out_of_range_index_names_the_line() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n3 0 1 7\n";
+        let e = parse_ply(Path::new("bad.ply"), text.as_bytes()).unwrap_err();
+        assert_eq!(e.location.map(|l| l.line), Some(13), "{e}");
+        assert!(e.message.contains("vertex 7"), "{e}");
+    }
+}

@@ -1,0 +1,487 @@
+//! Turning parsed scene records into a [`Scene`]: every value checked, with a message that names
+//! the field, the value and where it is in the file.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use glam::{DMat3, DVec3, Vec3};
+
+use super::description::{
+    FalloffDescription, LightDescription, MaterialDescription, ObjectDescription,
+    SceneDescription, Triple,
+};
+use super::error::{InputError, InputErrorKind, Location, suggestion};
+use super::mesh_file::{MeshData, load_mesh};
+use super::source_map::SourceMap;
+use super::transform::{compose, normal_matrix};
+use super::{CameraSpec, Film, Scene};
+use crate::geometry::{Mesh, Sphere};
+use crate::shade::{Falloff, Light, Material};
+
+/// Largest image edge, in pixels.
+pub const MAX_EDGE: u64 = 16384;
+/// Largest number of samples per pixel.
+pub const MAX_SAMPLES: u64 = 65536;
+/// Largest number of camera rays in one image (width × height × samples).
+pub const MAX_CAMERA_RAYS: u64 = 1 << 36;
+
+/// Parses RON text into scene records; syntax errors carry RON's line and column.
+pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, InputError> {
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str::<SceneDescription>(text)
+        .map_err(|e| {
+            let hint = match &e.code {
+                ron::Error::NoSuchStructField {
+                    expected, found, ..
+                } => suggestion(found, expected.iter().copied()),
+                ron::Error::NoSuchEnumVariant {
+                    expected, found, ..
+                } => suggestion(found, expected.iter().copied()),
+                _ => String::new(),
+            };
+            InputError::new(InputErrorKind::Syntax, path, format!("{}{hint}", e.code)).at(Some(
+                Location {
+                    line: e.span.start.line,
+                    column: e.span.start.col,
+                },
+            ))
+        })
+}
+
+/// Checks scene records and builds the [`Scene`].
+pub struct Validator<'a> {
+    text: &'a str,
+    path: &'a Path,
+    base: &'a Path,
+    map: Option<SourceMap>,
+    origin: DVec3,
+}
+
+impl<'a> Validator<'a> {
+    /// A validator for the scene text `text` from `path`, with meshes relative to `base`.
+    pub fn new(text: &'a str, path: &'a Path, base: &'a Path) -> Self {
+        Self {
+            text,
+            path,
+            base,
+            map: None,
+            origin: DVec3::ZERO,
+        }
+    }
+
+    /// An error about the value at `field` (a path such as `.objects[2].radius`).
+    fn error(&mut self, field: &str, message: impl Into<String>) -> InputError {
+        let map = self.map.get_or_insert_with(|| SourceMap::new(self.text));
+        let location = map.locate(field);
+        InputError::new(InputErrorKind::Invalid, self.path, message.into()).at(location)
+    }
+
+    fn finite(&mut self, field: &str, name: &str, v: f64) -> Result<f64, InputError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.error(field, format!("{name} must be a finite number, got {v}")))
+        }
+    }
+
+    fn triple(&mut self, field: &str, name: &str, t: Triple) -> Result<DVec3, InputError> {
+        let v = DVec3::new(t.0, t.1, t.2);
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.error(
+                field,
+                format!("{name} must be finite numbers, got ({}, {}, {})", t.0, t.1, t.2),
+            ))
+        }
+    }
+
+    fn color(&mut self, field: &str, name: &str, t: Triple) -> Result<Vec3, InputError> {
+        let v = self.triple(field, name, t)?;
+        if v.min_element() < 0.0 {
+            return Err(self.error(
+                field,
+                format!("{name} must not be negative, got ({}, {}, {})", t.0, t.1, t.2),
+            ));
+        }
+        Ok(v.as_vec3())
+    }
+
+    fn direction(&mut self, field: &str, name: &str, t: Triple) -> Result<DVec3, InputError> {
+        let v = self.triple(field, name, t)?;
+        v.try_normalize()
+            .ok_or_else(|| self.error(field, format!("{name} must not be zero-length, got ({}, {}, {})", t.0, t.1, t.2)))
+    }
+
+    /// A point of the original world in the shifted, camera-centred one.
+    fn point(&mut self, field: &str, name: &str, t: Triple) -> Result<Vec3, InputError> {
+        Ok((self.triple(field, name, t)? - self.origin).as_vec3())
+    }
+
+    /// Checks everything and loads the meshes.
+    pub fn scene(mut self, d: SceneDescription) -> Result<Scene, InputError> {
+        let camera = self.camera(&d)?;
+        let film = self.film(&d)?;
+        let background = match d.background {
+            Some(c) => self.color(".background", "background", c)?,
+            None => Vec3::ZERO,
+        };
+        let ambient = match d.ambient {
+            Some(c) => self.color(".ambient", "ambient", c)?,
+            None => Vec3::ZERO,
+        };
+        let (materials, material_names) = self.materials(&d.materials)?;
+        let mut spheres = Vec::new();
+        let mut meshes = Vec::new();
+        let mut warnings = Vec::new();
+        for (i, object) in d.objects.iter().enumerate() {
+            let field = format!(".objects[{i}]");
+            match object {
+                ObjectDescription::Sphere {
+                    center,
+                    radius,
+                    material,
+                } => {
+                    let center = self.point(&format!("{field}.center"), "sphere center", *center)?;
+                    let r = self.finite(&format!("{field}.radius"), "radius", *radius)?;
+                    if r <= 0.0 || (r as f32) <= 0.0 || !(r as f32).is_finite() {
+                        return Err(self.error(
+                            &format!("{field}.radius"),
+                            format!("sphere radius must be positive, got {radius}"),
+                        ));
+                    }
+                    let material = self.material_index(&field, material, &material_names)?;
+                    spheres.push(Sphere {
+                        center,
+                        radius: r as f32,
+                        material,
+                    });
+                }
+                ObjectDescription::Mesh {
+                    path,
+                    material,
+                    shading,
+                    transform,
+                } => {
+                    let material = self.material_index(&field, material, &material_names)?;
+                    let m = compose(transform).map_err(|(k, message)| {
+                        self.error(&format!("{field}.transform[{k}]"), message)
+                    })?;
+                    let file = self.base.join(path);
+                    let data = load_mesh(&file).map_err(|e| self.mesh_error(&field, e))?;
+                    let mut mesh = self.place_mesh(data, &m, &file, &field)?;
+                    mesh.material = material;
+                    mesh.shading = *shading;
+                    let bad = mesh.repair_normals();
+                    if bad > 0 {
+                        warnings.push(format!(
+                            "{}: {bad} vertex normals were zero-length or not finite and were recomputed",
+                            file.display()
+                        ));
+                    }
+                    if mesh.normals.is_empty() && mesh.effective_shading() != crate::geometry::Shading::Flat {
+                        mesh.compute_vertex_normals();
+                    }
+                    meshes.push(mesh);
+                }
+            }
+        }
+        let mut lights = Vec::new();
+        for (i, light) in d.lights.iter().enumerate() {
+            lights.push(self.light(i, light)?);
+        }
+        Ok(Scene {
+            path: self.path.to_path_buf(),
+            camera,
+            film,
+            background,
+            ambient,
+            shadows: d.shadows,
+            materials,
+            material_names,
+            spheres,
+            meshes,
+            lights,
+            origin: self.origin,
+            warnings,
+        })
+    }
+
+    /// A mesh file's error, pointed at from the scene's `path:` field too.
+    fn mesh_error(&mut self, field: &str, mut e: InputError) -> InputError {
+        let at = self.error(&format!("{field}.path"), "");
+        if let Some(l) = at.location {
+            e.message = format!(
+                "{} (mesh of objects[{}] at {}:{})",
+                e.message,
+                field.trim_start_matches(".objects[").trim_end_matches(']'),
+                self.path.display(),
+                l
+            );
+        }
+        e
+    }
+
+    fn camera(&mut self, d: &SceneDescription) -> Result<CameraSpec, InputError> {
+        let c = &d.camera;
+        let position = self.triple(".camera.position", "camera position", c.position)?;
+        self.origin = position;
+        let look_at = self.triple(".camera.look_at", "camera look_at", c.look_at)?;
+        let Some(forward) = (look_at - position).try_normalize() else {
+            return Err(self.error(
+                ".camera.look_at",
+                "camera look_at must differ from the camera position (the view direction is zero-length)",
+            ));
+        };
+        let up = match c.up {
+            Some(u) => self.direction(".camera.up", "camera up", u)?,
+            None => DVec3::Y,
+        };
+        if forward.cross(up).length() < 1e-9 {
+            return Err(self.error(
+                ".camera.up",
+                format!(
+                    "camera up ({}, {}, {}) is parallel to the view direction from position to look_at",
+                    up.x, up.y, up.z
+                ),
+            ));
+        }
+        let fov = self.finite(".camera.fov", "fov", c.fov)?;
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(self.error(
+                ".camera.fov",
+                format!("fov must be between 0 and 180 degrees (exclusive), got {fov}"),
+            ));
+        }
+        Ok(CameraSpec {
+            position: Vec3::ZERO,
+            forward: forward.as_vec3(),
+            up: up.as_vec3(),
+            fov_degrees: fov as f32,
+        })
+    }
+
+    fn film(&mut self, d: &SceneDescription) -> Result<Film, InputError> {
+        let f = &d.film;
+        let samples = f.samples.unwrap_or(1);
+        for (field, name, v) in [
+            (".film.width", "width", f.width),
+            (".film.height", "height", f.height),
+            (".film.samples", "samples", samples),
+        ] {
+            if v == 0 {
+                return Err(self.error(field, format!("film {name} must be at least 1, got 0")));
+            }
+        }
+        check_film_limits(f.width, f.height, samples).map_err(|(field, message)| {
+            let mut e = self.error(field, message);
+            e.kind = InputErrorKind::Limit;
+            e
+        })?;
+        Ok(Film {
+            width: f.width as u32,
+            height: f.height as u32,
+            samples: samples as u32,
+        })
+    }
+
+    fn materials(
+        &mut self,
+        materials: &BTreeMap<String, MaterialDescription>,
+    ) -> Result<(Vec<Material>, Vec<String>), InputError> {
+        let mut list = Vec::new();
+        let mut names = Vec::new();
+        for (name, m) in materials {
+            let field = format!(".materials[\"{name}\"]");
+            let black = (0.0, 0.0, 0.0);
+            let ka = self.color(&format!("{field}.ka"), "ka", m.ka.unwrap_or(black))?;
+            let kd = self.color(&format!("{field}.kd"), "kd", m.kd)?;
+            let ks = self.color(&format!("{field}.ks"), "ks", m.ks.unwrap_or(black))?;
+            let exponent = self.finite(&format!("{field}.exponent"), "exponent", m.exponent.unwrap_or(1.0))?;
+            if exponent < 0.0 {
+                return Err(self.error(
+                    &format!("{field}.exponent"),
+                    format!("exponent must not be negative, got {exponent}"),
+                ));
+            }
+            list.push(Material::new(ka, kd, ks, exponent as f32));
+            names.push(name.clone());
+        }
+        Ok((list, names))
+    }
+
+    fn material_index(
+        &mut self,
+        field: &str,
+        name: &str,
+        names: &[String],
+    ) -> Result<u32, InputError> {
+        match names.iter().position(|n| n == name) {
+            Some(i) => Ok(i as u32),
+            None => {
+                let known = if names.is_empty() {
+                    "the scene defines no materials".to_string()
+                } else {
+                    format!("the scene defines {}", names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "))
+                };
+                let hint = suggestion(name, names.iter().map(String::as_str));
+                Err(self.error(
+                    &format!("{field}.material"),
+                    format!("unknown material `{name}`: {known}{hint}"),
+                ))
+            }
+        }
+    }
+
+    /// Transforms mesh data into the shifted world and rounds it to f32.
+    fn place_mesh(
+        &mut self,
+        data: MeshData,
+        m: &glam::DMat4,
+        file: &Path,
+        field: &str,
+    ) -> Result<Mesh, InputError> {
+        let normal_m: DMat3 = normal_matrix(m);
+        let mut positions = Vec::with_capacity(data.positions.len());
+        for (i, p) in data.positions.iter().enumerate() {
+            let q = m.transform_point3(*p) - self.origin;
+            let q32 = q.as_vec3();
+            if !q32.is_finite() {
+                let e = InputError::new(
+                    InputErrorKind::Mesh,
+                    file,
+                    format!("vertex {i} is not finite ({}, {}, {}) after transform", p.x, p.y, p.z),
+                );
+                return Err(self.mesh_error(field, e));
+            }
+            positions.push(q32);
+        }
+        let normals = data
+            .normals
+            .iter()
+            .map(|n| (normal_m * n.as_dvec3()).as_vec3())
+            .collect();
+        Ok(Mesh {
+            positions,
+            normals,
+            faces: data.faces,
+            material: 0,
+            shading: None,
+        })
+    }
+
+    fn falloff(&mut self, field: &str, f: &Option<FalloffDescription>) -> Result<Falloff, InputError> {
+        Ok(match f {
+            None => Falloff::None,
+            Some(FalloffDescription::InverseSquare) => Falloff::InverseSquare,
+            Some(FalloffDescription::Attenuation {
+                constant,
+                linear,
+                quadratic,
+            }) => {
+                for (name, v) in [("constant", constant), ("linear", linear), ("quadratic", quadratic)] {
+                    let v = self.finite(&format!("{field}.falloff.{name}"), name, *v)?;
+                    if v < 0.0 {
+                        return Err(self.error(
+                            &format!("{field}.falloff.{name}"),
+                            format!("attenuation {name} must not be negative, got {v}"),
+                        ));
+                    }
+                }
+                if constant + linear + quadratic <= 0.0 {
+                    return Err(self.error(
+                        &format!("{field}.falloff"),
+                        "attenuation constant, linear and quadratic are all zero: the light would be infinitely bright",
+                    ));
+                }
+                Falloff::Attenuation {
+                    constant: *constant as f32,
+                    linear: *linear as f32,
+                    quadratic: *quadratic as f32,
+                }
+            }
+        })
+    }
+
+    fn light(&mut self, i: usize, light: &LightDescription) -> Result<Light, InputError> {
+        let field = format!(".lights[{i}]");
+        let f = |name: &str| format!("{field}.{name}");
+        Ok(match light {
+            LightDescription::Point {
+                position,
+                color,
+                falloff,
+            } => Light::Point {
+                position: self.point(&f("position"), "light position", *position)?,
+                color: self.color(&f("color"), "light color", *color)?,
+                falloff: self.falloff(&field, falloff)?,
+            },
+            LightDescription::Directional { direction, color } => Light::Directional {
+                direction: self.direction(&f("direction"), "light direction", *direction)?.as_vec3(),
+                color: self.color(&f("color"), "light color", *color)?,
+            },
+            LightDescription::Spot {
+                position,
+                direction,
+                color,
+                cutoff,
+                beam,
+                falloff,
+            } => {
+                let cutoff_deg = self.finite(&f("cutoff"), "cutoff", *cutoff)?;
+                if !(cutoff_deg > 0.0 && cutoff_deg <= 90.0) {
+                    return Err(self.error(
+                        &f("cutoff"),
+                        format!("spot cutoff must be in (0, 90] degrees, got {cutoff_deg}"),
+                    ));
+                }
+                let beam_deg = self.finite(&f("beam"), "beam", beam.unwrap_or(cutoff_deg))?;
+                if beam_deg > cutoff_deg {
+                    return Err(self.error(
+                        &f("beam"),
+                        format!("spot beam ({beam_deg}) must not be greater than cutoff ({cutoff_deg})"),
+                    ));
+                }
+                if beam_deg < 0.0 {
+                    return Err(self.error(&f("beam"), format!("spot beam must not be negative, got {beam_deg}")));
+                }
+                Light::Spot {
+                    position: self.point(&f("position"), "light position", *position)?,
+                    direction: self.direction(&f("direction"), "spot direction", *direction)?.as_vec3(),
+                    color: self.color(&f("color"), "light color", *color)?,
+                    cutoff: cutoff_deg.to_radians() as f32,
+                    beam: beam_deg.to_radians() as f32,
+                    falloff: self.falloff(&field, falloff)?,
+                }
+            }
+        })
+    }
+}
+
+/// Checks an image size and sample count against the documented limits; on failure names the
+/// field and the number it would need.
+pub fn check_film_limits(width: u64, height: u64, samples: u64) -> Result<(), (&'static str, String)> {
+    if width > MAX_EDGE || height > MAX_EDGE {
+        let field = if width > MAX_EDGE { ".film.width" } else { ".film.height" };
+        return Err((
+            field,
+            format!("film {width}×{height} exceeds the limit of {MAX_EDGE} pixels on a side"),
+        ));
+    }
+    if samples > MAX_SAMPLES {
+        return Err((
+            ".film.samples",
+            format!("{samples} samples per pixel exceeds the limit of {MAX_SAMPLES}"),
+        ));
+    }
+    let rays = width * height * samples;
+    if rays > MAX_CAMERA_RAYS {
+        return Err((
+            ".film.samples",
+            format!("{width}×{height} at {samples} samples needs {rays} camera rays; the limit is {MAX_CAMERA_RAYS}"),
+        ));
+    }
+    Ok(())
+}
+
