@@ -43,6 +43,43 @@ pub enum Command {
         #[arg(long, default_value_t = 256)]
         size: u32,
     },
+    /// Write a procedural mesh (icosphere, torus, cube) as a PLY file.
+    Mesh {
+        /// The shape.
+        #[command(subcommand)]
+        shape: MeshShape,
+        /// Output .ply file.
+        #[arg(short, long, global = true, default_value = "mesh.ply")]
+        output: PathBuf,
+    },
+}
+
+/// The shapes `phongrt mesh` makes.
+#[derive(Debug, Subcommand)]
+pub enum MeshShape {
+    /// Unit icosphere with 20·4ⁿ faces and radial normals.
+    Icosphere {
+        /// Subdivision steps n.
+        #[arg(long, default_value_t = 2)]
+        subdivisions: u32,
+    },
+    /// Torus around the y axis with 2·segments·rings faces and analytic normals.
+    Torus {
+        /// Distance from the centre to the tube's centre line.
+        #[arg(long, default_value_t = 1.0)]
+        major: f64,
+        /// Tube radius.
+        #[arg(long, default_value_t = 0.35)]
+        minor: f64,
+        /// Steps around the y axis.
+        #[arg(long, default_value_t = 64)]
+        segments: u32,
+        /// Steps around the tube.
+        #[arg(long, default_value_t = 32)]
+        rings: u32,
+    },
+    /// The cube [−1, 1]³, 12 faces, no normals.
+    Cube,
 }
 
 /// Arguments of `phongrt render`.
@@ -140,6 +177,7 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
         None => render_default(),
         Some(Command::Render(args)) => render_command(&args),
         Some(Command::Sphere { output, size }) => sphere_command(&output, size),
+        Some(Command::Mesh { shape, output }) => mesh_command(&shape, &output),
     }
 }
 
@@ -266,5 +304,27 @@ fn sphere_command(output: &Path, size: u32) -> Result<(), AppError> {
     let image = SphereDemo::new(size).draw();
     write_image(&image, output, format)?;
     println!("{}: {size}x{size} sphere drawn from its equation", output.display());
+    Ok(())
+}
+
+fn mesh_command(shape: &MeshShape, output: &Path) -> Result<(), AppError> {
+    use crate::meshgen;
+    let mesh = match *shape {
+        MeshShape::Icosphere { subdivisions } if subdivisions > 9 => {
+            return Err(AppError::Usage("--subdivisions is at most 9 (5 million faces)".into()));
+        }
+        MeshShape::Icosphere { subdivisions } => meshgen::icosphere(subdivisions),
+        MeshShape::Torus { major, minor, segments, rings } => {
+            if (segments as u64) * (rings as u64) > 1 << 24 {
+                return Err(AppError::Usage("--segments × --rings is at most 16777216".into()));
+            }
+            meshgen::torus(major, minor, segments, rings)
+        }
+        MeshShape::Cube => meshgen::cube(),
+    };
+    let positions: Vec<glam::Vec3> = mesh.positions.iter().map(|p| p.as_vec3()).collect();
+    crate::scene::mesh_file::write_ply(output, &positions, &mesh.normals, &mesh.faces)
+        .map_err(|e| AppError::Internal(format!("{}: cannot write mesh: {e}", output.display())))?;
+    println!("{}: {} vertices, {} triangles", output.display(), positions.len(), mesh.faces.len());
     Ok(())
 }

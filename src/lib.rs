@@ -10,6 +10,7 @@
 pub mod cli;
 pub mod geometry;
 pub mod image;
+pub mod meshgen;
 pub mod render;
 pub mod scene;
 pub mod shade;
