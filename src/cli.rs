@@ -242,7 +242,11 @@ fn apply_overrides(scene: &mut Scene, tail: &RenderArgsTail) -> Result<(), AppEr
     Ok(())
 }
 
-fn render_scene(mut scene: Scene, outputs: &[PathBuf], tail: &RenderArgsTail) -> Result<(), AppError> {
+fn render_scene(
+    mut scene: Scene,
+    outputs: &[PathBuf],
+    tail: &RenderArgsTail,
+) -> Result<(), AppError> {
     let formats = outputs
         .iter()
         .map(|o| check_output_path(o))
@@ -270,7 +274,11 @@ fn render_scene(mut scene: Scene, outputs: &[PathBuf], tail: &RenderArgsTail) ->
         write_image(&image, o, f)?;
     }
     let names: Vec<String> = outputs.iter().map(|o| o.display().to_string()).collect();
-    println!("{}: {}", names.join(", "), summary(&scene, &stats, start.elapsed().as_secs_f64()));
+    println!(
+        "{}: {}",
+        names.join(", "),
+        summary(&scene, &stats, start.elapsed().as_secs_f64())
+    );
     Ok(())
 }
 
@@ -303,7 +311,10 @@ fn sphere_command(output: &Path, size: u32) -> Result<(), AppError> {
     }
     let image = SphereDemo::new(size).draw();
     write_image(&image, output, format)?;
-    println!("{}: {size}x{size} sphere drawn from its equation", output.display());
+    println!(
+        "{}: {size}x{size} sphere drawn from its equation",
+        output.display()
+    );
     Ok(())
 }
 
@@ -311,12 +322,21 @@ fn mesh_command(shape: &MeshShape, output: &Path) -> Result<(), AppError> {
     use crate::meshgen;
     let mesh = match *shape {
         MeshShape::Icosphere { subdivisions } if subdivisions > 9 => {
-            return Err(AppError::Usage("--subdivisions is at most 9 (5 million faces)".into()));
+            return Err(AppError::Usage(
+                "--subdivisions is at most 9 (5 million faces)".into(),
+            ));
         }
         MeshShape::Icosphere { subdivisions } => meshgen::icosphere(subdivisions),
-        MeshShape::Torus { major, minor, segments, rings } => {
+        MeshShape::Torus {
+            major,
+            minor,
+            segments,
+            rings,
+        } => {
             if (segments as u64) * (rings as u64) > 1 << 24 {
-                return Err(AppError::Usage("--segments × --rings is at most 16777216".into()));
+                return Err(AppError::Usage(
+                    "--segments × --rings is at most 16777216".into(),
+                ));
             }
             meshgen::torus(major, minor, segments, rings)
         }
@@ -325,6 +345,11 @@ fn mesh_command(shape: &MeshShape, output: &Path) -> Result<(), AppError> {
     let positions: Vec<glam::Vec3> = mesh.positions.iter().map(|p| p.as_vec3()).collect();
     crate::scene::mesh_file::write_ply(output, &positions, &mesh.normals, &mesh.faces)
         .map_err(|e| AppError::Internal(format!("{}: cannot write mesh: {e}", output.display())))?;
-    println!("{}: {} vertices, {} triangles", output.display(), positions.len(), mesh.faces.len());
+    println!(
+        "{}: {} vertices, {} triangles",
+        output.display(),
+        positions.len(),
+        mesh.faces.len()
+    );
     Ok(())
 }

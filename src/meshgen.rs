@@ -35,10 +35,26 @@ pub fn icosphere(subdivisions: u32) -> MeshData {
     .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
     .collect();
     let mut faces: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..subdivisions {
         let mut midpoints = std::collections::HashMap::new();
@@ -87,7 +103,12 @@ pub fn torus(major: f64, minor: f64, segments: u32, rings: u32) -> MeshData {
     let mut faces = Vec::new();
     for i in 0..segments {
         for j in 0..rings {
-            let (a, b, c, d) = (index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1));
+            let (a, b, c, d) = (
+                index(i, j),
+                index(i + 1, j),
+                index(i + 1, j + 1),
+                index(i, j + 1),
+            );
             faces.push([a, c, b]);
             faces.push([a, d, c]);
         }
@@ -111,12 +132,18 @@ pub fn cube() -> MeshData {
         })
         .collect();
     let faces = vec![
-        [0, 2, 3], [0, 3, 1], // z = −1
-        [4, 5, 7], [4, 7, 6], // z = +1
-        [0, 1, 5], [0, 5, 4], // y = −1
-        [2, 6, 7], [2, 7, 3], // y = +1
-        [0, 4, 6], [0, 6, 2], // x = −1
-        [1, 3, 7], [1, 7, 5], // x = +1
+        [0, 2, 3],
+        [0, 3, 1], // z = −1
+        [4, 5, 7],
+        [4, 7, 6], // z = +1
+        [0, 1, 5],
+        [0, 5, 4], // y = −1
+        [2, 6, 7],
+        [2, 7, 3], // y = +1
+        [0, 4, 6],
+        [0, 6, 2], // x = −1
+        [1, 3, 7],
+        [1, 7, 5], // x = +1
     ];
     MeshData {
         positions,

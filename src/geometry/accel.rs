@@ -221,23 +221,28 @@ impl Geometry {
         if let Some(triangles) = &self.triangles {
             let shear = ray.shear();
             let mut hit = RayHit::none();
-            triangles.bvh.ray_traverse(ray.to_obvhs(), &mut hit, |r, id| {
-                let query = Ray { tmax: r.tmax, ..*ray };
-                match triangles.primitives[id].intersect(&query, &shear) {
-                    Some(h) => {
-                        best = Some(Hit {
-                            t: h.t,
-                            kind: HitKind::Triangle {
-                                index: id as u32,
-                                b1: h.b1,
-                                b2: h.b2,
-                            },
-                        });
-                        h.t
+            triangles
+                .bvh
+                .ray_traverse(ray.to_obvhs(), &mut hit, |r, id| {
+                    let query = Ray {
+                        tmax: r.tmax,
+                        ..*ray
+                    };
+                    match triangles.primitives[id].intersect(&query, &shear) {
+                        Some(h) => {
+                            best = Some(Hit {
+                                t: h.t,
+                                kind: HitKind::Triangle {
+                                    index: id as u32,
+                                    b1: h.b1,
+                                    b2: h.b2,
+                                },
+                            });
+                            h.t
+                        }
+                        None => f32::INFINITY,
                     }
-                    None => f32::INFINITY,
-                }
-            });
+                });
             if let Some(h) = best {
                 tmax = h.t;
             }
@@ -245,16 +250,21 @@ impl Geometry {
         if let Some(spheres) = &self.spheres {
             let mut hit = RayHit::none();
             let query = Ray { tmax, ..*ray };
-            spheres.bvh.ray_traverse(query.to_obvhs(), &mut hit, |r, id| {
-                let t = spheres.primitives[id].intersect(&Ray { tmax: r.tmax, ..*ray });
-                if t < r.tmax {
-                    best = Some(Hit {
-                        t,
-                        kind: HitKind::Sphere(id as u32),
+            spheres
+                .bvh
+                .ray_traverse(query.to_obvhs(), &mut hit, |r, id| {
+                    let t = spheres.primitives[id].intersect(&Ray {
+                        tmax: r.tmax,
+                        ..*ray
                     });
-                }
-                t
-            });
+                    if t < r.tmax {
+                        best = Some(Hit {
+                            t,
+                            kind: HitKind::Sphere(id as u32),
+                        });
+                    }
+                    t
+                });
         }
         best
     }

@@ -148,19 +148,34 @@ mod tests {
                 Vec3::new(0.0, 1.0, 1.0),
                 Vec3::new(1.0, 0.0, 1.0),
             ],
-            faces: vec![[0, 2, 1], [2, 4, 1], [0, 3, 2], [3, 5, 2], [0, 1, 3], [1, 6, 3]],
+            faces: vec![
+                [0, 2, 1],
+                [2, 4, 1],
+                [0, 3, 2],
+                [3, 5, 2],
+                [0, 1, 3],
+                [1, 6, 3],
+            ],
             ..Default::default()
         };
         mesh.compute_vertex_normals();
         let expected = -Vec3::ONE.normalize();
-        assert!((mesh.normals[0] - expected).length() < 1e-6, "{}", mesh.normals[0]);
+        assert!(
+            (mesh.normals[0] - expected).length() < 1e-6,
+            "{}",
+            mesh.normals[0]
+        );
     }
 
     #[test]
     fn bad_normals_are_replaced() {
         let mut mesh = Mesh {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
-            normals: vec![Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0), Vec3::new(0.0, 0.0, 2.0)],
+            normals: vec![
+                Vec3::ZERO,
+                Vec3::new(f32::NAN, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, 2.0),
+            ],
             faces: vec![[0, 1, 2]],
             ..Default::default()
         };

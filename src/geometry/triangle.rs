@@ -188,7 +188,10 @@ mod tests {
     fn barycentrics_of_a_known_point() {
         let h = hit(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z).unwrap();
         assert!((h.t - 2.0).abs() < 1e-6);
-        assert!((h.b1 - 0.25).abs() < 1e-6 && (h.b2 - 0.5).abs() < 1e-6, "{h:?}");
+        assert!(
+            (h.b1 - 0.25).abs() < 1e-6 && (h.b2 - 0.5).abs() < 1e-6,
+            "{h:?}"
+        );
         let back = hit(Vec3::new(0.25, 0.5, -2.0), Vec3::Z).unwrap();
         assert!((back.b1 - 0.25).abs() < 1e-6 && (back.b2 - 0.5).abs() < 1e-6);
     }

@@ -47,7 +47,10 @@ impl Image {
     pub fn to_srgb8(&self) -> Vec<u8> {
         self.pixels
             .iter()
-            .flat_map(|p| p.to_array().map(|c| (linear_to_srgb(c) * 255.0 + 0.5) as u8))
+            .flat_map(|p| {
+                p.to_array()
+                    .map(|c| (linear_to_srgb(c) * 255.0 + 0.5) as u8)
+            })
             .collect()
     }
 }

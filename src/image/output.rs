@@ -84,10 +84,8 @@ pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<()
         ImageFormat::Png => "png",
         ImageFormat::Exr => "exr",
     };
-    let temporary = parent_dir(path).join(format!(
-        ".{name}.tmp-{}.{extension}",
-        std::process::id()
-    ));
+    let temporary =
+        parent_dir(path).join(format!(".{name}.tmp-{}.{extension}", std::process::id()));
     let written = match format {
         ImageFormat::Png => {
             let bytes = image.to_srgb8();
@@ -133,7 +131,13 @@ pub fn read_exr(path: &Path) -> Result<Image, InputError> {
     );
     result
         .map(|i| i.layer_data.channel_data.pixels)
-        .map_err(|e| InputError::new(InputErrorKind::Unreadable, path, format!("cannot read EXR image: {e}")))
+        .map_err(|e| {
+            InputError::new(
+                InputErrorKind::Unreadable,
+                path,
+                format!("cannot read EXR image: {e}"),
+            )
+        })
 }
 
 #[cfg(test)]

@@ -128,10 +128,16 @@ mod tests {
         assert!((centre.direction - -Vec3::Z).length() < 1e-6);
         // The right edge of the film is at 45° for a 90° horizontal fov.
         let right = c.ray(200.0, 50.0).direction;
-        assert!((right - Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6, "{right}");
+        assert!(
+            (right - Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6,
+            "{right}"
+        );
         // The top edge is at atan(0.5): half the width, since the film is 2:1.
         let top = c.ray(100.0, 0.0).direction;
-        assert!((top - Vec3::new(0.0, 0.5, -1.0).normalize()).length() < 1e-6, "{top}");
+        assert!(
+            (top - Vec3::new(0.0, 0.5, -1.0).normalize()).length() < 1e-6,
+            "{top}"
+        );
     }
 
     #[test]

@@ -67,7 +67,11 @@ impl Integrator<'_> {
                 f32::INFINITY
             };
             let shadow_ray = Ray::new(start, direction, tmax);
-            if geometry.occluded(&shadow_ray) { 0.0 } else { 1.0 }
+            if geometry.occluded(&shadow_ray) {
+                0.0
+            } else {
+                1.0
+            }
         };
         match hit.kind {
             HitKind::Sphere(index) => {
@@ -79,9 +83,15 @@ impl Integrator<'_> {
                     n = -n;
                 }
                 let material = &scene.materials[sphere.material as usize];
-                shade(point, n, view, material, scene.ambient, &scene.lights, |_, l, d| {
-                    visible(point, n, l, d)
-                })
+                shade(
+                    point,
+                    n,
+                    view,
+                    material,
+                    scene.ambient,
+                    &scene.lights,
+                    |_, l, d| visible(point, n, l, d),
+                )
             }
             HitKind::Triangle { index, b1, b2 } => {
                 let (triangle, info) = geometry.triangle(index);
@@ -93,28 +103,35 @@ impl Integrator<'_> {
                 ng *= sign;
                 let weights = [1.0 - b1 - b2, b1, b2];
                 match mesh.effective_shading() {
-                    Shading::Flat => {
-                        shade(point, ng, view, material, scene.ambient, &scene.lights, |_, l, d| {
-                            visible(point, ng, l, d)
-                        })
-                    }
+                    Shading::Flat => shade(
+                        point,
+                        ng,
+                        view,
+                        material,
+                        scene.ambient,
+                        &scene.lights,
+                        |_, l, d| visible(point, ng, l, d),
+                    ),
                     Shading::Smooth => {
                         let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
-                        let interpolated =
-                            weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2];
+                        let interpolated = weights[0] * normals[0]
+                            + weights[1] * normals[1]
+                            + weights[2] * normals[2];
                         let mut n = interpolated.normalize_or(ng);
                         if n.dot(view) < 0.0 {
                             n = -n;
                         }
-                        let origin = shadow_terminator_origin(
+                        let origin =
+                            shadow_terminator_origin(point, triangle.vertices, normals, weights);
+                        shade(
                             point,
-                            triangle.vertices,
-                            normals,
-                            weights,
-                        );
-                        shade(point, n, view, material, scene.ambient, &scene.lights, |_, l, d| {
-                            visible(origin, ng, l, d)
-                        })
+                            n,
+                            view,
+                            material,
+                            scene.ambient,
+                            &scene.lights,
+                            |_, l, d| visible(origin, ng, l, d),
+                        )
                     }
                     Shading::Gouraud => {
                         let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
@@ -123,12 +140,8 @@ impl Integrator<'_> {
                             normal: normals[k],
                             view: self.camera.view_from(triangle.vertices[k]),
                         });
-                        let origin = shadow_terminator_origin(
-                            point,
-                            triangle.vertices,
-                            normals,
-                            weights,
-                        );
+                        let origin =
+                            shadow_terminator_origin(point, triangle.vertices, normals, weights);
                         shade_gouraud(
                             point,
                             &vertices,

@@ -105,12 +105,8 @@ mod tests {
 
     #[test]
     fn display_has_file_line_column() {
-        let e = InputError::new(InputErrorKind::Invalid, Path::new("a.ron"), "bad").at(Some(
-            Location {
-                line: 3,
-                column: 7,
-            },
-        ));
+        let e = InputError::new(InputErrorKind::Invalid, Path::new("a.ron"), "bad")
+            .at(Some(Location { line: 3, column: 7 }));
         assert_eq!(e.to_string(), "a.ron:3:7: bad");
     }
 }

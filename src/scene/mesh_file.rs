@@ -81,11 +81,13 @@ pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
 /// Parses OBJ text.
 pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
-        mesh_error(path, "OBJ file is not text (invalid UTF-8)").at(Some(Location {
-            line,
-            column: 1,
-        }))
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
+        mesh_error(path, "OBJ file is not text (invalid UTF-8)")
+            .at(Some(Location { line, column: 1 }))
     })?;
     let options = tobj::LoadOptions {
         single_index: true,
@@ -114,9 +116,13 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         all_have_normals &= m.normals.len() == m.positions.len();
         for tri in m.indices.chunks_exact(3) {
             if tri.iter().any(|&i| i as usize >= count) {
-                return Err(mesh_error(path, "OBJ face refers to a vertex that does not exist"));
+                return Err(mesh_error(
+                    path,
+                    "OBJ face refers to a vertex that does not exist",
+                ));
             }
-            mesh.faces.push([0, 1, 2].map(|k| (base + tri[k] as u64) as u32));
+            mesh.faces
+                .push([0, 1, 2].map(|k| (base + tri[k] as u64) as u32));
         }
     }
     if all_have_normals && !mesh.positions.is_empty() {
@@ -172,9 +178,7 @@ fn locate_obj_error(text: &str, error: &tobj::LoadError) -> Option<Location> {
                 };
                 match error {
                     E::FaceParseError | E::InvalidPolygon => {
-                        parts.len() > 3
-                            || parts[0].parse::<i64>().is_err()
-                            || rest.len() < 3
+                        parts.len() > 3 || parts[0].parse::<i64>().is_err() || rest.len() < 3
                     }
                     E::FaceVertexOutOfBounds => index(0, v).unwrap_or(false),
                     E::FaceTexCoordOutOfBounds => index(1, vt).unwrap_or(false),
@@ -223,12 +227,10 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
 /// Parses a PLY file (ASCII or binary). Polygons are split into triangle fans.
 pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
     let parser = Parser::<DefaultElement>::new();
-    let ply = parser
-        .read_ply(&mut Cursor::new(bytes))
-        .map_err(|e| {
-            let location = e.line().map(|line| Location { line, column: 1 });
-            mesh_error(path, format!("malformed PLY: {e}")).at(location)
-        })?;
+    let ply = parser.read_ply(&mut Cursor::new(bytes)).map_err(|e| {
+        let location = e.line().map(|line| Location { line, column: 1 });
+        mesh_error(path, format!("malformed PLY: {e}")).at(location)
+    })?;
     let header_lines = bytes
         .split(|&b| b == b'\n')
         .position(|l| l.starts_with(b"end_header"))

@@ -100,7 +100,8 @@ impl Scene {
     /// Reads, validates and loads the scene file at `path`, with its meshes.
     pub fn load(path: &Path) -> Result<Scene, InputError> {
         let unreadable = |m: String| InputError::new(InputErrorKind::Unreadable, path, m);
-        let metadata = std::fs::metadata(path).map_err(|e| unreadable(format!("cannot open scene file: {e}")))?;
+        let metadata = std::fs::metadata(path)
+            .map_err(|e| unreadable(format!("cannot open scene file: {e}")))?;
         if metadata.is_dir() {
             return Err(unreadable("is a directory, not a scene file".into()));
         }
@@ -114,7 +115,8 @@ impl Scene {
                 ),
             ));
         }
-        let bytes = std::fs::read(path).map_err(|e| unreadable(format!("cannot read scene file: {e}")))?;
+        let bytes =
+            std::fs::read(path).map_err(|e| unreadable(format!("cannot read scene file: {e}")))?;
         let text = String::from_utf8(bytes).map_err(|e| {
             let line = e.as_bytes()[..e.utf8_error().valid_up_to()]
                 .iter()
@@ -137,8 +139,12 @@ impl Scene {
 
     /// The embedded default scene.
     pub fn default_scene() -> Scene {
-        Self::from_ron(DEFAULT_SCENE, Path::new("scenes/default.ron"), Path::new("scenes"))
-            .expect("the embedded default scene is valid (checked by a test)")
+        Self::from_ron(
+            DEFAULT_SCENE,
+            Path::new("scenes/default.ron"),
+            Path::new("scenes"),
+        )
+        .expect("the embedded default scene is valid (checked by a test)")
     }
 
     /// Every triangle in the scene's meshes.

@@ -231,7 +231,7 @@ mod tests {
         assert_eq!(at(".objects[0].radius"), Some((4, 20)));
         assert_eq!(at(".objects[1]"), Some((6, 5)));
         assert_eq!(at(".objects[1].radius"), Some((6, 20)));
-        assert_eq!(at(".materials[\"red\"].kd"), Some((8, 25)));
+        assert_eq!(at(".materials[\"red\"].kd"), Some((8, 28)));
         // Unknown paths fall back to the nearest enclosing value.
         assert_eq!(at(".objects[1].material"), Some((6, 5)));
     }

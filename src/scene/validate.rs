@@ -7,8 +7,8 @@ use std::path::Path;
 use glam::{DMat3, DVec3, Vec3};
 
 use super::description::{
-    FalloffDescription, LightDescription, MaterialDescription, ObjectDescription,
-    SceneDescription, Triple,
+    FalloffDescription, LightDescription, MaterialDescription, ObjectDescription, SceneDescription,
+    Triple,
 };
 use super::error::{InputError, InputErrorKind, Location, suggestion};
 use super::mesh_file::{MeshData, load_mesh};
@@ -92,7 +92,10 @@ impl<'a> Validator<'a> {
         } else {
             Err(self.error(
                 field,
-                format!("{name} must be finite numbers, got ({}, {}, {})", t.0, t.1, t.2),
+                format!(
+                    "{name} must be finite numbers, got ({}, {}, {})",
+                    t.0, t.1, t.2
+                ),
             ))
         }
     }
@@ -102,7 +105,10 @@ impl<'a> Validator<'a> {
         if v.min_element() < 0.0 {
             return Err(self.error(
                 field,
-                format!("{name} must not be negative, got ({}, {}, {})", t.0, t.1, t.2),
+                format!(
+                    "{name} must not be negative, got ({}, {}, {})",
+                    t.0, t.1, t.2
+                ),
             ));
         }
         Ok(v.as_vec3())
@@ -110,8 +116,15 @@ impl<'a> Validator<'a> {
 
     fn direction(&mut self, field: &str, name: &str, t: Triple) -> Result<DVec3, InputError> {
         let v = self.triple(field, name, t)?;
-        v.try_normalize()
-            .ok_or_else(|| self.error(field, format!("{name} must not be zero-length, got ({}, {}, {})", t.0, t.1, t.2)))
+        v.try_normalize().ok_or_else(|| {
+            self.error(
+                field,
+                format!(
+                    "{name} must not be zero-length, got ({}, {}, {})",
+                    t.0, t.1, t.2
+                ),
+            )
+        })
     }
 
     /// A point of the original world in the shifted, camera-centred one.
@@ -143,7 +156,8 @@ impl<'a> Validator<'a> {
                     radius,
                     material,
                 } => {
-                    let center = self.point(&format!("{field}.center"), "sphere center", *center)?;
+                    let center =
+                        self.point(&format!("{field}.center"), "sphere center", *center)?;
                     let r = self.finite(&format!("{field}.radius"), "radius", *radius)?;
                     if r <= 0.0 || (r as f32) <= 0.0 || !(r as f32).is_finite() {
                         return Err(self.error(
@@ -180,7 +194,9 @@ impl<'a> Validator<'a> {
                             file.display()
                         ));
                     }
-                    if mesh.normals.is_empty() && mesh.effective_shading() != crate::geometry::Shading::Flat {
+                    if mesh.normals.is_empty()
+                        && mesh.effective_shading() != crate::geometry::Shading::Flat
+                    {
                         mesh.compute_vertex_normals();
                     }
                     meshes.push(mesh);
@@ -298,7 +314,11 @@ impl<'a> Validator<'a> {
             let ka = self.color(&format!("{field}.ka"), "ka", m.ka.unwrap_or(black))?;
             let kd = self.color(&format!("{field}.kd"), "kd", m.kd)?;
             let ks = self.color(&format!("{field}.ks"), "ks", m.ks.unwrap_or(black))?;
-            let exponent = self.finite(&format!("{field}.exponent"), "exponent", m.exponent.unwrap_or(1.0))?;
+            let exponent = self.finite(
+                &format!("{field}.exponent"),
+                "exponent",
+                m.exponent.unwrap_or(1.0),
+            )?;
             if exponent < 0.0 {
                 return Err(self.error(
                     &format!("{field}.exponent"),
@@ -323,7 +343,14 @@ impl<'a> Validator<'a> {
                 let known = if names.is_empty() {
                     "the scene defines no materials".to_string()
                 } else {
-                    format!("the scene defines {}", names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "))
+                    format!(
+                        "the scene defines {}",
+                        names
+                            .iter()
+                            .map(|n| format!("`{n}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
                 };
                 let hint = suggestion(name, names.iter().map(String::as_str));
                 Err(self.error(
@@ -351,7 +378,10 @@ impl<'a> Validator<'a> {
                 let e = InputError::new(
                     InputErrorKind::Mesh,
                     file,
-                    format!("vertex {i} is not finite ({}, {}, {}) after transform", p.x, p.y, p.z),
+                    format!(
+                        "vertex {i} is not finite ({}, {}, {}) after transform",
+                        p.x, p.y, p.z
+                    ),
                 );
                 return Err(self.mesh_error(field, e));
             }
@@ -371,7 +401,11 @@ impl<'a> Validator<'a> {
         })
     }
 
-    fn falloff(&mut self, field: &str, f: &Option<FalloffDescription>) -> Result<Falloff, InputError> {
+    fn falloff(
+        &mut self,
+        field: &str,
+        f: &Option<FalloffDescription>,
+    ) -> Result<Falloff, InputError> {
         Ok(match f {
             None => Falloff::None,
             Some(FalloffDescription::InverseSquare) => Falloff::InverseSquare,
@@ -380,7 +414,11 @@ impl<'a> Validator<'a> {
                 linear,
                 quadratic,
             }) => {
-                for (name, v) in [("constant", constant), ("linear", linear), ("quadratic", quadratic)] {
+                for (name, v) in [
+                    ("constant", constant),
+                    ("linear", linear),
+                    ("quadratic", quadratic),
+                ] {
                     let v = self.finite(&format!("{field}.falloff.{name}"), name, *v)?;
                     if v < 0.0 {
                         return Err(self.error(
@@ -418,7 +456,9 @@ impl<'a> Validator<'a> {
                 falloff: self.falloff(&field, falloff)?,
             },
             LightDescription::Directional { direction, color } => Light::Directional {
-                direction: self.direction(&f("direction"), "light direction", *direction)?.as_vec3(),
+                direction: self
+                    .direction(&f("direction"), "light direction", *direction)?
+                    .as_vec3(),
                 color: self.color(&f("color"), "light color", *color)?,
             },
             LightDescription::Spot {
@@ -440,15 +480,22 @@ impl<'a> Validator<'a> {
                 if beam_deg > cutoff_deg {
                     return Err(self.error(
                         &f("beam"),
-                        format!("spot beam ({beam_deg}) must not be greater than cutoff ({cutoff_deg})"),
+                        format!(
+                            "spot beam ({beam_deg}) must not be greater than cutoff ({cutoff_deg})"
+                        ),
                     ));
                 }
                 if beam_deg < 0.0 {
-                    return Err(self.error(&f("beam"), format!("spot beam must not be negative, got {beam_deg}")));
+                    return Err(self.error(
+                        &f("beam"),
+                        format!("spot beam must not be negative, got {beam_deg}"),
+                    ));
                 }
                 Light::Spot {
                     position: self.point(&f("position"), "light position", *position)?,
-                    direction: self.direction(&f("direction"), "spot direction", *direction)?.as_vec3(),
+                    direction: self
+                        .direction(&f("direction"), "spot direction", *direction)?
+                        .as_vec3(),
                     color: self.color(&f("color"), "light color", *color)?,
                     cutoff: cutoff_deg.to_radians() as f32,
                     beam: beam_deg.to_radians() as f32,
@@ -461,9 +508,17 @@ impl<'a> Validator<'a> {
 
 /// Checks an image size and sample count against the documented limits; on failure names the
 /// field and the number it would need.
-pub fn check_film_limits(width: u64, height: u64, samples: u64) -> Result<(), (&'static str, String)> {
+pub fn check_film_limits(
+    width: u64,
+    height: u64,
+    samples: u64,
+) -> Result<(), (&'static str, String)> {
     if width > MAX_EDGE || height > MAX_EDGE {
-        let field = if width > MAX_EDGE { ".film.width" } else { ".film.height" };
+        let field = if width > MAX_EDGE {
+            ".film.width"
+        } else {
+            ".film.height"
+        };
         return Err((
             field,
             format!("film {width}×{height} exceeds the limit of {MAX_EDGE} pixels on a side"),
@@ -479,9 +534,10 @@ pub fn check_film_limits(width: u64, height: u64, samples: u64) -> Result<(), (&
     if rays > MAX_CAMERA_RAYS {
         return Err((
             ".film.samples",
-            format!("{width}×{height} at {samples} samples needs {rays} camera rays; the limit is {MAX_CAMERA_RAYS}"),
+            format!(
+                "{width}×{height} at {samples} samples needs {rays} camera rays; the limit is {MAX_CAMERA_RAYS}"
+            ),
         ));
     }
     Ok(())
 }
-

@@ -148,7 +148,9 @@ impl Light {
     #[inline]
     pub fn direction_from(&self, point: Vec3) -> Option<(Vec3, f32)> {
         match *self {
-            Light::Point { position, .. } | Light::Spot { position, .. } => towards(point, position),
+            Light::Point { position, .. } | Light::Spot { position, .. } => {
+                towards(point, position)
+            }
             Light::Directional { direction, .. } => Some((-direction, f32::INFINITY)),
         }
     }

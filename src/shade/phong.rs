@@ -162,19 +162,38 @@ mod tests {
             color: Vec3::ONE,
         };
         let m = material();
-        let behind = shade(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, Vec3::ZERO, &[light], |_, _, _| 1.0);
+        let behind = shade(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Z,
+            &m,
+            Vec3::ZERO,
+            &[light],
+            |_, _, _| 1.0,
+        );
         assert_eq!(behind, Vec3::ZERO);
         let front = Light::Directional {
             direction: -Vec3::Z,
             color: Vec3::ONE,
         };
         let mut asked = 0;
-        let shadowed = shade(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, Vec3::ZERO, &[light, front], |_, _, _| {
-            asked += 1;
-            0.0
-        });
+        let shadowed = shade(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Z,
+            &m,
+            Vec3::ZERO,
+            &[light, front],
+            |_, _, _| {
+                asked += 1;
+                0.0
+            },
+        );
         assert_eq!(shadowed, Vec3::ZERO);
-        assert_eq!(asked, 1, "visibility asked only for the light that contributes");
+        assert_eq!(
+            asked, 1,
+            "visibility asked only for the light that contributes"
+        );
     }
 
     #[test]
@@ -203,13 +222,48 @@ mod tests {
             normal: Vec3::Z,
             view: Vec3::new(0.2, 0.1, 1.0).normalize(),
         };
-        let phong = shade(v.position, v.normal, v.view, &m, Vec3::ONE, &[light], |_, _, _| 1.0);
-        let g = shade_gouraud(Vec3::ZERO, &[v; 3], [0.2, 0.3, 0.5], &m, Vec3::ONE, &[light], |_, _, _| 1.0);
+        let phong = shade(
+            v.position,
+            v.normal,
+            v.view,
+            &m,
+            Vec3::ONE,
+            &[light],
+            |_, _, _| 1.0,
+        );
+        let g = shade_gouraud(
+            Vec3::ZERO,
+            &[v; 3],
+            [0.2, 0.3, 0.5],
+            &m,
+            Vec3::ONE,
+            &[light],
+            |_, _, _| 1.0,
+        );
         assert!((g - phong).abs().max_element() < 1e-6, "{g} {phong}");
         // Interpolation is linear in the vertex colours: a dark vertex halves the colour.
-        let dark = ShadingVertex { normal: -Vec3::Z, ..v };
-        let half = shade_gouraud(Vec3::ZERO, &[v, dark, v], [0.25, 0.5, 0.25], &m, Vec3::ZERO, &[light], |_, _, _| 1.0);
-        let full = shade(v.position, v.normal, v.view, &m, Vec3::ZERO, &[light], |_, _, _| 1.0);
+        let dark = ShadingVertex {
+            normal: -Vec3::Z,
+            ..v
+        };
+        let half = shade_gouraud(
+            Vec3::ZERO,
+            &[v, dark, v],
+            [0.25, 0.5, 0.25],
+            &m,
+            Vec3::ZERO,
+            &[light],
+            |_, _, _| 1.0,
+        );
+        let full = shade(
+            v.position,
+            v.normal,
+            v.view,
+            &m,
+            Vec3::ZERO,
+            &[light],
+            |_, _, _| 1.0,
+        );
         assert!((half - 0.5 * full).abs().max_element() < 1e-6);
     }
 }

@@ -1,0 +1,87 @@
+//! Helpers shared by the integration tests: render RON text or scene files, and an independent
+//! f64 pinhole camera for computing expected pixels.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec3};
+use phongrt::geometry::Geometry;
+use phongrt::image::Image;
+use phongrt::render::{RenderOptions, render};
+use phongrt::scene::Scene;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Parses scene text whose mesh paths are relative to `tests/data`.
+pub fn scene_from(text: &str) -> Scene {
+    Scene::from_ron(text, Path::new("test.ron"), &root().join("tests/data"))
+        .unwrap_or_else(|e| panic!("test scene is invalid: {e}"))
+}
+
+/// Renders a scene with default options.
+pub fn render_scene(scene: &Scene) -> Image {
+    render_scene_with(scene, &RenderOptions::default())
+}
+
+/// Renders a scene with the given options.
+pub fn render_scene_with(scene: &Scene, options: &RenderOptions) -> Image {
+    let mut scene = scene.clone();
+    let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
+    render(&scene, &geometry, options).expect("render").0
+}
+
+/// Renders scene text (see [`scene_from`]).
+pub fn render_text(text: &str) -> Image {
+    render_scene(&scene_from(text))
+}
+
+/// An f64 pinhole camera written independently of the renderer's, from the documented
+/// conventions: horizontal fov, pixel (0, 0) top-left, image +x = forward × up.
+pub struct TestCamera {
+    pub eye: DVec3,
+    forward: DVec3,
+    right: DVec3,
+    up: DVec3,
+    tan: f64,
+    width: f64,
+    height: f64,
+}
+
+impl TestCamera {
+    pub fn new(
+        eye: DVec3,
+        look_at: DVec3,
+        up: DVec3,
+        fov_deg: f64,
+        width: u32,
+        height: u32,
+    ) -> Self {
+        let forward = (look_at - eye).normalize();
+        let right = forward.cross(up).normalize();
+        let up = right.cross(forward);
+        Self {
+            eye,
+            forward,
+            right,
+            up,
+            tan: (fov_deg.to_radians() / 2.0).tan(),
+            width: width as f64,
+            height: height as f64,
+        }
+    }
+
+    /// Unit direction through the centre of pixel (`x`, `y`).
+    pub fn direction(&self, x: u32, y: u32) -> DVec3 {
+        let sx = (2.0 * (x as f64 + 0.5) / self.width - 1.0) * self.tan;
+        let sy = (1.0 - 2.0 * (y as f64 + 0.5) / self.height) * self.tan * self.height / self.width;
+        (self.forward + sx * self.right + sy * self.up).normalize()
+    }
+}
+
+/// The largest absolute channel difference between a pixel and an expected colour.
+pub fn diff(a: Vec3, b: DVec3) -> f64 {
+    (a.as_dvec3() - b).abs().max_element()
+}

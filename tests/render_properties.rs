@@ -1,0 +1,99 @@
+//! Invariants of whole renders: determinism across threads and tiles, finite pixels in every
+//! shipped scene, and agreement between the ray tracer and the equation-drawn sphere.
+
+mod common;
+
+use common::{render_scene, render_scene_with, root};
+use phongrt::geometry::Geometry;
+use phongrt::render::{RenderOptions, render_with_camera};
+use phongrt::scene::{DEFAULT_SCENE, Scene};
+use phongrt::sphere_demo::SphereDemo;
+
+fn scene_files() -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(root().join("scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn bit_identical_across_thread_counts_and_tile_sizes() {
+    let mut scene = Scene::load(&root().join("scenes/spot_shadow.ron")).unwrap();
+    scene.film.samples = 4;
+    let a = render_scene_with(
+        &scene,
+        &RenderOptions {
+            tile: 8,
+            threads: Some(1),
+            ..Default::default()
+        },
+    );
+    let b = render_scene_with(
+        &scene,
+        &RenderOptions {
+            tile: 32,
+            threads: Some(3),
+            ..Default::default()
+        },
+    );
+    let bits = |i: &phongrt::image::Image| -> Vec<u32> {
+        i.pixels
+            .iter()
+            .flat_map(|p| p.to_array().map(f32::to_bits))
+            .collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+}
+
+#[test]
+fn every_shipped_scene_renders_finite_pixels() {
+    let files = scene_files();
+    assert!(files.len() >= 6, "{files:?}");
+    for file in files {
+        let scene = Scene::load(&file).unwrap_or_else(|e| panic!("{e}"));
+        let image = render_scene(&scene);
+        let bad = image.pixels.iter().filter(|p| !p.is_finite()).count();
+        assert_eq!(bad, 0, "{}: {bad} non-finite pixels", file.display());
+        assert!(
+            image.pixels.iter().all(|p| p.min_element() >= 0.0),
+            "{}",
+            file.display()
+        );
+    }
+}
+
+#[test]
+fn embedded_default_scene_is_the_shipped_file() {
+    let shipped = std::fs::read_to_string(root().join("scenes/default.ron")).unwrap();
+    assert_eq!(shipped, DEFAULT_SCENE);
+    let scene = Scene::default_scene();
+    assert!(!scene.spheres.is_empty() && !scene.lights.is_empty());
+}
+
+#[test]
+fn ray_traced_sphere_matches_the_equation_drawn_one() {
+    let demo = SphereDemo::new(129);
+    let drawn = demo.draw();
+    let (scene, camera) = demo.scene();
+    let geometry = Geometry::build(&scene.spheres, Vec::new());
+    let (traced, _) =
+        render_with_camera(&scene, &geometry, camera, &RenderOptions::default()).unwrap();
+    let mut silhouette_mismatches = 0;
+    let mut compared = 0;
+    for (a, b) in drawn.pixels.iter().zip(&traced.pixels) {
+        let on_a = *a != demo.background;
+        let on_b = *b != demo.background;
+        if on_a != on_b {
+            silhouette_mismatches += 1;
+            continue;
+        }
+        compared += 1;
+        let d = (*a - *b).abs().max_element();
+        assert!(d < 1e-4, "{a} vs {b}");
+    }
+    assert!(compared > 10_000);
+    assert!(silhouette_mismatches <= 4, "{silhouette_mismatches}");
+}
