@@ -43,6 +43,30 @@ pub enum Command {
         #[arg(long, default_value_t = 256)]
         size: u32,
     },
+    /// Compare an image with a reference: relMSE, RMSE, PSNR, bad pixels, mean FLIP.
+    Compare {
+        /// Our image (.exr, or .png).
+        ours: PathBuf,
+        /// The reference image (.exr, or .png).
+        reference: PathBuf,
+        /// Write the FLIP error map here (.png).
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
+        /// Write ours, the reference and the heatmap side by side here (.png).
+        #[arg(long)]
+        side_by_side: Option<PathBuf>,
+        /// Print the measures as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a Mitsuba 3 scene (XML plus PLY meshes) that describes the same image.
+    ExportMitsuba {
+        /// The scene file (RON).
+        scene: PathBuf,
+        /// Output folder (created if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Write a procedural mesh (icosphere, torus, cube) as a PLY file.
     Mesh {
         /// The shape.
@@ -178,6 +202,25 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
         Some(Command::Render(args)) => render_command(&args),
         Some(Command::Sphere { output, size }) => sphere_command(&output, size),
         Some(Command::Mesh { shape, output }) => mesh_command(&shape, &output),
+        Some(Command::Compare {
+            ours,
+            reference,
+            heatmap,
+            side_by_side,
+            json,
+        }) => compare_command(
+            &ours,
+            &reference,
+            heatmap.as_deref(),
+            side_by_side.as_deref(),
+            json,
+        ),
+        Some(Command::ExportMitsuba { scene, output }) => {
+            let scene = Scene::load(&scene)?;
+            let xml = crate::mitsuba::export(&scene, &output).map_err(InputError::from)?;
+            println!("{}", xml.display());
+            Ok(())
+        }
     }
 }
 
@@ -351,5 +394,61 @@ fn mesh_command(shape: &MeshShape, output: &Path) -> Result<(), AppError> {
         positions.len(),
         mesh.faces.len()
     );
+    Ok(())
+}
+
+fn compare_command(
+    ours: &Path,
+    reference: &Path,
+    heatmap: Option<&Path>,
+    side_by_side: Option<&Path>,
+    json: bool,
+) -> Result<(), AppError> {
+    use crate::compare;
+    let pictures: Vec<(&Path, bool)> = heatmap
+        .map(|p| (p, false))
+        .into_iter()
+        .chain(side_by_side.map(|p| (p, true)))
+        .collect();
+    for (path, _) in &pictures {
+        check_output_path(path)?;
+    }
+    let a = compare::read_image(ours)?;
+    let b = compare::read_image(reference)?;
+    let metrics = compare::compare(&a, &b).ok_or_else(|| {
+        AppError::Usage(format!(
+            "{} is {}x{} but {} is {}x{}",
+            ours.display(),
+            a.width,
+            a.height,
+            reference.display(),
+            b.width,
+            b.height
+        ))
+    })?;
+    for (path, triple) in pictures {
+        let picture = if triple {
+            compare::side_by_side(&a, &b)
+        } else {
+            compare::heatmap(&a, &b)
+        };
+        write_image(&picture, path, check_output_path(path)?)?;
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string(&metrics).map_err(|e| AppError::Internal(e.to_string()))?
+        );
+    } else {
+        println!(
+            "relMSE {:.3e}  RMSE {:.3e}  PSNR {:.2} dB  bad pixels {:.4}%  mean FLIP {:.4}  ({} pixels)",
+            metrics.rel_mse,
+            metrics.rmse,
+            metrics.psnr,
+            metrics.bad_pixel_share * 100.0,
+            metrics.mean_flip,
+            metrics.pixels
+        );
+    }
     Ok(())
 }

@@ -111,8 +111,6 @@ pub struct Geometry {
     triangle_info: Vec<TriangleInfo>,
     /// The meshes, with their normals, in scene order.
     pub meshes: Vec<Mesh>,
-    /// Size of the scene's bounds (at least 1e-30), used to scale ray offsets.
-    pub scale: f32,
     /// What building found in the meshes.
     pub mesh_stats: MeshStats,
     /// Seconds spent building the BVHs.
@@ -152,29 +150,11 @@ impl Geometry {
                 .collect(),
             None => Vec::new(),
         };
-        let mut lo = Vec3::splat(f32::INFINITY);
-        let mut hi = Vec3::splat(f32::NEG_INFINITY);
-        for (a, b) in spheres
-            .as_ref()
-            .map(Accel::bounds)
-            .into_iter()
-            .chain(triangles.as_ref().map(Accel::bounds))
-        {
-            lo = lo.min(a);
-            hi = hi.max(b);
-        }
-        let extent = (hi - lo).max_element();
-        let scale = if extent.is_finite() && extent > 1e-30 {
-            extent
-        } else {
-            1.0
-        };
         Self {
             spheres,
             triangles,
             triangle_info,
             meshes,
-            scale,
             mesh_stats: stats,
             build_seconds: start.elapsed().as_secs_f64(),
         }

@@ -1,58 +1,33 @@
 //! Where a shadow ray starts: robust origin offsets and the shadow-terminator fix.
 //!
-//! [`offset_ray_origin`] follows Wächter and Binder, "A Fast and Robust Method for Avoiding
-//! Self-Intersection" (Ray Tracing Gems, 2019): the hit point is moved along the geometric normal
-//! by a fixed number of ulps of its own coordinates, which is proportional to the floating-point
-//! error of the point, so it works at every distance from the origin. Near the origin, where ulps
-//! become tiny, it moves by a small multiple of the scene's size instead, so the method is also
-//! invariant under scaling the scene.
+//! [`offset_ray_origin`] moves a hit point off its surface by a bound on the point's own
+//! floating-point error, in the spirit of Wächter and Binder ("A Fast and Robust Method for
+//! Avoiding Self-Intersection", Ray Tracing Gems, 2019): the error of a computed hit point is a
+//! few ulps of the largest magnitude that went into computing it (the point itself, and for a
+//! sphere its centre and radius, for a triangle its vertices), so the point is moved along the
+//! geometric normal by 64 ulps of that magnitude. The offset is relative, so it is the same at
+//! every scale and every distance from the origin, and it does not grow with the size of the
+//! scene (a 1000-unit ground sphere does not make small shadows shift).
 //!
 //! [`shadow_terminator_origin`] follows Hanika, "Hacking the Shadow Terminator" (Ray Tracing Gems
 //! II, 2021): on smooth-shaded triangles, the shadow ray starts from the point that the vertex
 //! normals' tangent planes predict, not from the flat triangle, so coarse meshes do not show the
 //! jagged shadow steps at the terminator.
 
-use glam::{IVec3, Vec3};
+use glam::Vec3;
 
-/// Ulps moved along the normal, per unit of normal component.
-const INT_SCALE: f32 = 256.0;
-/// Below this fraction of the scene size a coordinate is moved by a float offset instead.
-const ORIGIN_FRACTION: f32 = 1.0 / 32.0;
-/// The float offset, as a fraction of the scene size.
-const FLOAT_FRACTION: f32 = 1.0 / 65536.0;
+/// The offset as a fraction of the magnitude: 2⁻¹⁷, which is 64 ulps (2⁻²³ each).
+const RELATIVE_OFFSET: f32 = 1.0 / 131_072.0;
 
 /// `point` moved off its surface along the unit `normal` (which must point to the side the new
-/// ray leaves on). `scene_scale` is the size of the scene's bounds.
+/// ray leaves on). `magnitude` is the largest absolute coordinate that went into computing
+/// `point` (the point's own coordinates are included here).
 #[inline]
-pub fn offset_ray_origin(point: Vec3, normal: Vec3, scene_scale: f32) -> Vec3 {
-    let int_offset = (INT_SCALE * normal).as_ivec3();
-    let bits = IVec3::new(
-        point.x.to_bits() as i32,
-        point.y.to_bits() as i32,
-        point.z.to_bits() as i32,
-    );
-    let moved = |bits: i32, p: f32, o: i32| -> f32 {
-        f32::from_bits(if p < 0.0 { bits - o } else { bits + o } as u32)
-    };
-    let p_int = Vec3::new(
-        moved(bits.x, point.x, int_offset.x),
-        moved(bits.y, point.y, int_offset.y),
-        moved(bits.z, point.z, int_offset.z),
-    );
-    let origin = ORIGIN_FRACTION * scene_scale;
-    let float_offset = FLOAT_FRACTION * scene_scale;
-    let pick = |p: f32, pi: f32, n: f32| {
-        if p.abs() < origin {
-            p + float_offset * n
-        } else {
-            pi
-        }
-    };
-    Vec3::new(
-        pick(point.x, p_int.x, normal.x),
-        pick(point.y, p_int.y, normal.y),
-        pick(point.z, p_int.z, normal.z),
-    )
+pub fn offset_ray_origin(point: Vec3, normal: Vec3, magnitude: f32) -> Vec3 {
+    let scale = magnitude
+        .max(point.abs().max_element())
+        .max(f32::MIN_POSITIVE);
+    point + normal * (scale * RELATIVE_OFFSET)
 }
 
 /// Hanika's shadow-ray origin for a smooth triangle: the hit point with barycentric weights
@@ -83,11 +58,18 @@ mod tests {
 
     #[test]
     fn offset_moves_off_the_surface_at_every_magnitude() {
-        for &p in &[0.0f32, 1e-3, 0.5, 3.0, 1e3, 1e5] {
-            let point = Vec3::new(p, p, p);
-            let moved = offset_ray_origin(point, Vec3::Y, 10.0);
+        for &p in &[0.0f32, 1e-7, 1e-3, 0.5, 3.0, 1e3, 1e5, 1e7] {
+            let point = Vec3::new(p, -p, p);
+            let moved = offset_ray_origin(point, Vec3::Y, 0.0);
             assert!(moved.y > point.y, "{p}: {moved}");
             assert_eq!(moved.x, point.x);
+            // Far more than rounding, far less than anything visible.
+            let step = (moved.y - point.y) as f64;
+            assert!(
+                step >= 32.0 * f64::from(f32::EPSILON) * p as f64,
+                "{p}: {step}"
+            );
+            assert!(step <= 1e-5 * (p as f64).max(1e-30), "{p}: {step}");
         }
     }
 

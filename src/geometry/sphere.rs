@@ -5,7 +5,10 @@
 //! The test follows Haines et al., "Precision Improvements for Ray/Sphere Intersection" (Ray
 //! Tracing Gems, 2019): the discriminant is computed from the distance between the centre and the
 //! ray's closest point rather than as `b² − c`, and the second root from `c / q`, so that spheres
-//! far from the ray origin, tiny and huge spheres, and tangent rays keep their precision.
+//! far from the ray origin, tiny and huge spheres, and tangent rays keep their precision. It is
+//! evaluated in f64 (the inputs are f32), which removes the remaining cancellation in
+//! `c = |o − centre|² − r²` for large spheres: a 1000-unit ground sphere gives hit points accurate
+//! to an ulp of the point itself, so shadow rays need only a tiny offset.
 
 use glam::Vec3;
 use obvhs::{Boundable, aabb::Aabb};
@@ -28,11 +31,13 @@ impl Sphere {
     /// infinity. `ray.direction` must be a unit vector.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> f32 {
-        let f = ray.origin - self.center;
-        let b = -f.dot(ray.direction);
-        let r2 = self.radius * self.radius;
+        let d = ray.direction.as_dvec3();
+        let f = ray.origin.as_dvec3() - self.center.as_dvec3();
+        let r = f64::from(self.radius);
+        let b = -f.dot(d);
+        let r2 = r * r;
         // Vector from the centre to the ray's closest approach.
-        let closest = f + b * ray.direction;
+        let closest = f + b * d;
         let discriminant = r2 - closest.length_squared();
         if discriminant < 0.0 {
             return f32::INFINITY;
@@ -47,13 +52,32 @@ impl Sphere {
             let a = c / q;
             if a < q { (a, q) } else { (q, a) }
         };
-        if t0 > ray.tmin && t0 < ray.tmax {
+        let (tmin, tmax) = (f64::from(ray.tmin), f64::from(ray.tmax));
+        let t = if t0 > tmin && t0 < tmax {
             t0
-        } else if t1 > ray.tmin && t1 < ray.tmax {
+        } else if t1 > tmin && t1 < tmax {
             t1
+        } else {
+            return f32::INFINITY;
+        };
+        // Rounding to f32 must not take t outside the interval.
+        let t32 = t as f32;
+        if t32 > ray.tmin && t32 < ray.tmax {
+            t32
         } else {
             f32::INFINITY
         }
+    }
+
+    /// The surface point nearest to `near` (a hit point computed as `o + t·d`) and the outward
+    /// unit normal there, computed in f64 so the point is accurate to an ulp of itself.
+    #[inline]
+    pub fn surface_point(&self, near: Vec3) -> (Vec3, Vec3) {
+        let c = self.center.as_dvec3();
+        let n = (near.as_dvec3() - c)
+            .try_normalize()
+            .unwrap_or(glam::DVec3::Z);
+        ((c + f64::from(self.radius) * n).as_vec3(), n.as_vec3())
     }
 
     /// The outward unit normal at a point near the surface.

@@ -49,40 +49,41 @@ impl Integrator<'_> {
         };
         let scene = self.scene;
         let view = -ray.direction;
-        let scale = self.geometry.scale;
         let shadows = scene.shadows;
         let geometry = self.geometry;
         // A shadow test from `origin` (offset along the geometric normal `ng` to the side of the
-        // light); `ng` faces the viewer.
-        let mut visible = |origin: Vec3, ng: Vec3, direction: Vec3, distance: f32| -> f32 {
-            if !shadows {
-                return 1.0;
-            }
-            counts.shadow += 1;
-            let side = if ng.dot(direction) >= 0.0 { ng } else { -ng };
-            let start = offset_ray_origin(origin, side, scale);
-            let tmax = if distance.is_finite() {
-                distance * (1.0 - SHADOW_RAY_SHORTENING)
-            } else {
-                f32::INFINITY
+        // light); `ng` faces the viewer; `magnitude` bounds the coordinates the hit came from.
+        let mut visible =
+            |origin: Vec3, ng: Vec3, magnitude: f32, direction: Vec3, distance: f32| -> f32 {
+                if !shadows {
+                    return 1.0;
+                }
+                counts.shadow += 1;
+                let side = if ng.dot(direction) >= 0.0 { ng } else { -ng };
+                let start = offset_ray_origin(origin, side, magnitude);
+                let tmax = if distance.is_finite() {
+                    distance * (1.0 - SHADOW_RAY_SHORTENING)
+                } else {
+                    f32::INFINITY
+                };
+                let shadow_ray = Ray::new(start, direction, tmax);
+                if geometry.occluded(&shadow_ray) {
+                    0.0
+                } else {
+                    1.0
+                }
             };
-            let shadow_ray = Ray::new(start, direction, tmax);
-            if geometry.occluded(&shadow_ray) {
-                0.0
-            } else {
-                1.0
-            }
-        };
         match hit.kind {
             HitKind::Sphere(index) => {
                 let sphere = geometry.sphere(index);
-                let mut n = sphere.normal_at(ray.at(hit.t));
-                // Re-project onto the surface: more accurate than o + t·d far from the origin.
-                let point = sphere.center + sphere.radius * n;
+                // Re-projected onto the surface: more accurate than o + t·d.
+                let (point, mut n) = sphere.surface_point(ray.at(hit.t));
                 if n.dot(view) < 0.0 {
                     n = -n;
                 }
                 let material = &scene.materials[sphere.material as usize];
+                // The f64 re-projection leaves an error of about an ulp of the point itself.
+                let magnitude = 0.0;
                 shade(
                     point,
                     n,
@@ -90,7 +91,7 @@ impl Integrator<'_> {
                     material,
                     scene.ambient,
                     &scene.lights,
-                    |_, l, d| visible(point, n, l, d),
+                    |_, l, d| visible(point, n, magnitude, l, d),
                 )
             }
             HitKind::Triangle { index, b1, b2 } => {
@@ -102,6 +103,8 @@ impl Integrator<'_> {
                 let sign = if ng.dot(view) < 0.0 { -1.0 } else { 1.0 };
                 ng *= sign;
                 let weights = [1.0 - b1 - b2, b1, b2];
+                let [v0, v1, v2] = triangle.vertices;
+                let magnitude = v0.abs().max(v1.abs()).max(v2.abs()).max_element();
                 match mesh.effective_shading() {
                     Shading::Flat => shade(
                         point,
@@ -110,7 +113,7 @@ impl Integrator<'_> {
                         material,
                         scene.ambient,
                         &scene.lights,
-                        |_, l, d| visible(point, ng, l, d),
+                        |_, l, d| visible(point, ng, magnitude, l, d),
                     ),
                     Shading::Smooth => {
                         let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
@@ -130,7 +133,7 @@ impl Integrator<'_> {
                             material,
                             scene.ambient,
                             &scene.lights,
-                            |_, l, d| visible(origin, ng, l, d),
+                            |_, l, d| visible(origin, ng, magnitude, l, d),
                         )
                     }
                     Shading::Gouraud => {
@@ -149,7 +152,7 @@ impl Integrator<'_> {
                             material,
                             scene.ambient,
                             &scene.lights,
-                            |_, l, d| visible(origin, ng, l, d),
+                            |_, l, d| visible(origin, ng, magnitude, l, d),
                         )
                     }
                 }

@@ -1,0 +1,308 @@
+//! Export to Mitsuba 3: `phongrt export-mitsuba SCENE.ron -o DIR/` writes `DIR/scene.xml` and the
+//! meshes it needs (`DIR/meshes/*.ply`, with exactly the positions and normals phongrt shades
+//! with), describing the same image for Mitsuba's `direct` integrator.
+//!
+//! Mitsuba's lights are radiometric, so intensities are scaled by π: a `Point` with
+//! `InverseSquare` falloff becomes a `point` emitter of intensity π·color, `Directional` a
+//! `directional` emitter of irradiance π·color, `Spot` a `spot` of intensity π·color with
+//! `cutoff_angle` = cutoff and `beam_width` = beam. Materials with ks = 0 become `diffuse` with
+//! reflectance kd; others use the `phongrt` BSDF that `reference/mitsuba_render.py` registers,
+//! whose `eval` is (kd·cosθ_o + ks·max(reflect(wi)·wo, 0)^exponent)/π. Every BSDF is wrapped in
+//! `twosided`. The world is exported as phongrt holds it, moved so the camera is at the origin.
+//!
+//! What Mitsuba cannot express is refused with a message naming it: lights with no falloff or
+//! `Attenuation` falloff, ambient light, a background colour (in Mitsuba it would light the
+//! scene), and `Gouraud` meshes.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use crate::geometry::Shading;
+use crate::scene::{InputError, InputErrorKind, Scene};
+use crate::shade::{Falloff, Light};
+
+/// Why a scene cannot be exported, or the export could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The scene uses something Mitsuba 3 has no equivalent of.
+    #[error("{file}: cannot export to Mitsuba: {what}")]
+    Unsupported {
+        /// The scene file.
+        file: PathBuf,
+        /// What, by name.
+        what: String,
+    },
+    /// Writing the files failed.
+    #[error("{path}: cannot write: {message}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+}
+
+impl From<ExportError> for InputError {
+    fn from(e: ExportError) -> Self {
+        match e {
+            ExportError::Unsupported { file, what } => InputError::new(
+                InputErrorKind::Invalid,
+                &file,
+                format!("cannot export to Mitsuba: {what}"),
+            ),
+            ExportError::Write { path, message } => {
+                InputError::new(InputErrorKind::Output, &path, message)
+            }
+        }
+    }
+}
+
+fn v3(v: Vec3) -> String {
+    format!("{:?}, {:?}, {:?}", v.x, v.y, v.z)
+}
+
+fn rgb(name: &str, c: Vec3) -> String {
+    format!("<rgb name=\"{name}\" value=\"{}\"/>", v3(c))
+}
+
+/// Checks that every part of `scene` has a Mitsuba equivalent.
+pub fn check_exportable(scene: &Scene) -> Result<(), ExportError> {
+    let unsupported = |what: String| ExportError::Unsupported {
+        file: scene.path.clone(),
+        what,
+    };
+    for (i, light) in scene.lights.iter().enumerate() {
+        let (kind, falloff) = match light {
+            Light::Point { falloff, .. } => ("Point", *falloff),
+            Light::Spot { falloff, .. } => ("Spot", *falloff),
+            Light::Directional { .. } => continue,
+        };
+        match falloff {
+            Falloff::InverseSquare => {}
+            Falloff::None => {
+                return Err(unsupported(format!(
+                    "lights[{i}] ({kind}) has no falloff; Mitsuba's {} emitter always falls off as 1/d² (use falloff: InverseSquare)",
+                    kind.to_lowercase()
+                )));
+            }
+            Falloff::Attenuation { .. } => {
+                return Err(unsupported(format!(
+                    "lights[{i}] ({kind}) has Attenuation falloff, which Mitsuba cannot express (use falloff: InverseSquare)"
+                )));
+            }
+        }
+    }
+    let uses_ambient =
+        scene.ambient != Vec3::ZERO && scene.materials.iter().any(|m| m.ka != Vec3::ZERO);
+    if uses_ambient {
+        return Err(unsupported(format!(
+            "ambient light ({}) has no Mitsuba equivalent",
+            v3(scene.ambient)
+        )));
+    }
+    if scene.background != Vec3::ZERO {
+        return Err(unsupported(format!(
+            "background ({}) has no Mitsuba equivalent that would not also light the scene",
+            v3(scene.background)
+        )));
+    }
+    for (i, mesh) in scene.meshes.iter().enumerate() {
+        if mesh.effective_shading() == Shading::Gouraud {
+            return Err(unsupported(format!(
+                "objects: mesh {i} uses Gouraud shading, which Mitsuba cannot express"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Writes `scene` as `dir/scene.xml` plus `dir/meshes/mesh_N.ply`; returns the XML's path.
+pub fn export(scene: &Scene, dir: &Path) -> Result<PathBuf, ExportError> {
+    check_exportable(scene)?;
+    let write_error = |path: &Path, e: std::io::Error| ExportError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let meshes_dir = dir.join("meshes");
+    std::fs::create_dir_all(&meshes_dir).map_err(|e| write_error(&meshes_dir, e))?;
+    let mut xml = String::new();
+    let film = scene.film;
+    let cam = scene.camera;
+    let target = cam.position + cam.forward;
+    let _ = writeln!(
+        xml,
+        "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<!-- Exported by phongrt from {} -->\n<scene version=\"3.0.0\">",
+        scene.path.display()
+    );
+    let _ = writeln!(
+        xml,
+        "  <integrator type=\"direct\">\n    <integer name=\"emitter_samples\" value=\"1\"/>\n    <integer name=\"bsdf_samples\" value=\"0\"/>\n  </integrator>"
+    );
+    let _ = writeln!(
+        xml,
+        "  <sensor type=\"perspective\">\n    <string name=\"fov_axis\" value=\"x\"/>\n    <float name=\"fov\" value=\"{:?}\"/>\n    <transform name=\"to_world\">\n      <lookat origin=\"{}\" target=\"{}\" up=\"{}\"/>\n    </transform>\n    <sampler type=\"independent\">\n      <integer name=\"sample_count\" value=\"{}\"/>\n    </sampler>\n    <film type=\"hdrfilm\">\n      <integer name=\"width\" value=\"{}\"/>\n      <integer name=\"height\" value=\"{}\"/>\n      <string name=\"pixel_format\" value=\"rgb\"/>\n      <string name=\"component_format\" value=\"float32\"/>\n      <rfilter type=\"box\"/>\n    </film>\n  </sensor>",
+        cam.fov_degrees,
+        v3(cam.position),
+        v3(target),
+        v3(cam.up),
+        film.samples,
+        film.width,
+        film.height
+    );
+    for (i, m) in scene.materials.iter().enumerate() {
+        let inner = if m.has_specular() {
+            format!(
+                "<bsdf type=\"phongrt\">\n      {}\n      {}\n      <float name=\"exponent\" value=\"{:?}\"/>\n    </bsdf>",
+                rgb("kd", m.kd),
+                rgb("ks", m.ks),
+                m.exponent
+            )
+        } else {
+            format!(
+                "<bsdf type=\"diffuse\">\n      {}\n    </bsdf>",
+                rgb("reflectance", m.kd)
+            )
+        };
+        let _ = writeln!(
+            xml,
+            "  <!-- material \"{}\" -->\n  <bsdf type=\"twosided\" id=\"material_{i}\">\n    {inner}\n  </bsdf>",
+            scene.material_names[i].replace("--", "- -")
+        );
+    }
+    for s in &scene.spheres {
+        let _ = writeln!(
+            xml,
+            "  <shape type=\"sphere\">\n    <point name=\"center\" value=\"{}\"/>\n    <float name=\"radius\" value=\"{:?}\"/>\n    <ref id=\"material_{}\"/>\n  </shape>",
+            v3(s.center),
+            s.radius,
+            s.material
+        );
+    }
+    for (i, mesh) in scene.meshes.iter().enumerate() {
+        let file = meshes_dir.join(format!("mesh_{i}.ply"));
+        let flat = mesh.effective_shading() == Shading::Flat;
+        let normals: &[Vec3] = if flat { &[] } else { &mesh.normals };
+        crate::scene::mesh_file::write_ply(&file, &mesh.positions, normals, &mesh.faces)
+            .map_err(|e| write_error(&file, e))?;
+        let _ = writeln!(
+            xml,
+            "  <shape type=\"ply\">\n    <string name=\"filename\" value=\"meshes/mesh_{i}.ply\"/>\n    <boolean name=\"face_normals\" value=\"{flat}\"/>\n    <ref id=\"material_{}\"/>\n  </shape>",
+            mesh.material
+        );
+    }
+    let pi = std::f32::consts::PI;
+    for (i, light) in scene.lights.iter().enumerate() {
+        let body = match *light {
+            Light::Point {
+                position, color, ..
+            } => format!(
+                "<emitter type=\"point\" id=\"light_{i}\">\n    <point name=\"position\" value=\"{}\"/>\n    {}\n  </emitter>",
+                v3(position),
+                rgb("intensity", pi * color)
+            ),
+            Light::Directional { direction, color } => format!(
+                "<emitter type=\"directional\" id=\"light_{i}\">\n    <vector name=\"direction\" value=\"{}\"/>\n    {}\n  </emitter>",
+                v3(direction),
+                rgb("irradiance", pi * color)
+            ),
+            Light::Spot {
+                position,
+                direction,
+                color,
+                cutoff,
+                beam,
+                ..
+            } => {
+                let up = if direction.x.abs() < 0.9 {
+                    Vec3::X
+                } else {
+                    Vec3::Y
+                };
+                format!(
+                    "<emitter type=\"spot\" id=\"light_{i}\">\n    <transform name=\"to_world\">\n      <lookat origin=\"{}\" target=\"{}\" up=\"{}\"/>\n    </transform>\n    {}\n    <float name=\"cutoff_angle\" value=\"{:?}\"/>\n    <float name=\"beam_width\" value=\"{:?}\"/>\n  </emitter>",
+                    v3(position),
+                    v3(position + direction),
+                    v3(up),
+                    rgb("intensity", pi * color),
+                    cutoff.to_degrees(),
+                    beam.to_degrees()
+                )
+            }
+        };
+        let _ = writeln!(xml, "  {body}");
+    }
+    xml.push_str("</scene>\n");
+    let path = dir.join("scene.xml");
+    std::fs::write(&path, xml).map_err(|e| write_error(&path, e))?;
+    Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(lights: &str, extra: &str) -> Result<Scene, InputError> {
+        Scene::from_ron(
+            &format!(
+                "Scene(camera: (position: (0.0, 0.0, 5.0), look_at: (0.0, 0.0, 0.0), fov: 30.0),
+                       film: (width: 8, height: 8), {extra}
+                       materials: {{ \"m\": (kd: (0.5, 0.5, 0.5), ks: (0.1, 0.1, 0.1), exponent: 5.0) }},
+                       objects: [ Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: \"m\") ],
+                       lights: [ {lights} ])"
+            ),
+            Path::new("t.ron"),
+            Path::new("."),
+        )
+    }
+
+    #[test]
+    fn refuses_what_mitsuba_cannot_express_naming_it() {
+        let none = scene(
+            "Point(position: (0.0, 2.0, 0.0), color: (1.0, 1.0, 1.0))",
+            "",
+        )
+        .unwrap();
+        let e = check_exportable(&none).unwrap_err().to_string();
+        assert!(
+            e.contains("lights[0] (Point)") && e.contains("no falloff"),
+            "{e}"
+        );
+        let att = scene(
+            "Spot(position: (0.0, 2.0, 0.0), direction: (0.0, -1.0, 0.0), color: (1.0, 1.0, 1.0), cutoff: 20.0, falloff: Attenuation(constant: 1.0, linear: 0.0, quadratic: 1.0))",
+            "",
+        )
+        .unwrap();
+        let e = check_exportable(&att).unwrap_err().to_string();
+        assert!(
+            e.contains("lights[0] (Spot)") && e.contains("Attenuation"),
+            "{e}"
+        );
+        let ok = scene(
+            "Directional(direction: (0.0, -1.0, 0.0), color: (1.0, 1.0, 1.0))",
+            "ambient: (0.1, 0.1, 0.1),",
+        )
+        .unwrap();
+        assert!(
+            check_exportable(&ok).is_ok(),
+            "ambient with ka = 0 contributes nothing"
+        );
+    }
+
+    #[test]
+    fn intensities_are_scaled_by_pi() {
+        let s = scene(
+            "Point(position: (0.0, 2.0, 0.0), color: (1.0, 2.0, 0.5), falloff: InverseSquare)",
+            "",
+        )
+        .unwrap();
+        let dir = std::env::temp_dir().join(format!("phongrt-mitsuba-{}", std::process::id()));
+        let xml = std::fs::read_to_string(export(&s, &dir).unwrap()).unwrap();
+        let pi = std::f32::consts::PI;
+        let expected = format!("value=\"{:?}, {:?}, {:?}\"", pi, 2.0 * pi, 0.5 * pi);
+        assert!(xml.contains(&expected), "{xml}");
+        assert!(xml.contains("type=\"phongrt\""));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
