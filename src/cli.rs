@@ -182,16 +182,27 @@ impl AppError {
     }
 }
 
-/// Runs the command line and returns the exit status.
+/// Runs the command line and returns the exit status. A panic (a bug, never bad input) is
+/// reported in one line without a backtrace and exits with status 1.
 pub fn main() -> i32 {
     let cli = Cli::parse();
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
-    match run(cli) {
-        Ok(()) => 0,
-        Err(e) => {
+    std::panic::set_hook(Box::new(|info| {
+        let message = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        eprintln!("internal error: {message} (this is a bug in phongrt; please report it)");
+    }));
+    match std::panic::catch_unwind(|| run(cli)) {
+        Ok(Ok(())) => 0,
+        Ok(Err(e)) => {
             eprintln!("error: {e}");
             e.exit_code()
         }
+        Err(_) => 1,
     }
 }
 

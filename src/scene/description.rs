@@ -82,7 +82,7 @@ fn yes() -> bool {
 
 /// `camera: (position: .., look_at: .., up: .., fov: ..)`.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Camera")]
 pub struct CameraDescription {
     /// Eye position.
     pub position: Triple,
@@ -97,7 +97,7 @@ pub struct CameraDescription {
 
 /// `film: (width: .., height: .., samples: ..)`.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Film")]
 pub struct FilmDescription {
     /// Image width in pixels.
     pub width: u64,
@@ -110,7 +110,7 @@ pub struct FilmDescription {
 
 /// A material: `(ka: .., kd: .., ks: .., exponent: ..)`.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Material")]
 pub struct MaterialDescription {
     /// Ambient reflectance, black when left out.
     #[serde(default)]
@@ -127,7 +127,7 @@ pub struct MaterialDescription {
 
 /// An object in the `objects` list.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Object")]
 pub enum ObjectDescription {
     /// `Sphere(center: .., radius: .., material: "..")`.
     Sphere {
@@ -155,7 +155,7 @@ pub enum ObjectDescription {
 
 /// One step of a mesh transform.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Transform")]
 pub enum TransformDescription {
     /// `Scale((x, y, z))`.
     Scale(Triple),
@@ -172,7 +172,7 @@ pub enum TransformDescription {
 
 /// Distance falloff: `InverseSquare` or `Attenuation(constant: .., linear: .., quadratic: ..)`.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Falloff")]
 pub enum FalloffDescription {
     /// 1/d².
     InverseSquare,
@@ -189,7 +189,7 @@ pub enum FalloffDescription {
 
 /// A light in the `lights` list.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Light")]
 pub enum LightDescription {
     /// `Point(position: .., color: .., falloff: ..)`.
     Point {

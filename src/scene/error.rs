@@ -77,13 +77,16 @@ impl fmt::Display for InputError {
     }
 }
 
-/// ", did you mean `X`?" for the candidate closest to `found`, or nothing when none is close.
+/// "; did you mean `X`?" for the candidate closest to `found` (fewest edits, transpositions
+/// counting as one, at most a third of the name's length or 2), or nothing when none is close.
 pub fn suggestion<'a>(found: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    let limit = (found.chars().count() / 3).max(2);
+    let lower = found.to_lowercase();
     let best = candidates
         .into_iter()
-        .map(|c| (strsim::jaro_winkler(found, c), c))
-        .filter(|(score, _)| *score > 0.7)
-        .max_by(|a, b| a.0.total_cmp(&b.0));
+        .map(|c| (strsim::damerau_levenshtein(&lower, &c.to_lowercase()), c))
+        .filter(|(edits, _)| *edits <= limit)
+        .min_by_key(|(edits, _)| *edits);
     match best {
         Some((_, name)) => format!("; did you mean `{name}`?"),
         None => String::new(),
@@ -101,6 +104,11 @@ mod tests {
             "; did you mean `radius`?"
         );
         assert_eq!(suggestion("zzzz", ["center"]), "");
+        assert_eq!(suggestion("rde", ["red", "blue"]), "; did you mean `red`?");
+        assert_eq!(
+            suggestion("inversesquared", ["InverseSquare", "Attenuation"]),
+            "; did you mean `InverseSquare`?"
+        );
     }
 
     #[test]

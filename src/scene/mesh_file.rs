@@ -10,8 +10,8 @@ use std::path::Path;
 
 use glam::{DVec3, Vec3};
 use ply_rs_bw::{
-    parser::Parser,
-    ply::{DefaultElement, Encoding, Property},
+    parser::{Parser, Reader},
+    ply::{DefaultElement, Encoding, Property, PropertyAccess, PropertyAccessResult},
 };
 
 use super::error::{InputError, InputErrorKind, Location};
@@ -89,6 +89,17 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         mesh_error(path, "OBJ file is not text (invalid UTF-8)")
             .at(Some(Location { line, column: 1 }))
     })?;
+    let (mut vertex_lines, mut face_lines) = (0u64, 0u64);
+    for line in text.lines() {
+        let line = line.trim_start();
+        if line.starts_with("v ") {
+            vertex_lines += 1;
+        } else if line.starts_with("f ") {
+            // A polygon line may hold several triangles; assume quads.
+            face_lines += 2;
+        }
+    }
+    check_memory(path, vertex_lines, face_lines)?;
     let options = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
@@ -224,70 +235,186 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
     })
 }
 
-/// Parses a PLY file (ASCII or binary). Polygons are split into triangle fans.
+/// A PLY vertex as read: position and normal components (NaN where absent).
+struct PlyVertex([f64; 6]);
+
+impl PropertyAccess for PlyVertex {
+    fn new() -> Self {
+        PlyVertex([f64::NAN; 6])
+    }
+
+    fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
+        let slot = match name {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            "nx" => 3,
+            "ny" => 4,
+            "nz" => 5,
+            _ => return PropertyAccessResult::Ignored,
+        };
+        match scalar(&property) {
+            Some(v) => {
+                self.0[slot] = v;
+                PropertyAccessResult::Set
+            }
+            None => PropertyAccessResult::Ignored,
+        }
+    }
+}
+
+/// A PLY face as read: its vertex indices.
+struct PlyFace(Option<Vec<i64>>);
+
+impl PropertyAccess for PlyFace {
+    fn new() -> Self {
+        PlyFace(None)
+    }
+
+    fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
+        if name != "vertex_indices" && name != "vertex_index" {
+            return PropertyAccessResult::Ignored;
+        }
+        self.0 = index_list(&property);
+        PropertyAccessResult::Set
+    }
+}
+
+/// Bytes of memory a mesh of this size needs while loading and rendering (file records,
+/// positions, normals, faces, BVH), a deliberately generous estimate.
+pub fn estimated_mesh_bytes(vertices: u64, faces: u64) -> u64 {
+    vertices
+        .saturating_mul(160)
+        .saturating_add(faces.saturating_mul(400))
+}
+
+/// The memory this machine has free, from /proc/meminfo (None where that is not available).
+pub fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+fn check_memory(path: &Path, vertices: u64, faces: u64) -> Result<(), InputError> {
+    let need = estimated_mesh_bytes(vertices, faces);
+    match available_memory() {
+        Some(free) if need > free => Err(InputError::new(
+            InputErrorKind::Limit,
+            path,
+            format!(
+                "mesh of {vertices} vertices and {faces} faces needs about {} MiB, but only {} MiB of memory is free",
+                need >> 20,
+                free >> 20
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Parses a PLY file (ASCII or binary). Polygons are split into triangle fans. The header's
+/// element counts are checked against free memory before the payload is read.
 pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
-    let parser = Parser::<DefaultElement>::new();
-    let ply = parser.read_ply(&mut Cursor::new(bytes)).map_err(|e| {
+    let located = |e: ply_rs_bw::parser::ParseError| {
         let location = e.line().map(|line| Location { line, column: 1 });
         mesh_error(path, format!("malformed PLY: {e}")).at(location)
-    })?;
+    };
+    let mut reader = Reader::new(Cursor::new(bytes));
+    let vertex_parser = Parser::<PlyVertex>::new();
+    let face_parser = Parser::<PlyFace>::new();
+    let other_parser = Parser::<DefaultElement>::new();
+    let header = vertex_parser.read_header(&mut reader).map_err(located)?;
+    let count = |name: &str| header.elements.get(name).map_or(0, |e| e.count as u64);
+    let vertex_def = header
+        .elements
+        .get("vertex")
+        .ok_or_else(|| mesh_error(path, "PLY file has no `vertex` element"))?;
+    if header.elements.get("face").is_none() {
+        return Err(mesh_error(path, "PLY file has no `face` element"));
+    }
+    for axis in ["x", "y", "z"] {
+        if vertex_def.properties.get(axis).is_none() {
+            return Err(mesh_error(
+                path,
+                format!("PLY vertex element has no `{axis}` property"),
+            ));
+        }
+    }
+    let has_normals = ["nx", "ny", "nz"]
+        .iter()
+        .all(|n| vertex_def.properties.get(*n).is_some());
+    check_memory(path, count("vertex"), count("face"))?;
     let header_lines = bytes
         .split(|&b| b == b'\n')
         .position(|l| l.starts_with(b"end_header"))
         .map_or(0, |i| i + 1);
-    let ascii = ply.header.encoding == Encoding::Ascii;
-    let vertices = ply
-        .payload
-        .get("vertex")
-        .ok_or_else(|| mesh_error(path, "PLY file has no `vertex` element"))?;
-    let faces = ply
-        .payload
-        .get("face")
-        .ok_or_else(|| mesh_error(path, "PLY file has no `face` element"))?;
-    let mut mesh = MeshData::default();
-    let has_normals = vertices
-        .first()
-        .is_some_and(|v| v.contains_key("nx") && v.contains_key("ny") && v.contains_key("nz"));
-    let element_location = |element: usize| {
+    let ascii = header.encoding == Encoding::Ascii;
+    let element_location = |element: u64| {
         ascii.then_some(Location {
-            line: header_lines + element + 1,
+            line: header_lines + element as usize + 1,
             column: 1,
         })
     };
+    let mut vertices = Vec::new();
+    let mut faces = Vec::new();
+    // Index of the first record of each element, counting records of all elements in order.
+    let (mut first_vertex, mut first_face, mut records) = (0u64, 0u64, 0u64);
+    for element in header.elements.values() {
+        match element.name.as_str() {
+            "vertex" => first_vertex = records,
+            "face" => first_face = records,
+            _ => {}
+        }
+        records += element.count as u64;
+        match element.name.as_str() {
+            "vertex" => {
+                vertices = vertex_parser
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(located)?;
+            }
+            "face" => {
+                faces = face_parser
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(located)?;
+            }
+            _ => {
+                other_parser
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(located)?;
+            }
+        }
+    }
+    let mut mesh = MeshData::default();
     for (i, v) in vertices.iter().enumerate() {
-        let get = |name: &str| v.get(name).and_then(scalar);
-        let (Some(x), Some(y), Some(z)) = (get("x"), get("y"), get("z")) else {
-            return Err(mesh_error(
-                path,
-                format!("PLY vertex {i} lacks numeric x, y and z properties"),
-            )
-            .at(element_location(i)));
-        };
-        mesh.positions.push(DVec3::new(x, y, z));
+        let [x, y, z, nx, ny, nz] = v.0;
+        if x.is_nan() && y.is_nan() && z.is_nan() {
+            return Err(
+                mesh_error(path, format!("PLY vertex {i} has no numeric x, y and z"))
+                    .at(element_location(first_vertex + i as u64)),
+            );
+        }
+        mesh.positions.push(glam::DVec3::new(x, y, z));
         if has_normals {
-            let n = [get("nx"), get("ny"), get("nz")].map(|c| c.unwrap_or(f64::NAN) as f32);
-            mesh.normals.push(Vec3::from_array(n));
+            mesh.normals
+                .push(Vec3::new(nx as f32, ny as f32, nz as f32));
         }
     }
     let count = mesh.positions.len() as i64;
     for (i, f) in faces.iter().enumerate() {
-        let list = f
-            .get("vertex_indices")
-            .or_else(|| f.get("vertex_index"))
-            .and_then(index_list)
-            .ok_or_else(|| {
-                mesh_error(
-                    path,
-                    format!("PLY face {i} has no integer list `vertex_indices`"),
-                )
-                .at(element_location(vertices.len() + i))
-            })?;
+        let location = element_location(first_face + i as u64);
+        let list = f.0.as_ref().ok_or_else(|| {
+            mesh_error(
+                path,
+                format!("PLY face {i} has no integer list `vertex_indices`"),
+            )
+            .at(location)
+        })?;
         if let Some(&bad) = list.iter().find(|&&k| k < 0 || k >= count) {
             return Err(mesh_error(
                 path,
                 format!("PLY face {i} refers to vertex {bad}, but the file has {count} vertices"),
             )
-            .at(element_location(vertices.len() + i)));
+            .at(location));
         }
         for k in 1..list.len().saturating_sub(1) {
             mesh.faces

@@ -40,7 +40,14 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, InputError> {
                 } => suggestion(found, expected.iter().copied()),
                 _ => String::new(),
             };
-            InputError::new(InputErrorKind::Syntax, path, format!("{}{hint}", e.code)).at(Some(
+            let message = match &e.code {
+                ron::Error::IntegerOutOfBounds => {
+                    "number out of range: expected a whole number from 0 to 18446744073709551615"
+                        .to_string()
+                }
+                code => code.to_string(),
+            };
+            InputError::new(InputErrorKind::Syntax, path, format!("{message}{hint}")).at(Some(
                 Location {
                     line: e.span.start.line,
                     column: e.span.start.col,
@@ -207,6 +214,7 @@ impl<'a> Validator<'a> {
         for (i, light) in d.lights.iter().enumerate() {
             lights.push(self.light(i, light)?);
         }
+        warnings.extend(lights_inside_spheres(&lights, &spheres, &d.objects));
         Ok(Scene {
             path: self.path.to_path_buf(),
             camera,
@@ -504,6 +512,41 @@ impl<'a> Validator<'a> {
             }
         })
     }
+}
+
+/// Warnings for point and spot lights inside a sphere: they light only its inside.
+fn lights_inside_spheres(
+    lights: &[Light],
+    spheres: &[Sphere],
+    objects: &[ObjectDescription],
+) -> Vec<String> {
+    let sphere_objects: Vec<usize> = objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| matches!(o, ObjectDescription::Sphere { .. }))
+        .map(|(i, _)| i)
+        .collect();
+    let mut warnings = Vec::new();
+    for (i, light) in lights.iter().enumerate() {
+        let (Light::Point { position, .. } | Light::Spot { position, .. }) = *light else {
+            continue;
+        };
+        let inside: Vec<String> = spheres
+            .iter()
+            .zip(&sphere_objects)
+            .filter(|(s, _)| (position - s.center).length() < s.radius)
+            .map(|(_, o)| format!("objects[{o}]"))
+            .collect();
+        if !inside.is_empty() {
+            warnings.push(format!(
+                "lights[{i}] is inside {} ({} sphere{}): it lights only the inside",
+                inside.join(", "),
+                inside.len(),
+                if inside.len() == 1 { "" } else { "s" }
+            ));
+        }
+    }
+    warnings
 }
 
 /// Checks an image size and sample count against the documented limits; on failure names the

@@ -1,0 +1,189 @@
+//! Bad input as a user meets it: every file in tests/bad/ is a scene with one mistake, whose
+//! first two lines say what the message must contain (`// expect: ...`) and where it must point
+//! (`// at: FILE:LINE:COLUMN`). The binary must exit with status 2, print that message at that
+//! location, never panic, and create no output file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn phongrt() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_phongrt"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("phongrt-bad-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn every_bad_scene_gets_a_located_message_and_exit_status_2() {
+    let mut cases: Vec<PathBuf> = std::fs::read_dir(root().join("tests/bad"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    cases.sort();
+    assert!(cases.len() >= 30, "only {} bad scenes", cases.len());
+    let out_dir = fresh_dir("scenes");
+    let mut failures = Vec::new();
+    for case in &cases {
+        let text = std::fs::read_to_string(case).unwrap();
+        let mut lines = text.lines();
+        let expect = lines
+            .next()
+            .and_then(|l| l.strip_prefix("// expect: "))
+            .expect("expect line");
+        let at = lines
+            .next()
+            .and_then(|l| l.strip_prefix("// at: "))
+            .expect("at line");
+        let out = phongrt()
+            .current_dir(root())
+            .arg("render")
+            .arg(case)
+            .arg("-o")
+            .arg(out_dir.join("out.png"))
+            .arg("-o")
+            .arg(out_dir.join("out.exr"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let name = case.file_name().unwrap().to_string_lossy();
+        let message = stderr.lines().next().unwrap_or("");
+        if out.status.code() != Some(2) {
+            failures.push(format!("{name}: exit {:?}: {stderr}", out.status.code()));
+        } else if !message.starts_with("error: ") || !message.contains(expect) {
+            failures.push(format!("{name}: message lacks `{expect}`: {stderr}"));
+        } else if !message.contains(&format!("{at}:")) && !message.contains(&format!("{at})")) {
+            failures.push(format!("{name}: message lacks location `{at}`: {stderr}"));
+        } else if stderr.contains("panicked") || stderr.contains("RUST_BACKTRACE") {
+            failures.push(format!("{name}: panic reached the user: {stderr}"));
+        }
+        let left = files_in(&out_dir);
+        if !left.is_empty() {
+            failures.push(format!("{name}: left files behind: {left:?}"));
+        }
+    }
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    assert!(
+        failures.is_empty(),
+        "{} of {} failed:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn bad_output_paths_are_refused_before_rendering() {
+    let dir = fresh_dir("outputs");
+    let scene = root().join("scenes/spheres.ron");
+    for (output, fragment) in [
+        (dir.join("out.jpg"), "unknown image extension `.jpg`"),
+        (dir.join("no/such/dir/out.png"), "does not exist"),
+        (dir.join("noextension"), "no extension"),
+    ] {
+        let out = phongrt()
+            .arg("render")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&output)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(fragment), "{stderr}");
+        assert!(stderr.contains(&output.display().to_string()), "{stderr}");
+    }
+    assert!(files_in(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_flags_exit_with_status_2() {
+    let scene = root().join("scenes/spheres.ron");
+    for flags in [
+        vec!["--samples", "0"],
+        vec!["--tile", "0"],
+        vec!["--threads", "0"],
+        vec!["--size", "0x10"],
+        vec!["--size", "banana"],
+        vec!["--samples", "-3"],
+    ] {
+        let out = phongrt()
+            .arg("render")
+            .arg(&scene)
+            .args(["-o", "/tmp/never-written.png"])
+            .args(&flags)
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{flags:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert!(!Path::new("/tmp/never-written.png").exists());
+}
+
+#[test]
+fn a_failed_render_leaves_an_existing_image_untouched() {
+    let dir = fresh_dir("keep");
+    let image = dir.join("keep.png");
+    std::fs::write(&image, b"previous image bytes").unwrap();
+    let out = phongrt()
+        .current_dir(root())
+        .args(["render", "tests/bad/missing_mesh_file.ron", "-o"])
+        .arg(&image)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(std::fs::read(&image).unwrap(), b"previous image bytes");
+    assert_eq!(files_in(&dir), vec!["keep.png".to_string()]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn ctrl_c_stops_a_render_promptly_and_keeps_the_old_image() {
+    let dir = fresh_dir("interrupt");
+    let image = dir.join("big.png");
+    std::fs::write(&image, b"previous image bytes").unwrap();
+    let mut child = phongrt()
+        .arg("render")
+        .arg(root().join("scenes/big_mesh.ron"))
+        .args(["--size", "4000x3000", "--samples", "64", "-o"])
+        .arg(&image)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let started = std::time::Instant::now();
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    let waited = started.elapsed();
+    assert_eq!(status.code(), Some(130));
+    assert!(waited.as_secs_f64() < 10.0, "took {waited:?} to stop");
+    assert_eq!(std::fs::read(&image).unwrap(), b"previous image bytes");
+    assert_eq!(files_in(&dir), vec!["big.png".to_string()]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
