@@ -126,6 +126,10 @@ pub struct RenderArgs {
     /// Film size WxH (overrides the scene, for quick previews).
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
+    /// Start shadow rays on smooth meshes from the flat triangle (shows the shadow-terminator
+    /// artefact that the default, Hanika's offset, removes).
+    #[arg(long)]
+    pub no_terminator_fix: bool,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -250,6 +254,7 @@ struct RenderArgsTail {
     threads: Option<usize>,
     tile: Option<u32>,
     size: Option<(u32, u32)>,
+    no_terminator_fix: bool,
 }
 
 fn render_command(args: &RenderArgs) -> Result<(), AppError> {
@@ -266,6 +271,7 @@ fn render_command(args: &RenderArgs) -> Result<(), AppError> {
             threads: args.threads,
             tile: Some(args.tile),
             size: args.size,
+            no_terminator_fix: args.no_terminator_fix,
         },
     )
 }
@@ -322,6 +328,7 @@ fn render_scene(
         threads: tail.threads,
         progress: true,
         cancel: Some(&CANCEL),
+        terminator_fix: !tail.no_terminator_fix,
     };
     let (image, stats) = render::render(&scene, &geometry, &options)?;
     for (o, f) in outputs.iter().zip(formats) {

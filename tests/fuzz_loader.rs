@@ -16,11 +16,50 @@ fn base() -> PathBuf {
 
 /// Pieces that are likely to reach interesting parser and validator states.
 const SNIPPETS: &[&str] = &[
-    "(", ")", "[", "]", "{", "}", ",", ":", "\"", "-", ".", "e", "0", "1", "NaN", "inf", "-inf",
-    "1e39", "-1e39", "1e308", "99999999999999999999", "0.0", "-0.0", "Some(", "None", "Sphere(",
-    "Mesh(", "Point(", "Spot(", "Directional(", "InverseSquare", "Attenuation(", "Smooth",
-    "Gouraud", "radius: ", "material: \"red\"", "path: \"meshes/quad.obj\"", "//", "/*", "\n",
-    "transform: [Scale((0.0, 1.0, 1.0))]", "cutoff: 90.0", "beam: 95.0", "width: 16385",
+    "(",
+    ")",
+    "[",
+    "]",
+    "{",
+    "}",
+    ",",
+    ":",
+    "\"",
+    "-",
+    ".",
+    "e",
+    "0",
+    "1",
+    "NaN",
+    "inf",
+    "-inf",
+    "1e39",
+    "-1e39",
+    "1e308",
+    "99999999999999999999",
+    "0.0",
+    "-0.0",
+    "Some(",
+    "None",
+    "Sphere(",
+    "Mesh(",
+    "Point(",
+    "Spot(",
+    "Directional(",
+    "InverseSquare",
+    "Attenuation(",
+    "Smooth",
+    "Gouraud",
+    "radius: ",
+    "material: \"red\"",
+    "path: \"meshes/quad.obj\"",
+    "//",
+    "/*",
+    "\n",
+    "transform: [Scale((0.0, 1.0, 1.0))]",
+    "cutoff: 90.0",
+    "beam: 95.0",
+    "width: 16385",
 ];
 
 #[derive(Clone, Debug)]
@@ -62,7 +101,8 @@ fn apply(text: &str, edits: &[Edit]) -> String {
     chars.into_iter().collect()
 }
 
-const OBJ: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -1 -2 -3\n";
+const OBJ: &str =
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -1 -2 -3\n";
 const PLY: &str = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n4 0 1 2 3\n";
 
 fn binary_ply() -> Vec<u8> {

@@ -88,8 +88,11 @@ impl Sphere {
 }
 
 impl Boundable for Sphere {
+    /// The bounds, padded like triangles' (see [`super::Triangle`]).
     fn aabb(&self) -> Aabb {
-        let r = Vec3::splat(self.radius);
+        let extent = self.center.abs().max_element() + self.radius;
+        let r =
+            Vec3::splat(self.radius + extent * super::triangle::BOUNDS_PADDING + f32::MIN_POSITIVE);
         Aabb::new((self.center - r).into(), (self.center + r).into())
     }
 }

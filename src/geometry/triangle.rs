@@ -159,11 +159,20 @@ impl Triangle {
 }
 
 impl Boundable for Triangle {
+    /// The bounds, padded by 2⁻¹⁸ of the largest coordinate (32 ulps). The BVH's slab test
+    /// rounds too, and without the padding a ray through an edge shared by two axis-aligned
+    /// triangles (whose boxes are flat) can miss both boxes: a leak in a closed mesh.
     fn aabb(&self) -> Aabb {
         let [a, b, c] = self.vertices;
-        Aabb::new(a.min(b).min(c).into(), a.max(b).max(c).into())
+        let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+        let pad =
+            Vec3::splat(lo.abs().max(hi.abs()).max_element() * BOUNDS_PADDING + f32::MIN_POSITIVE);
+        Aabb::new((lo - pad).into(), (hi + pad).into())
     }
 }
+
+/// Relative padding of primitive bounds: 2⁻¹⁸, 32 ulps.
+pub(crate) const BOUNDS_PADDING: f32 = 1.0 / 262_144.0;
 
 #[cfg(test)]
 mod tests {

@@ -37,6 +37,8 @@ pub struct Integrator<'a> {
     pub geometry: &'a Geometry,
     /// The camera, for view vectors at Gouraud vertices.
     pub camera: Camera,
+    /// Whether smooth and Gouraud meshes start shadow rays from Hanika's lifted point.
+    pub terminator_fix: bool,
 }
 
 impl Integrator<'_> {
@@ -124,8 +126,11 @@ impl Integrator<'_> {
                         if n.dot(view) < 0.0 {
                             n = -n;
                         }
-                        let origin =
-                            shadow_terminator_origin(point, triangle.vertices, normals, weights);
+                        let origin = if self.terminator_fix {
+                            shadow_terminator_origin(point, triangle.vertices, normals, weights)
+                        } else {
+                            point
+                        };
                         shade(
                             point,
                             n,
@@ -143,8 +148,11 @@ impl Integrator<'_> {
                             normal: normals[k],
                             view: self.camera.view_from(triangle.vertices[k]),
                         });
-                        let origin =
-                            shadow_terminator_origin(point, triangle.vertices, normals, weights);
+                        let origin = if self.terminator_fix {
+                            shadow_terminator_origin(point, triangle.vertices, normals, weights)
+                        } else {
+                            point
+                        };
                         shade_gouraud(
                             point,
                             &vertices,

@@ -40,6 +40,9 @@ pub struct RenderOptions<'a> {
     pub progress: bool,
     /// Set to stop the render early.
     pub cancel: Option<&'a AtomicBool>,
+    /// Start shadow rays on smooth meshes from Hanika's lifted point (on by default; off only
+    /// to show the shadow-terminator artefact it removes).
+    pub terminator_fix: bool,
 }
 
 impl Default for RenderOptions<'_> {
@@ -49,6 +52,7 @@ impl Default for RenderOptions<'_> {
             threads: None,
             progress: false,
             cancel: None,
+            terminator_fix: true,
         }
     }
 }
@@ -119,6 +123,7 @@ pub fn render_with_camera(
         scene,
         geometry,
         camera,
+        terminator_fix: options.terminator_fix,
     };
     let tiles = tiles(film.width, film.height, options.tile);
     let bar = if options.progress {

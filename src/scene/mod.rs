@@ -29,7 +29,9 @@ use glam::{DVec3, Vec3};
 
 pub use error::{InputError, InputErrorKind, Location, suggestion};
 pub use source_map::SourceMap;
-pub use validate::{MAX_CAMERA_RAYS, MAX_EDGE, MAX_SAMPLES, check_film_limits};
+pub use validate::{
+    MAX_CAMERA_RAYS, MAX_EDGE, MAX_SAMPLES, check_film_limits, parse as parse_description,
+};
 
 use crate::geometry::{Mesh, Sphere};
 use crate::shade::{Light, Material};
@@ -135,6 +137,17 @@ impl Scene {
     pub fn from_ron(text: &str, path: &Path, base: &Path) -> Result<Scene, InputError> {
         let description = validate::parse(text, path)?;
         validate::Validator::new(text, path, base).scene(description)
+    }
+
+    /// Validates scene records built or changed in code (tests move and scale whole scenes this
+    /// way); `path` names the scene in messages and `base` is the folder mesh paths are relative
+    /// to. Messages carry no line numbers, since there is no text.
+    pub fn from_description(
+        description: description::SceneDescription,
+        path: &Path,
+        base: &Path,
+    ) -> Result<Scene, InputError> {
+        validate::Validator::new("", path, base).scene(description)
     }
 
     /// The embedded default scene.

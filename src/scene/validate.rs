@@ -79,8 +79,12 @@ impl<'a> Validator<'a> {
 
     /// An error about the value at `field` (a path such as `.objects[2].radius`).
     fn error(&mut self, field: &str, message: impl Into<String>) -> InputError {
-        let map = self.map.get_or_insert_with(|| SourceMap::new(self.text));
-        let location = map.locate(field);
+        let location = if self.text.is_empty() {
+            None
+        } else {
+            let map = self.map.get_or_insert_with(|| SourceMap::new(self.text));
+            map.locate(field)
+        };
         InputError::new(InputErrorKind::Invalid, self.path, message.into()).at(location)
     }
 
