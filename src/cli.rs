@@ -114,9 +114,17 @@ pub struct RenderArgs {
     /// Output image, .png (sRGB) or .exr (linear float); may be given more than once.
     #[arg(short, long = "output", required = true)]
     pub outputs: Vec<PathBuf>,
-    /// Samples per pixel (overrides the scene's film.samples).
+    /// Exactly N uniform samples in every pixel (overrides the scene's film.samples and turns
+    /// adaptive sampling off).
     #[arg(long)]
     pub samples: Option<u32>,
+    /// Spend the scene's samples in every pixel instead of adaptively.
+    #[arg(long)]
+    pub uniform: bool,
+    /// Adaptive sampling's refinement threshold (relative colour difference between
+    /// neighbouring pixel centres).
+    #[arg(long, default_value_t = render::DEFAULT_ADAPTIVE_THRESHOLD)]
+    pub threshold: f32,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -255,6 +263,21 @@ struct RenderArgsTail {
     tile: Option<u32>,
     size: Option<(u32, u32)>,
     no_terminator_fix: bool,
+    uniform: bool,
+    threshold: Option<f32>,
+}
+
+impl RenderArgsTail {
+    /// Uniform when asked for (`--uniform`, or an explicit `--samples N`), else adaptive.
+    fn sampling(&self) -> render::Sampling {
+        if self.uniform || self.samples.is_some() {
+            render::Sampling::Uniform
+        } else {
+            render::Sampling::Adaptive {
+                threshold: self.threshold.unwrap_or(render::DEFAULT_ADAPTIVE_THRESHOLD),
+            }
+        }
+    }
 }
 
 fn render_command(args: &RenderArgs) -> Result<(), AppError> {
@@ -272,6 +295,8 @@ fn render_command(args: &RenderArgs) -> Result<(), AppError> {
             tile: Some(args.tile),
             size: args.size,
             no_terminator_fix: args.no_terminator_fix,
+            uniform: args.uniform,
+            threshold: Some(args.threshold),
         },
     )
 }
@@ -298,6 +323,13 @@ fn apply_overrides(scene: &mut Scene, tail: &RenderArgsTail) -> Result<(), AppEr
     }
     if tail.tile == Some(0) {
         return Err(AppError::Usage("--tile must be at least 1".into()));
+    }
+    if let Some(t) = tail.threshold
+        && !(t.is_finite() && t >= 0.0)
+    {
+        return Err(AppError::Usage(format!(
+            "--threshold must be a number ≥ 0, got {t}"
+        )));
     }
     Ok(())
 }
@@ -329,6 +361,7 @@ fn render_scene(
         progress: true,
         cancel: Some(&CANCEL),
         terminator_fix: !tail.no_terminator_fix,
+        sampling: tail.sampling(),
     };
     let (image, stats) = render::render(&scene, &geometry, &options)?;
     for (o, f) in outputs.iter().zip(formats) {
@@ -346,11 +379,24 @@ fn render_scene(
 /// The one-line summary of a render.
 pub fn summary(scene: &Scene, stats: &RenderStats, total_seconds: f64) -> String {
     let rays = (stats.rays.camera + stats.rays.shadow) as f64;
+    let pixels = scene.film.width as f64 * scene.film.height as f64;
+    let sampling = if stats.refined_pixels > 0
+        || stats.rays.camera < pixels as u64 * scene.film.samples as u64
+    {
+        format!(
+            "{} spp adaptive ({:.1}% of pixels refined, {:.2} camera rays per pixel)",
+            scene.film.samples,
+            100.0 * stats.refined_pixels as f64 / pixels,
+            stats.rays.camera as f64 / pixels
+        )
+    } else {
+        format!("{} spp", scene.film.samples)
+    };
     format!(
-        "{}x{}, {} spp, {} tiles, {:.3} s ({:.3} s total), {:.0} tiles/s, {:.2} Mrays/s ({} camera + {} shadow rays, {} threads)",
+        "{}x{}, {}, {} tiles, {:.3} s ({:.3} s total), {:.0} tiles/s, {:.2} Mrays/s ({} camera + {} shadow rays, {} threads)",
         scene.film.width,
         scene.film.height,
-        scene.film.samples,
+        sampling,
         stats.tiles,
         stats.seconds,
         total_seconds,

@@ -5,7 +5,7 @@ use glam::Vec3;
 
 use super::Camera;
 use crate::geometry::{
-    Geometry, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
+    Geometry, Hit, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
 use crate::shade::{ShadingVertex, shade, shade_gouraud};
@@ -26,8 +26,9 @@ impl std::ops::AddAssign for RayCounts {
     }
 }
 
-/// Shadow rays to point and spot lights end this fraction short of the light.
-const SHADOW_RAY_SHORTENING: f32 = 1e-4;
+/// Shadow rays to point and spot lights end this fraction (2⁻¹⁶) of the distance short of the
+/// light, so a light lying on a surface is not shadowed by that surface.
+const SHADOW_RAY_SHORTENING: f32 = 1.0 / 65_536.0;
 
 /// Everything a ray needs to find its colour.
 pub struct Integrator<'a> {
@@ -45,10 +46,30 @@ impl Integrator<'_> {
     /// The colour seen along `ray`.
     #[inline]
     pub fn trace(&self, ray: &Ray, counts: &mut RayCounts) -> Vec3 {
+        self.trace_object(ray, counts).0
+    }
+
+    /// The colour seen along `ray` and which object it hit: 0 for none, then spheres (by BVH
+    /// position) and meshes (by scene position) numbered from 1.
+    #[inline]
+    pub fn trace_object(&self, ray: &Ray, counts: &mut RayCounts) -> (Vec3, u32) {
         counts.camera += 1;
         let Some(hit) = self.geometry.closest_hit(ray) else {
-            return self.scene.background;
+            return (self.scene.background, 0);
         };
+        let object = match hit.kind {
+            HitKind::Sphere(index) => 1 + index,
+            HitKind::Triangle { index, .. } => {
+                let (spheres, _) = self.geometry.counts();
+                1 + spheres as u32 + self.geometry.triangle(index).1.mesh
+            }
+        };
+        (self.shade_hit(ray, hit, counts), object)
+    }
+
+    /// The colour of a hit: the surface frame there and the shader, with shadow rays.
+    #[inline]
+    fn shade_hit(&self, ray: &Ray, hit: Hit, counts: &mut RayCounts) -> Vec3 {
         let scene = self.scene;
         let view = -ray.direction;
         let shadows = scene.shadows;

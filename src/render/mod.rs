@@ -43,7 +43,29 @@ pub struct RenderOptions<'a> {
     /// Start shadow rays on smooth meshes from Hanika's lifted point (on by default; off only
     /// to show the shadow-terminator artefact it removes).
     pub terminator_fix: bool,
+    /// How samples are spent.
+    pub sampling: Sampling,
 }
+
+/// How a render spends its samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Sampling {
+    /// Exactly `film.samples` stratified samples in every pixel.
+    Uniform,
+    /// One sample at each pixel centre; then `film.samples` samples only in pixels where a
+    /// neighbour saw another object or where the centre differs from the mean of two opposite
+    /// neighbours by more than `threshold · (max + 0.1)` in some channel (see
+    /// [`colours_differ`]). Edges, silhouettes and shadow boundaries are refined; smooth regions
+    /// keep their centre sample, whose error against the box-filtered value is about a 24th of
+    /// the second differences that stayed below the threshold.
+    Adaptive {
+        /// Relative colour difference that triggers refinement.
+        threshold: f32,
+    },
+}
+
+/// The default refinement threshold of [`Sampling::Adaptive`].
+pub const DEFAULT_ADAPTIVE_THRESHOLD: f32 = 0.02;
 
 impl Default for RenderOptions<'_> {
     fn default() -> Self {
@@ -53,6 +75,9 @@ impl Default for RenderOptions<'_> {
             progress: false,
             cancel: None,
             terminator_fix: true,
+            sampling: Sampling::Adaptive {
+                threshold: DEFAULT_ADAPTIVE_THRESHOLD,
+            },
         }
     }
 }
@@ -68,6 +93,8 @@ pub struct RenderStats {
     pub seconds: f64,
     /// Threads used.
     pub threads: usize,
+    /// Pixels that adaptive sampling refined beyond their centre sample.
+    pub refined_pixels: usize,
 }
 
 /// Why a render stopped without an image.
@@ -111,7 +138,7 @@ pub fn tiles(width: u32, height: u32, edge: u32) -> Vec<Tile> {
     out
 }
 
-/// Renders `scene` through `camera` at `samples` per pixel.
+/// Renders `scene` through `camera`.
 pub fn render_with_camera(
     scene: &Scene,
     geometry: &Geometry,
@@ -126,55 +153,76 @@ pub fn render_with_camera(
         terminator_fix: options.terminator_fix,
     };
     let tiles = tiles(film.width, film.height, options.tile);
-    let bar = if options.progress {
-        let bar = indicatif::ProgressBar::new(tiles.len() as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} rendering [{bar:40}] {pos}/{len} tiles, {elapsed} elapsed, ETA {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        bar
-    } else {
-        indicatif::ProgressBar::hidden()
+    let adaptive = match options.sampling {
+        Sampling::Adaptive { threshold } if film.samples > 1 => Some(threshold),
+        _ => None,
     };
+    let passes = if adaptive.is_some() { 2 } else { 1 };
+    let bar = progress_bar(options.progress, (passes * tiles.len()) as u64);
     let start = Instant::now();
-    let work = || {
-        tiles
-            .par_iter()
-            .map(|tile| {
-                if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                    return None;
-                }
-                let result = render_tile(&integrator, tile, film.samples);
-                bar.inc(1);
-                Some(result)
-            })
-            .collect::<Option<Vec<_>>>()
-    };
-    let (results, threads) = match options.threads {
-        Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new()
+    let pool = match options.threads {
+        Some(n) => Some(
+            rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()
-                .map_err(|_| RenderError::Threads(n))?;
-            (pool.install(work), n)
-        }
-        None => (work(), rayon::current_num_threads()),
+                .map_err(|_| RenderError::Threads(n))?,
+        ),
+        None => None,
     };
-    bar.finish_and_clear();
-    let results = results.ok_or(RenderError::Interrupted)?;
+    let threads = options.threads.unwrap_or_else(rayon::current_num_threads);
+    // Runs `f` on every tile in parallel, in the pool, with progress and cancellation.
+    let each_tile =
+        |f: &(dyn Fn(&Tile) -> TileResult + Sync)| -> Result<Vec<TileResult>, RenderError> {
+            let work = || {
+                tiles
+                    .par_iter()
+                    .map(|tile| {
+                        if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                            return None;
+                        }
+                        let result = f(tile);
+                        bar.inc(1);
+                        Some(result)
+                    })
+                    .collect::<Option<Vec<_>>>()
+            };
+            let results = match &pool {
+                Some(pool) => pool.install(work),
+                None => work(),
+            };
+            results.ok_or(RenderError::Interrupted)
+        };
     let mut image = Image::new(film.width, film.height);
     let mut rays = RayCounts::default();
-    for (tile, (pixels, counts)) in tiles.iter().zip(results) {
-        rays += counts;
-        for row in 0..tile.height {
-            for col in 0..tile.width {
-                let p = pixels[(row * tile.width + col) as usize];
-                image.set(tile.x + col, tile.y + row, p);
+    let mut refined = 0;
+    let results = match adaptive {
+        None => each_tile(&|tile| uniform_tile(&integrator, tile, film.samples))?,
+        Some(threshold) => {
+            let first = each_tile(&|tile| centre_tile(&integrator, tile))?;
+            let mut ids = vec![0u32; image.pixels.len()];
+            for (tile, result) in tiles.iter().zip(first) {
+                rays += result.rays;
+                paste(&mut image, tile, &result.pixels);
+                for (k, id) in result.objects.iter().enumerate() {
+                    let (x, y) = (
+                        tile.x + k as u32 % tile.width,
+                        tile.y + k as u32 / tile.width,
+                    );
+                    ids[(y * film.width + x) as usize] = *id;
+                }
             }
+            let centres = ImageView {
+                image: &image,
+                objects: &ids,
+            };
+            each_tile(&|tile| refine_tile(&integrator, tile, film.samples, threshold, &centres))?
         }
+    };
+    bar.finish_and_clear();
+    for (tile, result) in tiles.iter().zip(results) {
+        rays += result.rays;
+        refined += result.refined;
+        paste(&mut image, tile, &result.pixels);
     }
     Ok((
         image,
@@ -183,8 +231,51 @@ pub fn render_with_camera(
             tiles: tiles.len(),
             seconds: start.elapsed().as_secs_f64(),
             threads,
+            refined_pixels: refined,
         },
     ))
+}
+
+fn progress_bar(show: bool, length: u64) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(length);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {pos}/{len} tiles, {elapsed} elapsed, ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// What rendering one tile gives: its pixels row by row, the object seen at each pixel centre
+/// (first adaptive pass only), the rays traced and the pixels refined.
+struct TileResult {
+    pixels: Vec<Vec3>,
+    objects: Vec<u32>,
+    rays: RayCounts,
+    refined: usize,
+}
+
+fn paste(image: &mut Image, tile: &Tile, pixels: &[Vec3]) {
+    for row in 0..tile.height {
+        for col in 0..tile.width {
+            image.set(
+                tile.x + col,
+                tile.y + row,
+                pixels[(row * tile.width + col) as usize],
+            );
+        }
+    }
+}
+
+/// The first adaptive pass over the whole image: pixel-centre colours and objects.
+struct ImageView<'a> {
+    image: &'a Image,
+    objects: &'a [u32],
 }
 
 /// Renders `scene` through its own camera.
@@ -197,21 +288,112 @@ pub fn render(
     render_with_camera(scene, geometry, camera, options)
 }
 
-/// One tile's pixels, row by row, and the rays it traced.
-fn render_tile(integrator: &Integrator, tile: &Tile, samples: u32) -> (Vec<Vec3>, RayCounts) {
-    let mut counts = RayCounts::default();
+/// `samples` uniform samples per pixel.
+fn uniform_tile(integrator: &Integrator, tile: &Tile, samples: u32) -> TileResult {
+    let mut rays = RayCounts::default();
     let mut pixels = Vec::with_capacity((tile.width * tile.height) as usize);
-    let inv = 1.0 / samples as f32;
     for y in tile.y..tile.y + tile.height {
         for x in tile.x..tile.x + tile.width {
-            let mut sum = Vec3::ZERO;
-            for s in 0..samples {
-                let (u, v) = sampler::sample_offset(x, y, s, samples);
-                let ray = integrator.camera.ray(x as f32 + u, y as f32 + v);
-                sum += integrator.trace(&ray, &mut counts);
-            }
-            pixels.push(sum * inv);
+            pixels.push(pixel(integrator, x, y, samples, &mut rays));
         }
     }
-    (pixels, counts)
+    TileResult {
+        pixels,
+        objects: Vec::new(),
+        rays,
+        refined: 0,
+    }
+}
+
+/// The box-filtered value of pixel (`x`, `y`) from `samples` stratified samples.
+#[inline]
+fn pixel(integrator: &Integrator, x: u32, y: u32, samples: u32, rays: &mut RayCounts) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    for s in 0..samples {
+        let (u, v) = sampler::sample_offset(x, y, s, samples);
+        let ray = integrator.camera.ray(x as f32 + u, y as f32 + v);
+        sum += integrator.trace(&ray, rays);
+    }
+    sum * (1.0 / samples as f32)
+}
+
+/// Adaptive pass 1: one sample at each pixel centre, and the object it hit.
+fn centre_tile(integrator: &Integrator, tile: &Tile) -> TileResult {
+    let mut rays = RayCounts::default();
+    let n = (tile.width * tile.height) as usize;
+    let (mut pixels, mut objects) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for y in tile.y..tile.y + tile.height {
+        for x in tile.x..tile.x + tile.width {
+            let ray = integrator.camera.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let (color, object) = integrator.trace_object(&ray, &mut rays);
+            pixels.push(color);
+            objects.push(object);
+        }
+    }
+    TileResult {
+        pixels,
+        objects,
+        rays,
+        refined: 0,
+    }
+}
+
+/// Whether two pixel-centre colours disagree by more than `threshold`, relative to
+/// `max(a, b) + 0.1` per channel (the same 0.1 floor as relMSE's `b² + 0.01`).
+#[inline]
+pub fn colours_differ(a: Vec3, b: Vec3, threshold: f32) -> bool {
+    (a - b)
+        .abs()
+        .cmpgt(threshold * (a.max(b) + Vec3::splat(0.1)))
+        .any()
+}
+
+/// Adaptive pass 2: a pixel gets `samples` stratified samples when any of its 8 neighbours saw
+/// a different object, or when its centre is not close to the mean of two opposite neighbours
+/// (horizontally, vertically or diagonally) — a second difference, which is what separates a
+/// pixel's box-filtered value from its centre value (about (f_xx + f_yy)/24 in pixel units), so
+/// linear gradients are never refined and edges and shadow boundaries always are. The other
+/// pixels keep their centre sample.
+fn refine_tile(
+    integrator: &Integrator,
+    tile: &Tile,
+    samples: u32,
+    threshold: f32,
+    centres: &ImageView,
+) -> TileResult {
+    let (w, h) = (centres.image.width as i64, centres.image.height as i64);
+    let index = |x: i64, y: i64| -> Option<usize> {
+        (x >= 0 && y >= 0 && x < w && y < h).then(|| (y * w + x) as usize)
+    };
+    let mut rays = RayCounts::default();
+    let mut refined = 0;
+    let mut pixels = Vec::with_capacity((tile.width * tile.height) as usize);
+    for y in tile.y as i64..(tile.y + tile.height) as i64 {
+        for x in tile.x as i64..(tile.x + tile.width) as i64 {
+            let here = (y * w + x) as usize;
+            let colour = centres.image.pixels[here];
+            let object = centres.objects[here];
+            let other_object = (-1..=1).any(|dy| {
+                (-1..=1)
+                    .any(|dx| index(x + dx, y + dy).is_some_and(|i| centres.objects[i] != object))
+            });
+            let curved = [(1, 0), (0, 1), (1, 1), (1, -1)].iter().any(|&(dx, dy)| {
+                let side = |i: Option<usize>| i.map_or(colour, |i| centres.image.pixels[i]);
+                let mean = 0.5 * (side(index(x - dx, y - dy)) + side(index(x + dx, y + dy)));
+                colours_differ(colour, mean, threshold)
+            });
+            if other_object || curved {
+                refined += 1;
+                pixels.push(pixel(integrator, x as u32, y as u32, samples, &mut rays));
+            } else {
+                pixels.push(colour);
+            }
+        }
+    }
+    TileResult {
+        pixels,
+        objects: Vec::new(),
+        rays,
+        refined,
+    }
 }
