@@ -59,6 +59,23 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Benchmark a scene: BVH build time, per-frame speed, thread scaling, time split.
+    Bench {
+        /// The scene file (RON).
+        scene: PathBuf,
+        /// Frames measured (after one warm-up frame), at all threads and at one.
+        #[arg(long, default_value_t = 5)]
+        frames: usize,
+        /// Threads for the "all threads" runs (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Spend the scene's samples in every pixel instead of adaptively.
+        #[arg(long)]
+        uniform: bool,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Write a Mitsuba 3 scene (XML plus PLY meshes) that describes the same image.
     ExportMitsuba {
         /// The scene file (RON).
@@ -238,6 +255,36 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             side_by_side.as_deref(),
             json,
         ),
+        Some(Command::Bench {
+            scene,
+            frames,
+            threads,
+            uniform,
+            json,
+        }) => {
+            if threads == Some(0) || frames == 0 {
+                return Err(AppError::Usage("--threads and --frames must be at least 1".into()));
+            }
+            let options = RenderOptions {
+                sampling: if uniform {
+                    render::Sampling::Uniform
+                } else {
+                    RenderOptions::default().sampling
+                },
+                cancel: Some(&CANCEL),
+                ..RenderOptions::default()
+            };
+            let report = crate::bench::run(&scene, frames, threads, &options)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&report).map_err(|e| AppError::Internal(e.to_string()))?
+                );
+            } else {
+                println!("{}", crate::bench::format(&report));
+            }
+            Ok(())
+        }
         Some(Command::ExportMitsuba { scene, output }) => {
             let scene = Scene::load(&scene)?;
             let xml = crate::mitsuba::export(&scene, &output).map_err(InputError::from)?;

@@ -160,14 +160,15 @@ pub fn render_with_camera(
     let passes = if adaptive.is_some() { 2 } else { 1 };
     let bar = progress_bar(options.progress, (passes * tiles.len()) as u64);
     let start = Instant::now();
+    // A pool of its own only when the global one (all cores) has the wrong size.
     let pool = match options.threads {
-        Some(n) => Some(
+        Some(n) if n != rayon::current_num_threads() => Some(
             rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()
                 .map_err(|_| RenderError::Threads(n))?,
         ),
-        None => None,
+        _ => None,
     };
     let threads = options.threads.unwrap_or_else(rayon::current_num_threads);
     // Runs `f` on every tile in parallel, in the pool, with progress and cancellation.

@@ -60,6 +60,11 @@ impl InputError {
         }
     }
 
+    /// This error as a command's error (exit status 2).
+    pub fn into_app(self) -> crate::cli::AppError {
+        crate::cli::AppError::Input(self)
+    }
+
     /// The same error at `location`.
     pub fn at(mut self, location: Option<Location>) -> Self {
         self.location = location;
