@@ -202,7 +202,11 @@ fn breakdown(scene: &Scene, geometry: &Geometry, terminator_fix: bool) -> Breakd
                 let p = r.at(h.t);
                 for light in &scene.lights {
                     if let Some((l, d)) = light.direction_from(p) {
-                        let start = crate::geometry::offset_ray_origin(p - r.direction * (1e-4 * h.t), l, 0.0);
+                        let start = crate::geometry::offset_ray_origin(
+                            p - r.direction * (1e-4 * h.t),
+                            l,
+                            0.0,
+                        );
                         sink += geometry.occluded(&Ray::new(start, l, d)) as u64;
                     }
                 }

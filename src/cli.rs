@@ -76,6 +76,24 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Speed against error for every scene with a Mitsuba reference (CSV, plot, summary).
+    Report {
+        /// Scenes (names in scenes/), default: all with a reference in renders/reference.
+        #[arg(long, value_delimiter = ',')]
+        scenes: Vec<String>,
+        /// Sample counts.
+        #[arg(long, value_delimiter = ',', default_value = "1,2,4,8,16,32,64")]
+        samples: Vec<u32>,
+        /// Runs per point; the median is kept.
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Also time Mitsuba 3 (needs `pip install mitsuba`) in the same run.
+        #[arg(long)]
+        mitsuba: bool,
+        /// Output folder.
+        #[arg(short, long, default_value = "renders/report")]
+        output: PathBuf,
+    },
     /// Write a Mitsuba 3 scene (XML plus PLY meshes) that describes the same image.
     ExportMitsuba {
         /// The scene file (RON).
@@ -138,6 +156,9 @@ pub struct RenderArgs {
     /// Spend the scene's samples in every pixel instead of adaptively.
     #[arg(long)]
     pub uniform: bool,
+    /// Adaptive sampling with at most N samples per pixel (overrides the scene's film.samples).
+    #[arg(long, conflicts_with_all = ["samples", "uniform"])]
+    pub max_samples: Option<u32>,
     /// Adaptive sampling's refinement threshold (relative colour difference between
     /// neighbouring pixel centres).
     #[arg(long, default_value_t = render::DEFAULT_ADAPTIVE_THRESHOLD)]
@@ -263,7 +284,9 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             json,
         }) => {
             if threads == Some(0) || frames == 0 {
-                return Err(AppError::Usage("--threads and --frames must be at least 1".into()));
+                return Err(AppError::Usage(
+                    "--threads and --frames must be at least 1".into(),
+                ));
             }
             let options = RenderOptions {
                 sampling: if uniform {
@@ -278,12 +301,31 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             if json {
                 println!(
                     "{}",
-                    serde_json::to_string_pretty(&report).map_err(|e| AppError::Internal(e.to_string()))?
+                    serde_json::to_string_pretty(&report)
+                        .map_err(|e| AppError::Internal(e.to_string()))?
                 );
             } else {
                 println!("{}", crate::bench::format(&report));
             }
             Ok(())
+        }
+        Some(Command::Report {
+            scenes,
+            samples,
+            repeat,
+            mitsuba,
+            output,
+        }) => {
+            if samples.contains(&0) {
+                return Err(AppError::Usage("--samples must all be at least 1".into()));
+            }
+            crate::report::run(&crate::report::ReportOptions {
+                scenes,
+                samples,
+                repeat,
+                mitsuba,
+                output,
+            })
         }
         Some(Command::ExportMitsuba { scene, output }) => {
             let scene = Scene::load(&scene)?;
@@ -312,6 +354,7 @@ struct RenderArgsTail {
     no_terminator_fix: bool,
     uniform: bool,
     threshold: Option<f32>,
+    max_samples: Option<u32>,
 }
 
 impl RenderArgsTail {
@@ -344,12 +387,13 @@ fn render_command(args: &RenderArgs) -> Result<(), AppError> {
             no_terminator_fix: args.no_terminator_fix,
             uniform: args.uniform,
             threshold: Some(args.threshold),
+            max_samples: args.max_samples,
         },
     )
 }
 
 fn apply_overrides(scene: &mut Scene, tail: &RenderArgsTail) -> Result<(), AppError> {
-    if let Some(s) = tail.samples {
+    if let Some(s) = tail.samples.or(tail.max_samples) {
         scene.film.samples = s;
     }
     if let Some((w, h)) = tail.size {

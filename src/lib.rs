@@ -17,6 +17,7 @@ pub mod image;
 pub mod meshgen;
 pub mod mitsuba;
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod shade;
 pub mod sphere_demo;

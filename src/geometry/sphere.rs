@@ -36,13 +36,17 @@ impl Sphere {
         let r = f64::from(self.radius);
         let b = -f.dot(d);
         let r2 = r * r;
+        let c = f.length_squared() - r2;
+        if c > 0.0 && b < 0.0 {
+            // Starting outside and moving away from the centre: both roots are behind.
+            return f32::INFINITY;
+        }
         // Vector from the centre to the ray's closest approach.
         let closest = f + b * d;
         let discriminant = r2 - closest.length_squared();
         if discriminant < 0.0 {
             return f32::INFINITY;
         }
-        let c = f.length_squared() - r2;
         let q = b + discriminant.sqrt().copysign(b);
         if q == 0.0 {
             // The ray starts on the sphere and is tangent to it.

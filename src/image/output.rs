@@ -99,16 +99,22 @@ pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<()
             )
             .map_err(|e| e.to_string())
         }
-        ImageFormat::Exr => exr::prelude::write_rgb_file(
-            &temporary,
-            image.width as usize,
-            image.height as usize,
-            |x, y| {
+        ImageFormat::Exr => {
+            use exr::prelude::*;
+            // Uncompressed scan lines: the fastest to write, and float data barely compresses.
+            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
                 let p = image.get(x as u32, y as u32);
                 (p.x, p.y, p.z)
-            },
-        )
-        .map_err(|e| e.to_string()),
+            });
+            exr::image::Image::from_encoded_channels(
+                (image.width as usize, image.height as usize),
+                Encoding::UNCOMPRESSED,
+                channels,
+            )
+            .write()
+            .to_file(&temporary)
+            .map_err(|e| e.to_string())
+        }
     };
     if let Err(e) = written {
         let _ = std::fs::remove_file(&temporary);

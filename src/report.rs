@@ -1,0 +1,451 @@
+//! Speed against error: `phongrt report [--mitsuba] [-o renders/report]`.
+//!
+//! For every scene with a Mitsuba reference (`renders/reference/NAME.exr`), renders it at a range
+//! of sample counts, adaptively and uniformly, timing the whole `phongrt render` process (parse,
+//! BVH build, render, EXR write; median of `--repeat` runs), and measures each image against the
+//! reference. With `--mitsuba` it also times Mitsuba 3 (`reference/mitsuba_render.py --time`:
+//! `llvm_ad_rgb`, render only, after a warm-up render, synchronised) on the exported scene at the
+//! same sample counts, in the same run. It writes `speed_vs_error.csv`, `speed_vs_error.png` and
+//! `summary.md` (the time each renderer needs to reach relMSE ≤ 1e-4, and the ratio) into the
+//! output folder. Mitsuba's independent sampler has relMSE ∝ 1/spp, so its time to the bound is
+//! read off its longest run as t·relMSE/bound.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::cli::AppError;
+use crate::compare::{Metrics, compare, read_image};
+use crate::scene::Scene;
+
+/// The error bound the report measures time to.
+pub const REL_MSE_BOUND: f64 = 1e-4;
+/// The bad-pixel bound phongrt's points must also meet.
+pub const BAD_PIXEL_BOUND: f64 = 1e-3;
+
+/// One measured point.
+#[derive(Clone, Debug, Serialize)]
+pub struct Point {
+    /// Scene name.
+    pub scene: String,
+    /// `phongrt` or `mitsuba`.
+    pub renderer: String,
+    /// `adaptive`, `uniform` (phongrt) or `independent` (Mitsuba).
+    pub mode: String,
+    /// Samples per pixel (the maximum, for adaptive).
+    pub spp: u32,
+    /// Median seconds.
+    pub seconds: f64,
+    /// relMSE against the reference.
+    pub rel_mse: f64,
+    /// Share of bad pixels.
+    pub bad_pixel_share: f64,
+}
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct ReportOptions {
+    /// Scene names (empty: every scene with a reference).
+    pub scenes: Vec<String>,
+    /// Sample counts.
+    pub samples: Vec<u32>,
+    /// Runs per point (the median is kept).
+    pub repeat: usize,
+    /// Also time Mitsuba 3.
+    pub mitsuba: bool,
+    /// Output folder.
+    pub output: PathBuf,
+}
+
+fn internal(e: impl std::fmt::Display) -> AppError {
+    AppError::Internal(e.to_string())
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn referenced_scenes(root: &Path) -> Result<Vec<String>, AppError> {
+    let mut names: Vec<String> = std::fs::read_dir(root.join("renders/reference"))
+        .map_err(|e| internal(format!("renders/reference: {e}")))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "exr"))
+        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .collect();
+    names.sort();
+    Ok(names)
+}
+
+fn metrics(image: &Path, reference: &crate::image::Image) -> Result<Metrics, AppError> {
+    let ours = read_image(image)?;
+    compare(&ours, reference).ok_or_else(|| internal("image and reference differ in size"))
+}
+
+/// Times `phongrt render` as a whole process.
+fn time_phongrt(
+    scene: &Path,
+    flag: &str,
+    spp: u32,
+    out: &Path,
+    repeat: usize,
+) -> Result<f64, AppError> {
+    let exe = std::env::current_exe().map_err(internal)?;
+    let mut times = Vec::new();
+    for _ in 0..repeat.max(1) {
+        let start = Instant::now();
+        let status = Command::new(&exe)
+            .arg("render")
+            .arg(scene)
+            .args([flag, &spp.to_string(), "-o"])
+            .arg(out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .map_err(internal)?;
+        times.push(start.elapsed().as_secs_f64());
+        if !status.success() {
+            return Err(internal(format!(
+                "phongrt render {} failed",
+                scene.display()
+            )));
+        }
+    }
+    Ok(median(times))
+}
+
+/// Times Mitsuba on the exported scene; returns its median render seconds.
+fn time_mitsuba(xml: &Path, spp: u32, out: &Path, repeat: usize) -> Result<f64, AppError> {
+    let output = Command::new("python3")
+        .arg("reference/mitsuba_render.py")
+        .arg(xml)
+        .arg(out)
+        .args([
+            "--time",
+            "--spp",
+            &spp.to_string(),
+            "--repeat",
+            &repeat.max(1).to_string(),
+        ])
+        .stderr(Stdio::inherit())
+        .output()
+        .map_err(|e| {
+            internal(format!(
+                "cannot run python3 reference/mitsuba_render.py: {e}"
+            ))
+        })?;
+    if !output.status.success() {
+        return Err(internal(
+            "reference/mitsuba_render.py failed (is `mitsuba` installed?)",
+        ));
+    }
+    let text = String::from_utf8_lossy(&output.stdout);
+    let json: serde_json::Value = serde_json::from_str(text.lines().last().unwrap_or(""))
+        .map_err(|e| internal(format!("unexpected output from mitsuba_render.py: {e}")))?;
+    json["median_seconds"]
+        .as_f64()
+        .ok_or_else(|| internal("mitsuba_render.py gave no median_seconds"))
+}
+
+/// Measures every point; prints progress on stderr.
+pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, AppError> {
+    let root = std::env::current_dir().map_err(internal)?;
+    let scenes = if options.scenes.is_empty() {
+        referenced_scenes(&root)?
+    } else {
+        options.scenes.clone()
+    };
+    let work = root.join("target/report");
+    std::fs::create_dir_all(&work).map_err(internal)?;
+    let mut points = Vec::new();
+    for name in &scenes {
+        let scene_path = root.join("scenes").join(format!("{name}.ron"));
+        let reference =
+            crate::image::read_exr(&root.join("renders/reference").join(format!("{name}.exr")))?;
+        let image = work.join(format!("{name}.exr"));
+        for (mode, flag) in [("adaptive", "--max-samples"), ("uniform", "--samples")] {
+            for &spp in &options.samples {
+                let seconds = time_phongrt(&scene_path, flag, spp, &image, options.repeat)?;
+                let m = metrics(&image, &reference)?;
+                eprintln!(
+                    "{name} phongrt {mode} {spp} spp: {seconds:.4} s, relMSE {:.2e}",
+                    m.rel_mse
+                );
+                points.push(Point {
+                    scene: name.clone(),
+                    renderer: "phongrt".into(),
+                    mode: mode.into(),
+                    spp,
+                    seconds,
+                    rel_mse: m.rel_mse,
+                    bad_pixel_share: m.bad_pixel_share,
+                });
+            }
+        }
+        if options.mitsuba {
+            let scene = Scene::load(&scene_path)?;
+            let dir = work.join(format!("mitsuba_{name}"));
+            let xml =
+                crate::mitsuba::export(&scene, &dir).map_err(crate::scene::InputError::from)?;
+            let image = work.join(format!("{name}_mitsuba.exr"));
+            for &spp in &options.samples {
+                let seconds = time_mitsuba(&xml, spp, &image, options.repeat)?;
+                let m = metrics(&image, &reference)?;
+                eprintln!(
+                    "{name} mitsuba {spp} spp: {seconds:.4} s, relMSE {:.2e}",
+                    m.rel_mse
+                );
+                points.push(Point {
+                    scene: name.clone(),
+                    renderer: "mitsuba".into(),
+                    mode: "independent".into(),
+                    spp,
+                    seconds,
+                    rel_mse: m.rel_mse,
+                    bad_pixel_share: m.bad_pixel_share,
+                });
+            }
+        }
+    }
+    Ok(points)
+}
+
+/// phongrt's time to the bounds: the fastest point that meets both.
+pub fn phongrt_time_to_bound(points: &[Point], scene: &str, mode: &str) -> Option<f64> {
+    points
+        .iter()
+        .filter(|p| p.scene == scene && p.renderer == "phongrt" && p.mode == mode)
+        .filter(|p| p.rel_mse <= REL_MSE_BOUND && p.bad_pixel_share <= BAD_PIXEL_BOUND)
+        .map(|p| p.seconds)
+        .min_by(f64::total_cmp)
+}
+
+/// Mitsuba's time to relMSE ≤ bound, from its longest run: t · relMSE / bound.
+pub fn mitsuba_time_to_bound(points: &[Point], scene: &str) -> Option<f64> {
+    points
+        .iter()
+        .filter(|p| p.scene == scene && p.renderer == "mitsuba")
+        .max_by_key(|p| p.spp)
+        .map(|p| p.seconds * p.rel_mse / REL_MSE_BOUND)
+}
+
+/// The summary table in Markdown.
+pub fn summary(points: &[Point]) -> String {
+    let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
+    scenes.dedup();
+    let mut out = String::from(
+        "| scene | phongrt adaptive (s) | phongrt uniform (s) | Mitsuba 3 llvm_ad_rgb (s) | Mitsuba ÷ phongrt |\n|---|---|---|---|---|\n",
+    );
+    let show = |t: Option<f64>| t.map_or("—".to_string(), |t| format!("{t:.3}"));
+    for scene in scenes {
+        let adaptive = phongrt_time_to_bound(points, scene, "adaptive");
+        let uniform = phongrt_time_to_bound(points, scene, "uniform");
+        let mitsuba = mitsuba_time_to_bound(points, scene);
+        let best = match (adaptive, uniform) {
+            (Some(a), Some(u)) => Some(a.min(u)),
+            (a, u) => a.or(u),
+        };
+        let ratio = match (mitsuba, best) {
+            (Some(m), Some(b)) => format!("{:.1}×", m / b),
+            _ => "—".into(),
+        };
+        let _ = writeln!(
+            out,
+            "| {scene} | {} | {} | {} | {ratio} |",
+            show(adaptive),
+            show(uniform),
+            show(mitsuba)
+        );
+    }
+    out
+}
+
+/// Writes the CSV.
+pub fn write_csv(points: &[Point], path: &Path) -> Result<(), AppError> {
+    let mut csv = String::from("scene,renderer,mode,spp,seconds,rel_mse,bad_pixel_share\n");
+    for p in points {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{:.6},{:.6e},{:.6e}",
+            p.scene, p.renderer, p.mode, p.spp, p.seconds, p.rel_mse, p.bad_pixel_share
+        );
+    }
+    std::fs::write(path, csv).map_err(|e| internal(format!("{}: {e}", path.display())))
+}
+
+/// Registers a system sans-serif font for plot labels; false when none is found.
+pub fn register_plot_font() -> bool {
+    let candidates = [
+        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+        "/usr/share/fonts/TTF/DejaVuSans.ttf",
+        "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    ];
+    for path in candidates {
+        if let Ok(bytes) = std::fs::read(path) {
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            if plotters::style::register_font(
+                "sans-serif",
+                plotters::style::FontStyle::Normal,
+                bytes,
+            )
+            .is_ok()
+            {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// Plots seconds against relMSE, one panel per scene, log-log, with the bound as a line.
+pub fn plot(points: &[Point], path: &Path) -> Result<(), AppError> {
+    use plotters::prelude::*;
+    let has_font = register_plot_font();
+    let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
+    scenes.dedup();
+    let columns = 3usize;
+    let rows = scenes.len().div_ceil(columns).max(1);
+    let root =
+        BitMapBackend::new(path, (420 * columns as u32, 320 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(internal)?;
+    let panels = root.split_evenly((rows, columns));
+    let series = [
+        (
+            "phongrt",
+            "adaptive",
+            RGBColor(200, 60, 30),
+            "phongrt adaptive",
+        ),
+        (
+            "phongrt",
+            "uniform",
+            RGBColor(230, 150, 40),
+            "phongrt uniform",
+        ),
+        ("mitsuba", "independent", RGBColor(40, 90, 200), "Mitsuba 3"),
+    ];
+    for (scene, panel) in scenes.iter().zip(panels.iter()) {
+        let mine: Vec<&Point> = points.iter().filter(|p| p.scene == *scene).collect();
+        let (tmin, tmax) = mine.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+            (a.min(p.seconds), b.max(p.seconds))
+        });
+        let (emin, emax) = mine
+            .iter()
+            .fold((REL_MSE_BOUND, REL_MSE_BOUND), |(a, b), p| {
+                (a.min(p.rel_mse), b.max(p.rel_mse))
+            });
+        let mut builder = ChartBuilder::on(panel);
+        builder
+            .margin(12)
+            .x_label_area_size(if has_font { 32 } else { 0 })
+            .y_label_area_size(if has_font { 56 } else { 0 });
+        if has_font {
+            builder.caption(*scene, ("sans-serif", 18));
+        }
+        let mut chart = builder
+            .build_cartesian_2d(
+                (tmin * 0.7..tmax * 1.4).log_scale(),
+                (emin * 0.5..emax * 2.0).log_scale(),
+            )
+            .map_err(internal)?;
+        if has_font {
+            chart
+                .configure_mesh()
+                .x_desc("seconds")
+                .y_desc("relMSE")
+                .x_label_formatter(&|v| format!("{v:.2}"))
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .draw()
+                .map_err(internal)?;
+        }
+        chart
+            .draw_series(LineSeries::new(
+                [(tmin * 0.7, REL_MSE_BOUND), (tmax * 1.4, REL_MSE_BOUND)],
+                BLACK.mix(0.4),
+            ))
+            .map_err(internal)?;
+        for (renderer, mode, color, label) in series {
+            let mut pts: Vec<(f64, f64)> = mine
+                .iter()
+                .filter(|p| p.renderer == renderer && p.mode == mode)
+                .map(|p| (p.seconds, p.rel_mse))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let drawn = chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(internal)?;
+            if has_font {
+                drawn.label(label).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            }
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .map_err(internal)?;
+        }
+        if has_font {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK.mix(0.3))
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(internal)?;
+        }
+    }
+    root.present().map_err(internal)?;
+    Ok(())
+}
+
+/// Runs the whole report.
+pub fn run(options: &ReportOptions) -> Result<(), AppError> {
+    std::fs::create_dir_all(&options.output).map_err(internal)?;
+    let points = measure(options)?;
+    write_csv(&points, &options.output.join("speed_vs_error.csv"))?;
+    plot(&points, &options.output.join("speed_vs_error.png"))?;
+    let table = summary(&points);
+    std::fs::write(options.output.join("summary.md"), &table).map_err(internal)?;
+    println!(
+        "Time to reach relMSE ≤ 1e-4 (phongrt: whole process, also ≤ 0.1% bad pixels; Mitsuba: render only, t·relMSE/1e-4 from its longest run):\n{table}"
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(renderer: &str, mode: &str, spp: u32, seconds: f64, rel_mse: f64) -> Point {
+        Point {
+            scene: "s".into(),
+            renderer: renderer.into(),
+            mode: mode.into(),
+            spp,
+            seconds,
+            rel_mse,
+            bad_pixel_share: 0.0,
+        }
+    }
+
+    #[test]
+    fn times_to_bound() {
+        let points = [
+            point("phongrt", "adaptive", 4, 0.02, 3e-4),
+            point("phongrt", "adaptive", 16, 0.05, 5e-5),
+            point("phongrt", "adaptive", 64, 0.2, 1e-5),
+            point("mitsuba", "independent", 16, 0.1, 4e-4),
+            point("mitsuba", "independent", 256, 1.6, 2.5e-5),
+        ];
+        assert_eq!(phongrt_time_to_bound(&points, "s", "adaptive"), Some(0.05));
+        assert_eq!(phongrt_time_to_bound(&points, "s", "uniform"), None);
+        // From the longest run: 1.6 s × 2.5e-5 / 1e-4 = 0.4 s.
+        assert!((mitsuba_time_to_bound(&points, "s").unwrap() - 0.4).abs() < 1e-12);
+        assert!(summary(&points).contains("| s | 0.050 | — | 0.400 | 8.0× |"));
+    }
+}
