@@ -1,0 +1,118 @@
+//! Criterion benchmarks (`cargo bench`): a whole frame of every scene in scenes/, closest-hit and
+//! any-hit traversal alone on the 102 400-triangle torus, and the Phong shader alone. Nothing
+//! here runs under `cargo test`.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use glam::Vec3;
+use phongrt::geometry::{Geometry, Ray};
+use phongrt::render::{Camera, RenderOptions, render};
+use phongrt::scene::Scene;
+use phongrt::shade::{Falloff, Light, Material, shade};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn frames(c: &mut Criterion) {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    files.sort();
+    let mut group = c.benchmark_group("frame");
+    group.sample_size(10);
+    for file in files {
+        let mut scene = Scene::load(&file).unwrap();
+        let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        group.bench_function(&name, |b| {
+            b.iter(|| black_box(render(&scene, &geometry, &RenderOptions::default()).unwrap()))
+        });
+    }
+    group.finish();
+}
+
+fn big_mesh() -> (Scene, Geometry, Vec<Ray>) {
+    let mut scene = Scene::load(&root().join("scenes/big_mesh.ron")).unwrap();
+    let geometry = Geometry::build(&[], std::mem::take(&mut scene.meshes));
+    let camera = Camera::perspective(&scene.camera, 320, 240);
+    let rays = (0..240)
+        .flat_map(|y| (0..320).map(move |x| (x, y)))
+        .map(|(x, y)| camera.ray(x as f32 + 0.5, y as f32 + 0.5))
+        .collect();
+    (scene, geometry, rays)
+}
+
+fn traversal(c: &mut Criterion) {
+    let (_, geometry, rays) = big_mesh();
+    // Shadow rays: from each camera hit towards a light above.
+    let light = Vec3::new(2.5, 4.0, -3.5);
+    let shadow_rays: Vec<Ray> = rays
+        .iter()
+        .filter_map(|r| geometry.closest_hit(r).map(|h| r.at(h.t * 0.9999)))
+        .map(|p| Ray::new(p, (light - p).normalize(), (light - p).length()))
+        .collect();
+    let mut group = c.benchmark_group("traversal_102k_triangles");
+    group.sample_size(20);
+    group.throughput(criterion::Throughput::Elements(rays.len() as u64));
+    group.bench_function("closest_hit_camera_rays", |b| {
+        b.iter(|| rays.iter().filter(|r| geometry.closest_hit(r).is_some()).count())
+    });
+    group.throughput(criterion::Throughput::Elements(shadow_rays.len() as u64));
+    group.bench_function("any_hit_shadow_rays", |b| {
+        b.iter(|| shadow_rays.iter().filter(|r| geometry.occluded(r)).count())
+    });
+    group.finish();
+}
+
+fn shader(c: &mut Criterion) {
+    let material = Material::new(Vec3::splat(0.1), Vec3::new(0.6, 0.4, 0.2), Vec3::splat(0.4), 40.0);
+    let diffuse = Material::new(Vec3::ZERO, Vec3::new(0.6, 0.4, 0.2), Vec3::ZERO, 1.0);
+    let lights = [
+        Light::Point {
+            position: Vec3::new(3.0, 5.0, 4.0),
+            color: Vec3::splat(30.0),
+            falloff: Falloff::InverseSquare,
+        },
+        Light::Spot {
+            position: Vec3::new(0.0, 5.0, 0.0),
+            direction: -Vec3::Y,
+            color: Vec3::splat(20.0),
+            cutoff: 0.5,
+            beam: 0.3,
+            falloff: Falloff::InverseSquare,
+        },
+        Light::Directional {
+            direction: Vec3::new(-0.3, -1.0, -0.2).normalize(),
+            color: Vec3::splat(0.2),
+        },
+    ];
+    let points: Vec<(Vec3, Vec3)> = (0..4096)
+        .map(|i| {
+            let a = i as f32 * 0.01;
+            let n = Vec3::new(a.sin(), 1.0, a.cos()).normalize();
+            (Vec3::new(a.cos(), 0.0, a.sin()), n)
+        })
+        .collect();
+    let mut group = c.benchmark_group("shader");
+    group.throughput(criterion::Throughput::Elements(points.len() as u64));
+    for (name, m) in [("phong_3_lights", material), ("diffuse_3_lights", diffuse)] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                points
+                    .iter()
+                    .map(|&(p, n)| shade(p, n, Vec3::Y, &m, Vec3::splat(0.1), &lights, |_, _, _| 1.0))
+                    .sum::<Vec3>()
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, frames, traversal, shader);
+criterion_main!(benches);
+
