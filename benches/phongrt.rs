@@ -60,7 +60,11 @@ fn traversal(c: &mut Criterion) {
     group.sample_size(20);
     group.throughput(criterion::Throughput::Elements(rays.len() as u64));
     group.bench_function("closest_hit_camera_rays", |b| {
-        b.iter(|| rays.iter().filter(|r| geometry.closest_hit(r).is_some()).count())
+        b.iter(|| {
+            rays.iter()
+                .filter(|r| geometry.closest_hit(r).is_some())
+                .count()
+        })
     });
     group.throughput(criterion::Throughput::Elements(shadow_rays.len() as u64));
     group.bench_function("any_hit_shadow_rays", |b| {
@@ -70,7 +74,12 @@ fn traversal(c: &mut Criterion) {
 }
 
 fn shader(c: &mut Criterion) {
-    let material = Material::new(Vec3::splat(0.1), Vec3::new(0.6, 0.4, 0.2), Vec3::splat(0.4), 40.0);
+    let material = Material::new(
+        Vec3::splat(0.1),
+        Vec3::new(0.6, 0.4, 0.2),
+        Vec3::splat(0.4),
+        40.0,
+    );
     let diffuse = Material::new(Vec3::ZERO, Vec3::new(0.6, 0.4, 0.2), Vec3::ZERO, 1.0);
     let lights = [
         Light::Point {
@@ -105,7 +114,9 @@ fn shader(c: &mut Criterion) {
             b.iter(|| {
                 points
                     .iter()
-                    .map(|&(p, n)| shade(p, n, Vec3::Y, &m, Vec3::splat(0.1), &lights, |_, _, _| 1.0))
+                    .map(|&(p, n)| {
+                        shade(p, n, Vec3::Y, &m, Vec3::splat(0.1), &lights, |_, _, _| 1.0)
+                    })
                     .sum::<Vec3>()
             })
         });
@@ -113,6 +124,10 @@ fn shader(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, frames, traversal, shader);
+criterion_group! {
+    name = benches;
+    // No HTML plots: phongrt's plotters draws text with ab_glyph, which criterion's plots lack a font for.
+    config = Criterion::default().without_plots();
+    targets = frames, traversal, shader
+}
 criterion_main!(benches);
-

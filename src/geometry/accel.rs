@@ -31,7 +31,11 @@ impl<P: Boundable + Clone> Accel<P> {
         let mut build_time = Duration::ZERO;
         // very_fast_build: measured on the 102k-triangle torus, frames are as fast as with
         // medium_build (0.51 s vs 0.53 s single-threaded) and the build takes 0.055 s, not 0.071.
-        let bvh = build_cwbvh(primitives, BvhBuildParams::very_fast_build(), &mut build_time);
+        let bvh = build_cwbvh(
+            primitives,
+            BvhBuildParams::very_fast_build(),
+            &mut build_time,
+        );
         let primitives = bvh
             .primitive_indices
             .iter()
