@@ -128,8 +128,9 @@ impl Integrator<'_> {
                 let weights = [1.0 - b1 - b2, b1, b2];
                 let [v0, v1, v2] = triangle.vertices;
                 let magnitude = v0.abs().max(v1.abs()).max(v2.abs()).max_element();
-                match mesh.effective_shading() {
-                    Shading::Flat => shade(
+                let shading = mesh.effective_shading();
+                if shading == Shading::Flat {
+                    return shade(
                         point,
                         ng,
                         view,
@@ -137,54 +138,45 @@ impl Integrator<'_> {
                         scene.ambient,
                         &scene.lights,
                         |_, l, d| visible(point, ng, magnitude, l, d),
-                    ),
-                    Shading::Smooth => {
-                        let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
-                        let interpolated = weights[0] * normals[0]
-                            + weights[1] * normals[1]
-                            + weights[2] * normals[2];
-                        let mut n = interpolated.normalize_or(ng);
-                        if n.dot(view) < 0.0 {
-                            n = -n;
-                        }
-                        let origin = if self.terminator_fix {
-                            shadow_terminator_origin(point, triangle.vertices, normals, weights)
-                        } else {
-                            point
-                        };
-                        shade(
-                            point,
-                            n,
-                            view,
-                            material,
-                            scene.ambient,
-                            &scene.lights,
-                            |_, l, d| visible(origin, ng, magnitude, l, d),
-                        )
-                    }
-                    Shading::Gouraud => {
-                        let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
-                        let vertices = [0, 1, 2].map(|k| ShadingVertex {
-                            position: triangle.vertices[k],
-                            normal: normals[k],
-                            view: self.camera.view_from(triangle.vertices[k]),
-                        });
-                        let origin = if self.terminator_fix {
-                            shadow_terminator_origin(point, triangle.vertices, normals, weights)
-                        } else {
-                            point
-                        };
-                        shade_gouraud(
-                            point,
-                            &vertices,
-                            weights,
-                            material,
-                            scene.ambient,
-                            &scene.lights,
-                            |_, l, d| visible(origin, ng, magnitude, l, d),
-                        )
-                    }
+                    );
                 }
+                let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
+                let origin = if self.terminator_fix {
+                    shadow_terminator_origin(point, triangle.vertices, normals, weights)
+                } else {
+                    point
+                };
+                if shading == Shading::Gouraud {
+                    let vertices = [0, 1, 2].map(|k| ShadingVertex {
+                        position: triangle.vertices[k],
+                        normal: normals[k],
+                        view: self.camera.view_from(triangle.vertices[k]),
+                    });
+                    return shade_gouraud(
+                        point,
+                        &vertices,
+                        weights,
+                        material,
+                        scene.ambient,
+                        &scene.lights,
+                        |_, l, d| visible(origin, ng, magnitude, l, d),
+                    );
+                }
+                let interpolated =
+                    weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2];
+                let mut n = interpolated.normalize_or(ng);
+                if n.dot(view) < 0.0 {
+                    n = -n;
+                }
+                shade(
+                    point,
+                    n,
+                    view,
+                    material,
+                    scene.ambient,
+                    &scene.lights,
+                    |_, l, d| visible(origin, ng, magnitude, l, d),
+                )
             }
         }
     }
