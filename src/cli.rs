@@ -90,6 +90,9 @@ pub enum Command {
         /// Also time Mitsuba 3 (needs `pip install mitsuba`) in the same run.
         #[arg(long)]
         mitsuba: bool,
+        /// Measure nothing: redraw the plot and summary from the folder's speed_vs_error.csv.
+        #[arg(long)]
+        replot: bool,
         /// Output folder.
         #[arg(short, long, default_value = "renders/report")]
         output: PathBuf,
@@ -314,18 +317,22 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
             samples,
             repeat,
             mitsuba,
+            replot,
             output,
         }) => {
             if samples.contains(&0) {
                 return Err(AppError::Usage("--samples must all be at least 1".into()));
             }
-            crate::report::run(&crate::report::ReportOptions {
-                scenes,
-                samples,
-                repeat,
-                mitsuba,
-                output,
-            })
+            crate::report::run(
+                &crate::report::ReportOptions {
+                    scenes,
+                    samples,
+                    repeat,
+                    mitsuba,
+                    output,
+                },
+                replot,
+            )
         }
         Some(Command::ExportMitsuba { scene, output }) => {
             let scene = Scene::load(&scene)?;

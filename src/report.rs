@@ -356,6 +356,8 @@ pub fn plot(points: &[Point], path: &Path) -> Result<(), AppError> {
                 .configure_mesh()
                 .x_desc("seconds")
                 .y_desc("relMSE")
+                .x_labels(6)
+                .y_labels(6)
                 .x_label_formatter(&|v| format!("{v:.2}"))
                 .y_label_formatter(&|v| format!("{v:.0e}"))
                 .draw()
@@ -368,15 +370,16 @@ pub fn plot(points: &[Point], path: &Path) -> Result<(), AppError> {
             ))
             .map_err(internal)?;
         for (renderer, mode, color, label) in series {
-            let mut pts: Vec<(f64, f64)> = mine
+            // Joined in order of sample count.
+            let mut ordered: Vec<&&Point> = mine
                 .iter()
                 .filter(|p| p.renderer == renderer && p.mode == mode)
-                .map(|p| (p.seconds, p.rel_mse))
                 .collect();
-            if pts.is_empty() {
+            if ordered.is_empty() {
                 continue;
             }
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            ordered.sort_by_key(|p| p.spp);
+            let pts: Vec<(f64, f64)> = ordered.iter().map(|p| (p.seconds, p.rel_mse)).collect();
             let drawn = chart
                 .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
                 .map_err(internal)?;
@@ -403,11 +406,51 @@ pub fn plot(points: &[Point], path: &Path) -> Result<(), AppError> {
     Ok(())
 }
 
-/// Runs the whole report.
-pub fn run(options: &ReportOptions) -> Result<(), AppError> {
+/// Reads points back from a CSV written by [`write_csv`].
+pub fn read_csv(path: &Path) -> Result<Vec<Point>, AppError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| internal(format!("{}: {e}", path.display())))?;
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .enumerate()
+        .map(|(i, line)| {
+            let f: Vec<&str> = line.split(',').collect();
+            let bad = || {
+                internal(format!(
+                    "{}:{}: expected 7 comma-separated fields",
+                    path.display(),
+                    i + 2
+                ))
+            };
+            if f.len() != 7 {
+                return Err(bad());
+            }
+            let num = |k: usize| f[k].parse::<f64>().map_err(|_| bad());
+            Ok(Point {
+                scene: f[0].into(),
+                renderer: f[1].into(),
+                mode: f[2].into(),
+                spp: f[3].parse().map_err(|_| bad())?,
+                seconds: num(4)?,
+                rel_mse: num(5)?,
+                bad_pixel_share: num(6)?,
+            })
+        })
+        .collect()
+}
+
+/// Runs the whole report; with `replot`, redraws the plot and summary from the existing CSV.
+pub fn run(options: &ReportOptions, replot: bool) -> Result<(), AppError> {
     std::fs::create_dir_all(&options.output).map_err(internal)?;
-    let points = measure(options)?;
-    write_csv(&points, &options.output.join("speed_vs_error.csv"))?;
+    let csv = options.output.join("speed_vs_error.csv");
+    let points = if replot {
+        read_csv(&csv)?
+    } else {
+        let points = measure(options)?;
+        write_csv(&points, &csv)?;
+        points
+    };
     plot(&points, &options.output.join("speed_vs_error.png"))?;
     let table = summary(&points);
     std::fs::write(options.output.join("summary.md"), &table).map_err(internal)?;
