@@ -3,15 +3,15 @@
 //! (`// at: FILE:LINE:COLUMN`). The binary must exit with status 2, print that message at that
 //! location, never panic, and create no output file.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use common::root;
+
 fn phongrt() -> Command {
     Command::new(env!("CARGO_BIN_EXE_phongrt"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn fresh_dir(name: &str) -> PathBuf {
@@ -32,12 +32,7 @@ fn files_in(dir: &Path) -> Vec<String> {
 
 #[test]
 fn every_bad_scene_gets_a_located_message_and_exit_status_2() {
-    let mut cases: Vec<PathBuf> = std::fs::read_dir(root().join("tests/bad"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    cases.sort();
+    let cases = common::files_with_extension("tests/bad", "ron");
     assert!(cases.len() >= 30, "only {} bad scenes", cases.len());
     let out_dir = fresh_dir("scenes");
     let mut failures = Vec::new();

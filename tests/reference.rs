@@ -13,13 +13,7 @@ use phongrt::scene::Scene;
 
 #[test]
 fn every_referenced_scene_matches_mitsuba() {
-    let dir = root().join("renders/reference");
-    let mut references: Vec<_> = std::fs::read_dir(&dir)
-        .expect("renders/reference exists")
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "exr"))
-        .collect();
-    references.sort();
+    let references = common::files_with_extension("renders/reference", "exr");
     assert!(references.len() >= 5, "{references:?}");
     let mut failures = Vec::new();
     eprintln!("| scene | spp | sampling | camera rays/pixel | relMSE | bad pixels | mean FLIP |");

@@ -9,16 +9,6 @@ use phongrt::render::{RenderOptions, render_with_camera};
 use phongrt::scene::{DEFAULT_SCENE, Scene};
 use phongrt::sphere_demo::SphereDemo;
 
-fn scene_files() -> Vec<std::path::PathBuf> {
-    let mut files: Vec<_> = std::fs::read_dir(root().join("scenes"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    files.sort();
-    files
-}
-
 #[test]
 fn bit_identical_across_thread_counts_and_tile_sizes() {
     let mut scene = Scene::load(&root().join("scenes/spot_shadow.ron")).unwrap();
@@ -50,7 +40,7 @@ fn bit_identical_across_thread_counts_and_tile_sizes() {
 
 #[test]
 fn every_shipped_scene_renders_finite_pixels() {
-    let files = scene_files();
+    let files = common::files_with_extension("scenes", "ron");
     assert!(files.len() >= 6, "{files:?}");
     for file in files {
         let scene = Scene::load(&file).unwrap_or_else(|e| panic!("{e}"));

@@ -37,18 +37,31 @@ pub fn shade(
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
+    visibility: impl FnMut(usize, Vec3, f32) -> f32,
+) -> Vec3 {
+    sum_lights(material, ambient, lights, visibility, |light| {
+        let sample = light.illuminate(point)?;
+        let contribution = shade_light(material, normal, view, &sample);
+        (contribution != Vec3::ZERO).then_some((contribution, sample.direction, sample.distance))
+    })
+}
+
+/// `ka ⊙ ambient` plus, for every light that `per_light` says contributes (its colour, and the
+/// direction and distance to test visibility along), that contribution times its visibility.
+#[inline]
+fn sum_lights(
+    material: &Material,
+    ambient: Vec3,
+    lights: &[Light],
     mut visibility: impl FnMut(usize, Vec3, f32) -> f32,
+    mut per_light: impl FnMut(&Light) -> Option<(Vec3, Vec3, f32)>,
 ) -> Vec3 {
     let mut color = material.ka * ambient;
     for (index, light) in lights.iter().enumerate() {
-        let Some(sample) = light.illuminate(point) else {
+        let Some((contribution, direction, distance)) = per_light(light) else {
             continue;
         };
-        let contribution = shade_light(material, normal, view, &sample);
-        if contribution == Vec3::ZERO {
-            continue;
-        }
-        let v = visibility(index, sample.direction, sample.distance);
+        let v = visibility(index, direction, distance);
         if v > 0.0 {
             color += v * contribution;
         }
@@ -80,10 +93,9 @@ pub fn shade_gouraud(
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
-    mut visibility: impl FnMut(usize, Vec3, f32) -> f32,
+    visibility: impl FnMut(usize, Vec3, f32) -> f32,
 ) -> Vec3 {
-    let mut color = material.ka * ambient;
-    for (index, light) in lights.iter().enumerate() {
+    sum_lights(material, ambient, lights, visibility, |light| {
         let mut contribution = Vec3::ZERO;
         for (vertex, weight) in vertices.iter().zip(weights) {
             if let Some(sample) = light.illuminate(vertex.position) {
@@ -91,17 +103,11 @@ pub fn shade_gouraud(
             }
         }
         if contribution.cmple(Vec3::ZERO).all() {
-            continue;
+            return None;
         }
-        let Some((direction, distance)) = light.direction_from(point) else {
-            continue;
-        };
-        let v = visibility(index, direction, distance);
-        if v > 0.0 {
-            color += v * contribution.max(Vec3::ZERO);
-        }
-    }
-    color
+        let (direction, distance) = light.direction_from(point)?;
+        Some((contribution.max(Vec3::ZERO), direction, distance))
+    })
 }
 
 #[cfg(test)]
