@@ -5,37 +5,46 @@ mod common;
 
 use common::{render_scene, render_scene_with, root};
 use phongrt::geometry::Geometry;
-use phongrt::render::{RenderOptions, render_with_camera};
+use phongrt::render::{RenderOptions, Sampling, render_with_camera};
 use phongrt::scene::{DEFAULT_SCENE, Scene};
 use phongrt::sphere_demo::SphereDemo;
 
 #[test]
 fn bit_identical_across_thread_counts_and_tile_sizes() {
     let mut scene = Scene::load(&root().join("scenes/spot_shadow.ron")).unwrap();
-    scene.film.samples = 4;
-    let a = render_scene_with(
-        &scene,
-        &RenderOptions {
-            tile: 8,
-            threads: Some(1),
-            ..Default::default()
-        },
-    );
-    let b = render_scene_with(
-        &scene,
-        &RenderOptions {
-            tile: 32,
-            threads: Some(3),
-            ..Default::default()
-        },
-    );
+    scene.film.samples = 16;
     let bits = |i: &phongrt::image::Image| -> Vec<u32> {
         i.pixels
             .iter()
             .flat_map(|p| p.to_array().map(f32::to_bits))
             .collect()
     };
-    assert_eq!(bits(&a), bits(&b));
+    // One thread with 8-pixel tiles is the baseline; all threads (None), 32-pixel tiles, and an
+    // odd thread count with 16-pixel tiles must give the same bits, adaptive and uniform.
+    for sampling in [RenderOptions::default().sampling, Sampling::Uniform] {
+        let render = |threads: Option<usize>, tile: u32| {
+            render_scene_with(
+                &scene,
+                &RenderOptions {
+                    tile,
+                    threads,
+                    sampling,
+                    ..Default::default()
+                },
+            )
+        };
+        let baseline = bits(&render(Some(1), 8));
+        assert_eq!(
+            baseline,
+            bits(&render(None, 32)),
+            "{sampling:?}: all threads, tile 32"
+        );
+        assert_eq!(
+            baseline,
+            bits(&render(Some(3), 16)),
+            "{sampling:?}: 3 threads, tile 16"
+        );
+    }
 }
 
 #[test]
