@@ -1,4 +1,4 @@
-//! The command line: `phongrt [render|sphere|compare|export-mitsuba|bench] ...`.
+//! The command line: `phongrt [render|sphere|compare|export-mitsuba|bench|report|mesh] ...`.
 //!
 //! `main.rs` only calls [`main`]; each subcommand is a function here that reads its arguments,
 //! calls the library and prints a summary. Exit status: 0 on success, 2 for bad input (scene,

@@ -5,9 +5,12 @@
 //! film: (width: 320, height: 240, samples: 16),
 //! ```
 //!
-//! Each pixel averages `samples` camera rays spread over its area (a box filter) by
-//! [`sampler::sample_offset`]; samples are summed in a fixed order, so the image is bit-identical
-//! whatever the thread count or tile size.
+//! A pixel's value is the average of camera rays spread over its area (a box filter) by
+//! [`sampler::sample_offset`]. By default ([`Sampling::Adaptive`]) every pixel first gets one
+//! ray through its centre and only pixels at edges and boundaries get the full `samples`;
+//! [`Sampling::Uniform`] gives every pixel `samples`. Both passes read only the first pass's
+//! whole-image result and sum samples in a fixed order, so the image is bit-identical whatever
+//! the thread count or tile size.
 
 mod camera;
 mod integrator;
