@@ -141,6 +141,35 @@ mod tests {
     }
 
     #[test]
+    fn tangent_and_near_tangent_rays_are_consistent() {
+        // Rays along −z passing at distance h from the centre of spheres of several sizes: a
+        // hit exactly when h < r (up to rounding at h = r), never NaN, and the hit depth
+        // matches sqrt(r² − h²).
+        for &r in &[1e-4f32, 1.0, 1e3, 1e6] {
+            for &k in &[0.0f32, 0.5, 0.999, 0.999_999, 1.0, 1.000_001, 1.001] {
+                let h = k * r;
+                let ray = Ray::new(Vec3::new(h, 0.0, 4.0 * r), -Vec3::Z, f32::INFINITY);
+                let s = Sphere {
+                    center: Vec3::ZERO,
+                    radius: r,
+                    material: 0,
+                };
+                let t = s.intersect(&ray);
+                assert!(!t.is_nan(), "r {r}, k {k}");
+                if k < 0.9999 {
+                    let expected = 4.0 * r - (r * r - h * h).sqrt();
+                    assert!(
+                        (t - expected).abs() <= 1e-5 * r,
+                        "r {r}, k {k}: {t} vs {expected}"
+                    );
+                } else if k > 1.000_000_5 {
+                    assert!(t.is_infinite(), "r {r}, k {k}: {t}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn miss_and_behind() {
         let miss = Ray::new(Vec3::new(0.0, 1.5, 5.0), -Vec3::Z, f32::INFINITY);
         assert!(unit().intersect(&miss).is_infinite());
