@@ -68,7 +68,7 @@ pub enum Sampling {
 }
 
 /// The default refinement threshold of [`Sampling::Adaptive`].
-pub const DEFAULT_ADAPTIVE_THRESHOLD: f32 = 0.02;
+pub const DEFAULT_ADAPTIVE_THRESHOLD: f32 = 0.05;
 
 impl Default for RenderOptions<'_> {
     fn default() -> Self {

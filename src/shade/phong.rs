@@ -18,10 +18,20 @@ pub fn shade_light(material: &Material, normal: Vec3, view: Vec3, sample: &Light
     if material.has_specular() {
         let r = 2.0 * n_dot_l * normal - l;
         let r_dot_v = r.dot(view).max(0.0);
-        // powf(0, 0) is 1, which is the formula's value for exponent 0.
-        reflectance += material.ks * r_dot_v.powf(material.exponent);
+        reflectance += material.ks * specular_power(r_dot_v, material.exponent);
     }
     sample.color * reflectance
+}
+
+/// `x^p` for `x` in [0, 1]: by repeated squaring when `p` is a whole number up to 1024 (the
+/// usual case, several times faster than `powf`), else `powf`. Both give 1 for `p` = 0.
+#[inline]
+fn specular_power(x: f32, p: f32) -> f32 {
+    if p.fract() == 0.0 && (0.0..=1024.0).contains(&p) {
+        x.powi(p as i32)
+    } else {
+        x.powf(p)
+    }
 }
 
 /// The full Phong formula at `point`: ambient plus every light's contribution, each multiplied by
@@ -200,6 +210,16 @@ mod tests {
             asked, 1,
             "visibility asked only for the light that contributes"
         );
+    }
+
+    #[test]
+    fn whole_and_fractional_exponents_agree_with_powf() {
+        for &x in &[0.0f32, 1e-3, 0.3, 0.9, 0.999, 1.0] {
+            for &p in &[0.0f32, 1.0, 2.0, 7.0, 80.0, 1000.0, 2.5, 1e4] {
+                let (a, b) = (specular_power(x, p), x.powf(p));
+                assert!((a - b).abs() <= 1e-5 * b.max(1e-30) + 1e-30, "{x}^{p}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]
