@@ -217,7 +217,10 @@ mod tests {
         for &x in &[0.0f32, 1e-3, 0.3, 0.9, 0.999, 1.0] {
             for &p in &[0.0f32, 1.0, 2.0, 7.0, 80.0, 1000.0, 2.5, 1e4] {
                 let (a, b) = (specular_power(x, p), x.powf(p));
-                assert!((a - b).abs() <= 1e-5 * b.max(1e-30) + 1e-30, "{x}^{p}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() <= 1e-5 * b.max(1e-30) + 1e-30,
+                    "{x}^{p}: {a} vs {b}"
+                );
             }
         }
     }
