@@ -99,15 +99,6 @@ pub struct Hit {
     pub kind: HitKind,
 }
 
-/// Counts of traversal work, for benchmarks.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct TraversalStats {
-    /// Closest-hit queries.
-    pub closest: u64,
-    /// Any-hit queries.
-    pub any: u64,
-}
-
 /// All of a scene's geometry: one BVH per primitive kind, either absent when the scene has none.
 #[derive(Clone, Debug)]
 pub struct Geometry {
@@ -136,8 +127,7 @@ impl Geometry {
                 let triangle = Triangle {
                     vertices: mesh.face_positions(f),
                 };
-                let area = triangle.double_area();
-                if !(area > 0.0 && area.is_finite()) || triangle.normal() == Vec3::ZERO {
+                if triangle.is_degenerate() {
                     stats.degenerate_triangles += 1;
                     continue;
                 }

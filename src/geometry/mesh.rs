@@ -53,8 +53,6 @@ pub struct TriangleInfo {
 pub struct MeshStats {
     /// Triangles with zero area (collinear or repeated vertices), left out of the BVH.
     pub degenerate_triangles: usize,
-    /// Vertex normals that were zero-length or not finite and were replaced.
-    pub bad_normals: usize,
 }
 
 impl Mesh {

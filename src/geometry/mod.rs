@@ -12,7 +12,7 @@ mod ray;
 mod sphere;
 mod triangle;
 
-pub use accel::{Accel, Geometry, Hit, HitKind, TraversalStats};
+pub use accel::{Accel, Geometry, Hit, HitKind};
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
 pub use offset::{offset_ray_origin, shadow_terminator_origin};
 pub use ray::Ray;

@@ -83,12 +83,6 @@ impl Sphere {
             .unwrap_or(glam::DVec3::Z);
         ((c + f64::from(self.radius) * n).as_vec3(), n.as_vec3())
     }
-
-    /// The outward unit normal at a point near the surface.
-    #[inline]
-    pub fn normal_at(&self, point: Vec3) -> Vec3 {
-        (point - self.center).normalize_or(Vec3::Z)
-    }
 }
 
 impl Boundable for Sphere {

@@ -6,7 +6,7 @@
 //! ray through an edge or vertex of a closed mesh always hits one of them. Edge functions that
 //! come out exactly zero are recomputed in f64, as the paper recommends.
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 use obvhs::{Boundable, aabb::Aabb};
 
 use super::Ray;
@@ -139,10 +139,13 @@ impl Triangle {
         (b - a).cross(c - a).as_vec3()
     }
 
-    /// Twice the area, computed in f64; zero for degenerate triangles.
-    pub fn double_area(&self) -> f64 {
+    /// Whether the triangle has no usable area: its f64 normal is zero or not finite, or rounds
+    /// to zero in f32 (then [`Triangle::normal`] could not be normalised).
+    pub fn is_degenerate(&self) -> bool {
         let [a, b, c] = self.vertices.map(|p| p.as_dvec3());
-        (b - a).cross(c - a).length()
+        let n = (b - a).cross(c - a);
+        let area = n.length();
+        !(area > 0.0 && area.is_finite()) || n.as_vec3() == Vec3::ZERO
     }
 
     /// The point with barycentric weights `(1 − b1 − b2, b1, b2)`.
@@ -150,11 +153,6 @@ impl Triangle {
     pub fn point(&self, b1: f32, b2: f32) -> Vec3 {
         let [a, b, c] = self.vertices;
         a * (1.0 - b1 - b2) + b * b1 + c * b2
-    }
-
-    /// Centroid, in f64.
-    pub fn centroid(&self) -> DVec3 {
-        self.vertices.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / 3.0
     }
 }
 

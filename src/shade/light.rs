@@ -154,15 +154,6 @@ impl Light {
             Light::Directional { direction, .. } => Some((-direction, f32::INFINITY)),
         }
     }
-
-    /// The light's colour `C`, before falloff and spot factor.
-    pub fn color(&self) -> Vec3 {
-        match *self {
-            Light::Point { color, .. }
-            | Light::Directional { color, .. }
-            | Light::Spot { color, .. } => color,
-        }
-    }
 }
 
 /// Unit direction and distance from `from` to `to`, `None` when they coincide.
