@@ -14,7 +14,7 @@ use ply_rs_bw::{
     ply::{DefaultElement, Encoding, Property, PropertyAccess, PropertyAccessResult},
 };
 
-use super::error::{InputError, InputErrorKind, Location};
+use super::error::{InputError, InputErrorKind, Location, read_input_file};
 
 /// A mesh as read from a file: positions in f64 (before any transform), optional vertex normals
 /// (one per position, or none) and triangles.
@@ -37,23 +37,7 @@ fn mesh_error(path: &Path, message: impl Into<String>) -> InputError {
 
 /// Reads the mesh at `path`, as OBJ or PLY by its extension (or, failing that, its first bytes).
 pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
-    let metadata = std::fs::metadata(path)
-        .map_err(|e| mesh_error(path, format!("cannot open mesh file: {e}")))?;
-    if metadata.is_dir() {
-        return Err(mesh_error(path, "is a directory, not a mesh file"));
-    }
-    if metadata.len() > MAX_MESH_FILE_BYTES {
-        return Err(InputError::new(
-            InputErrorKind::Limit,
-            path,
-            format!(
-                "mesh file is {} bytes; the limit is {MAX_MESH_FILE_BYTES}",
-                metadata.len()
-            ),
-        ));
-    }
-    let bytes =
-        std::fs::read(path).map_err(|e| mesh_error(path, format!("cannot read mesh file: {e}")))?;
+    let bytes = read_input_file(path, "mesh", MAX_MESH_FILE_BYTES, InputErrorKind::Mesh)?;
     if bytes.is_empty() {
         return Err(mesh_error(path, "mesh file is empty"));
     }

@@ -101,24 +101,12 @@ pub struct Scene {
 impl Scene {
     /// Reads, validates and loads the scene file at `path`, with its meshes.
     pub fn load(path: &Path) -> Result<Scene, InputError> {
-        let unreadable = |m: String| InputError::new(InputErrorKind::Unreadable, path, m);
-        let metadata = std::fs::metadata(path)
-            .map_err(|e| unreadable(format!("cannot open scene file: {e}")))?;
-        if metadata.is_dir() {
-            return Err(unreadable("is a directory, not a scene file".into()));
-        }
-        if metadata.len() > MAX_SCENE_FILE_BYTES {
-            return Err(InputError::new(
-                InputErrorKind::Limit,
-                path,
-                format!(
-                    "scene file is {} bytes; the limit is {MAX_SCENE_FILE_BYTES}",
-                    metadata.len()
-                ),
-            ));
-        }
-        let bytes =
-            std::fs::read(path).map_err(|e| unreadable(format!("cannot read scene file: {e}")))?;
+        let bytes = error::read_input_file(
+            path,
+            "scene",
+            MAX_SCENE_FILE_BYTES,
+            InputErrorKind::Unreadable,
+        )?;
         let text = String::from_utf8(bytes).map_err(|e| {
             let line = e.as_bytes()[..e.utf8_error().valid_up_to()]
                 .iter()
