@@ -57,14 +57,19 @@ impl Integrator<'_> {
         let Some(hit) = self.geometry.closest_hit(ray) else {
             return (self.scene.background, 0);
         };
-        let object = match hit.kind {
+        (self.shade_hit(ray, hit, counts), self.object(hit))
+    }
+
+    /// The object number of a hit (see [`Integrator::trace_object`]).
+    #[inline]
+    fn object(&self, hit: Hit) -> u32 {
+        match hit.kind {
             HitKind::Sphere(index) => 1 + index,
             HitKind::Triangle { index, .. } => {
                 let (spheres, _) = self.geometry.counts();
                 1 + spheres as u32 + self.geometry.triangle(index).1.mesh
             }
-        };
-        (self.shade_hit(ray, hit, counts), object)
+        }
     }
 
     /// The colour of a hit: the surface frame there and the shader, with shadow rays.

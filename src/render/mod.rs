@@ -202,10 +202,14 @@ pub fn render_with_camera(
     let results = match adaptive {
         None => each_tile(&|tile| uniform_tile(&integrator, tile, film.samples))?,
         Some(threshold) => {
-            let first = each_tile(&|tile| centre_tile(&integrator, tile))?;
+            let first = each_tile(&|tile| centre_tile(&integrator, tile, threshold))?;
             let mut ids = vec![0u32; image.pixels.len()];
+            let mut border_edges = vec![false; image.pixels.len()];
             for (tile, result) in tiles.iter().zip(first) {
                 rays += result.rays;
+                for &(x, y) in &result.border_edges {
+                    border_edges[(y * film.width + x) as usize] = true;
+                }
                 paste(&mut image, tile, &result.pixels);
                 for (k, id) in result.objects.iter().enumerate() {
                     let (x, y) = (
@@ -218,6 +222,7 @@ pub fn render_with_camera(
             let centres = ImageView {
                 image: &image,
                 objects: &ids,
+                border_edges: &border_edges,
             };
             each_tile(&|tile| refine_tile(&integrator, tile, film.samples, threshold, &centres))?
         }
@@ -256,10 +261,12 @@ fn progress_bar(show: bool, length: u64) -> indicatif::ProgressBar {
 }
 
 /// What rendering one tile gives: its pixels row by row, the object seen at each pixel centre
-/// (first adaptive pass only), the rays traced and the pixels refined.
+/// and the border pixels whose outer side sees another object (first adaptive pass only), the
+/// rays traced and the pixels refined.
 struct TileResult {
     pixels: Vec<Vec3>,
     objects: Vec<u32>,
+    border_edges: Vec<(u32, u32)>,
     rays: RayCounts,
     refined: usize,
 }
@@ -280,6 +287,8 @@ fn paste(image: &mut Image, tile: &Tile, pixels: &[Vec3]) {
 struct ImageView<'a> {
     image: &'a Image,
     objects: &'a [u32],
+    /// Border pixels whose probe beyond the image edge saw another object.
+    border_edges: &'a [bool],
 }
 
 /// Renders `scene` through its own camera.
@@ -304,6 +313,7 @@ fn uniform_tile(integrator: &Integrator, tile: &Tile, samples: u32) -> TileResul
     TileResult {
         pixels,
         objects: Vec::new(),
+        border_edges: Vec::new(),
         rays,
         refined: 0,
     }
@@ -322,21 +332,49 @@ fn pixel(integrator: &Integrator, x: u32, y: u32, samples: u32, rays: &mut RayCo
 }
 
 /// Adaptive pass 1: one sample at each pixel centre, and the object it hit.
-fn centre_tile(integrator: &Integrator, tile: &Tile) -> TileResult {
+fn centre_tile(integrator: &Integrator, tile: &Tile, threshold: f32) -> TileResult {
     let mut rays = RayCounts::default();
     let n = (tile.width * tile.height) as usize;
     let (mut pixels, mut objects) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let mut border_edges = Vec::new();
+    let film = integrator.scene.film;
     for y in tile.y..tile.y + tile.height {
         for x in tile.x..tile.x + tile.width {
             let ray = integrator.camera.ray(x as f32 + 0.5, y as f32 + 0.5);
             let (color, object) = integrator.trace_object(&ray, &mut rays);
             pixels.push(color);
             objects.push(object);
+            // A pixel on the image border has no neighbour beyond it to reveal an edge or a
+            // shadow boundary that crosses its outer half, so it looks there itself: one probe
+            // ray at the middle of each outer side (2·(width + height) rays in all), refining
+            // the pixel when the probe sees another object or a colour differing by more than
+            // `threshold` (as the second-difference test would across a neighbour).
+            let mut probes = Vec::new();
+            if x == 0 {
+                probes.push((0.0, 0.5));
+            }
+            if x + 1 == film.width {
+                probes.push((1.0, 0.5));
+            }
+            if y == 0 {
+                probes.push((0.5, 0.0));
+            }
+            if y + 1 == film.height {
+                probes.push((0.5, 1.0));
+            }
+            if probes.iter().any(|&(u, v)| {
+                let probe = integrator.camera.ray(x as f32 + u, y as f32 + v);
+                let (probe_color, probe_object) = integrator.trace_object(&probe, &mut rays);
+                probe_object != object || colours_differ(probe_color, color, threshold)
+            }) {
+                border_edges.push((x, y));
+            }
         }
     }
     TileResult {
         pixels,
         objects,
+        border_edges,
         rays,
         refined: 0,
     }
@@ -377,7 +415,8 @@ fn refine_tile(
             let here = (y * w + x) as usize;
             let colour = centres.image.pixels[here];
             let object = centres.objects[here];
-            let other_object = (-1..=1).any(|dy| {
+            let other_object = centres.border_edges[here]
+                || (-1..=1).any(|dy| {
                 (-1..=1)
                     .any(|dx| index(x + dx, y + dy).is_some_and(|i| centres.objects[i] != object))
             });
@@ -397,6 +436,7 @@ fn refine_tile(
     TileResult {
         pixels,
         objects: Vec::new(),
+        border_edges: Vec::new(),
         rays,
         refined,
     }
