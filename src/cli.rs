@@ -81,8 +81,8 @@ pub enum Command {
         /// Scenes (names in scenes/), default: all with a reference in renders/reference.
         #[arg(long, value_delimiter = ',')]
         scenes: Vec<String>,
-        /// Sample counts.
-        #[arg(long, value_delimiter = ',', default_value = "1,2,4,8,16,32,64")]
+        /// Sample counts (steps of about √2, so the time to the error bound is read off closely).
+        #[arg(long, value_delimiter = ',', default_value = "1,2,4,6,8,12,16,24,32,48,64")]
         samples: Vec<u32>,
         /// Runs per point; the median is kept.
         #[arg(long, default_value_t = 3)]
