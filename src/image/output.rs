@@ -86,44 +86,14 @@ pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<()
     };
     let temporary =
         parent_dir(path).join(format!(".{name}.tmp-{}.{extension}", std::process::id()));
-    let written = match format {
-        ImageFormat::Png => {
-            let bytes = image.to_srgb8();
-            image::save_buffer_with_format(
-                &temporary,
-                &bytes,
-                image.width,
-                image.height,
-                image::ExtendedColorType::Rgb8,
-                image::ImageFormat::Png,
-            )
-            .map_err(|e| e.to_string())
-        }
-        ImageFormat::Exr => {
-            use exr::prelude::*;
-            // Uncompressed scan lines: the fastest to write, and float data barely compresses.
-            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-                let p = image.get(x as u32, y as u32);
-                (p.x, p.y, p.z)
-            });
-            // Encoded in memory on this thread and written with one call: 1.4 ms for
-            // 320x240 where exr's own parallel file writer took 2.5 ms.
-            let bytes = image.width as usize * image.height as usize * 12;
-            let mut encoded = std::io::Cursor::new(Vec::with_capacity(bytes + (1 << 16)));
-            exr::image::Image::from_encoded_channels(
-                (image.width as usize, image.height as usize),
-                Encoding::UNCOMPRESSED,
-                channels,
-            )
-            .write()
-            .non_parallel()
-            .to_buffered(&mut encoded)
-            .map_err(|e| e.to_string())
-            .and_then(|()| {
-                std::fs::write(&temporary, encoded.get_ref()).map_err(|e| e.to_string())
-            })
-        }
+    // Encoded in memory and written with one call (EXR: 1.1 ms for 320x240, where exr's own
+    // parallel file writer took 2.5 ms).
+    let encoded = match format {
+        ImageFormat::Png => encode_png(image),
+        ImageFormat::Exr => encode_exr(image),
     };
+    let written = encoded
+        .and_then(|bytes| write_preallocated(&temporary, &bytes).map_err(|e| e.to_string()));
     if let Err(e) = written {
         let _ = std::fs::remove_file(&temporary);
         return Err(fail(e));
@@ -132,6 +102,57 @@ pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<()
         let _ = std::fs::remove_file(&temporary);
         fail(e.to_string())
     })
+}
+
+fn encode_png(image: &Image) -> Result<Vec<u8>, String> {
+    use image::ImageEncoder;
+    let mut encoded = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut encoded)
+        .write_image(
+            &image.to_srgb8(),
+            image.width,
+            image.height,
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| e.to_string())?;
+    Ok(encoded)
+}
+
+fn encode_exr(image: &Image) -> Result<Vec<u8>, String> {
+    use exr::prelude::*;
+    // Uncompressed scan lines: the fastest to write, and float data barely compresses.
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+        let p = image.get(x as u32, y as u32);
+        (p.x, p.y, p.z)
+    });
+    let bytes = image.width as usize * image.height as usize * 12;
+    let mut encoded = std::io::Cursor::new(Vec::with_capacity(bytes + (1 << 16)));
+    exr::image::Image::from_encoded_channels(
+        (image.width as usize, image.height as usize),
+        Encoding::UNCOMPRESSED,
+        channels,
+    )
+    .write()
+    .non_parallel()
+    .to_buffered(&mut encoded)
+    .map_err(|e| e.to_string())?;
+    Ok(encoded.into_inner())
+}
+
+/// Writes `bytes` to a new file at `path`, reserving its blocks first. Without the reservation
+/// ext4 (delayed allocation) allocates and flushes the whole file when the rename replaces an
+/// existing image: 1.4 ms of a 15 ms render, against 0.4 ms with it. Where reserving is not
+/// supported the file is written all the same.
+fn write_preallocated(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut file = std::fs::File::create(path)?;
+    let _ = rustix::fs::fallocate(
+        &file,
+        rustix::fs::FallocateFlags::empty(),
+        0,
+        bytes.len() as u64,
+    );
+    file.write_all(bytes)
 }
 
 /// Reads the first RGB(A) layer of an EXR file as a linear image.
