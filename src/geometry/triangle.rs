@@ -12,15 +12,15 @@ use obvhs::{Boundable, aabb::Aabb};
 use super::Ray;
 
 /// Per-ray constants of the watertight test: the dominant axis `kz`, the two others, and the
-/// shear that maps the ray direction onto +z.
+/// shear that maps the ray direction onto +z, as the three rows of the matrix that takes a vertex
+/// (relative to the ray origin) to its sheared coordinates. Each row holds one coefficient 1 (or
+/// `sz`), one `−sx` or `−sy` and a zero, so its dot product is exactly the paper's
+/// `a[kx] − sx·a[kz]`, `a[ky] − sy·a[kz]` and `sz·a[kz]`, without indexing by axis per vertex.
 #[derive(Clone, Copy, Debug)]
 pub struct RayShear {
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    sx: f32,
-    sy: f32,
-    sz: f32,
+    row_x: Vec3,
+    row_y: Vec3,
+    row_z: Vec3,
 }
 
 impl RayShear {
@@ -40,13 +40,23 @@ impl RayShear {
         if direction[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
+        let (sx, sy, sz) = (
+            direction[kx] / direction[kz],
+            direction[ky] / direction[kz],
+            1.0 / direction[kz],
+        );
+        let mut row_x = Vec3::ZERO;
+        row_x[kx] = 1.0;
+        row_x[kz] = -sx;
+        let mut row_y = Vec3::ZERO;
+        row_y[ky] = 1.0;
+        row_y[kz] = -sy;
+        let mut row_z = Vec3::ZERO;
+        row_z[kz] = sz;
         Self {
-            kx,
-            ky,
-            kz,
-            sx: direction[kx] / direction[kz],
-            sy: direction[ky] / direction[kz],
-            sz: 1.0 / direction[kz],
+            row_x,
+            row_y,
+            row_z,
         }
     }
 }
@@ -75,23 +85,12 @@ impl Triangle {
     /// the triangle are hit.
     #[inline]
     pub fn intersect(&self, ray: &Ray, shear: &RayShear) -> Option<TriangleHit> {
-        let RayShear {
-            kx,
-            ky,
-            kz,
-            sx,
-            sy,
-            sz,
-        } = *shear;
         let a = self.vertices[0] - ray.origin;
         let b = self.vertices[1] - ray.origin;
         let c = self.vertices[2] - ray.origin;
-        let ax = a[kx] - sx * a[kz];
-        let ay = a[ky] - sy * a[kz];
-        let bx = b[kx] - sx * b[kz];
-        let by = b[ky] - sy * b[kz];
-        let cx = c[kx] - sx * c[kz];
-        let cy = c[ky] - sy * c[kz];
+        let (ax, ay) = (shear.row_x.dot(a), shear.row_y.dot(a));
+        let (bx, by) = (shear.row_x.dot(b), shear.row_y.dot(b));
+        let (cx, cy) = (shear.row_x.dot(c), shear.row_y.dot(c));
         let mut u = cx * by - cy * bx;
         let mut v = ax * cy - ay * cx;
         let mut w = bx * ay - by * ax;
@@ -115,9 +114,11 @@ impl Triangle {
         if det == 0.0 {
             return None;
         }
-        let az = sz * a[kz];
-        let bz = sz * b[kz];
-        let cz = sz * c[kz];
+        let (az, bz, cz) = (
+            shear.row_z.dot(a),
+            shear.row_z.dot(b),
+            shear.row_z.dot(c),
+        );
         let t_scaled = u * az + v * bz + w * cz;
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
