@@ -7,6 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
+# The newest release binary (.cargo/config.toml builds into target/<triple>/release).
+phongrt=$( (ls -t target/*/release/phongrt target/release/phongrt 2>/dev/null || true) | head -1)
 mkdir -p scenes/scaling/meshes
 declare -A grid=([1k]="32 16" [10k]="100 50" [100k]="320 160" [1m]="1000 500")
 echo "| triangles | BVH build (s) | frame, 2 threads (s) | Mrays/s |"
@@ -14,8 +16,8 @@ echo "|---|---|---|---|"
 for size in 1k 10k 100k 1m; do
     read -r segments rings <<< "${grid[$size]}"
     mesh="scenes/scaling/meshes/torus_$size.ply"
-    [ -f "$mesh" ] || target/release/phongrt mesh torus --segments "$segments" --rings "$rings" -o "$mesh" > /dev/null
-    json=$(target/release/phongrt bench "scenes/scaling/torus_$size.ron" --frames 5 --uniform --json)
+    [ -f "$mesh" ] || "$phongrt" mesh torus --segments "$segments" --rings "$rings" -o "$mesh" > /dev/null
+    json=$("$phongrt" bench "scenes/scaling/torus_$size.ron" --frames 5 --uniform --json)
     python3 - "$json" <<'PY'
 import json, sys
 r = json.loads(sys.argv[1])

@@ -11,6 +11,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 spp="${1:-4096}"
 cargo build --release --quiet
+# The newest release binary (.cargo/config.toml builds into target/<triple>/release).
+phongrt=$( (ls -t target/*/release/phongrt target/release/phongrt 2>/dev/null || true) | head -1)
 out=renders/reference
 work=target/mitsuba
 mkdir -p "$out" "$work"
@@ -22,7 +24,7 @@ else
 fi
 for scene in "${scenes[@]}"; do
     name=$(basename "$scene" .ron)
-    if ! target/release/phongrt export-mitsuba "$scene" -o "$work/$name" > /dev/null 2> "$work/$name.refused"; then
+    if ! "$phongrt" export-mitsuba "$scene" -o "$work/$name" > /dev/null 2> "$work/$name.refused"; then
         echo "skip $name: $(cat "$work/$name.refused")"
         rm -f "$out/$name.exr" "$out/$name.json"
         continue
