@@ -82,7 +82,11 @@ pub enum Command {
         #[arg(long, value_delimiter = ',')]
         scenes: Vec<String>,
         /// Sample counts (steps of about √2, so the time to the error bound is read off closely).
-        #[arg(long, value_delimiter = ',', default_value = "1,2,4,6,8,12,16,24,32,48,64")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "1,2,4,6,8,12,16,24,32,48,64"
+        )]
         samples: Vec<u32>,
         /// Runs per point; the median is kept.
         #[arg(long, default_value_t = 3)]

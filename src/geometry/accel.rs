@@ -12,37 +12,100 @@ use obvhs::{
     cwbvh::{CwBvh, builder::build_cwbvh},
     ray::RayHit,
 };
+use rayon::prelude::*;
 
 use super::{Mesh, MeshStats, Ray, Sphere, Triangle, TriangleInfo};
 
-/// A CWBVH over one kind of primitive, with the primitives in BVH order.
+/// Primitive counts from which a BVH is built as two halves, one per core: the build takes half
+/// the wall time (102k triangles: 44 -> 21 ms on 2 cores) for a few percent more traversal.
+/// The split depends only on the primitives, never on the thread count, so images do not either.
+pub const SPLIT_BUILD_MIN: usize = 32_768;
+
+/// CWBVHs over one kind of primitive, with the primitives in BVH order: one BVH, or for large
+/// sets ([`SPLIT_BUILD_MIN`]) two over the halves on either side of the centroids' median along
+/// their longest axis, built in parallel. Positions run over the parts in turn.
 #[derive(Clone, Debug)]
 pub struct Accel<P> {
-    bvh: CwBvh,
+    parts: Vec<Part>,
     primitives: Vec<P>,
+    /// For each BVH position, the primitive's input position.
+    original: Vec<u32>,
 }
 
-impl<P: Boundable + Clone> Accel<P> {
-    /// Builds the BVH; `None` when there is nothing to build it over.
+/// One CWBVH and where its primitives start among the accel's positions.
+#[derive(Clone, Debug)]
+struct Part {
+    bvh: CwBvh,
+    offset: usize,
+}
+
+impl<P: Boundable + Clone + Send + Sync> Accel<P> {
+    /// Builds the BVHs; `None` when there is nothing to build them over.
     pub fn build(primitives: &[P]) -> Option<Self> {
         if primitives.is_empty() {
             return None;
         }
-        let mut build_time = Duration::ZERO;
-        // very_fast_build: measured on the 102k-triangle torus, frames are as fast as with
-        // medium_build (0.51 s vs 0.53 s single-threaded) and the build takes 0.055 s, not 0.071.
-        let bvh = build_cwbvh(
-            primitives,
-            BvhBuildParams::very_fast_build(),
-            &mut build_time,
-        );
-        let primitives = bvh
-            .primitive_indices
-            .iter()
-            .map(|&i| primitives[i as usize].clone())
+        let all: Vec<u32> = (0..primitives.len() as u32).collect();
+        let groups = if primitives.len() >= SPLIT_BUILD_MIN {
+            let (low, high) = split_at_median(primitives, all);
+            vec![low, high]
+        } else {
+            vec![all]
+        };
+        let built: Vec<(CwBvh, Vec<u32>)> = groups
+            .into_par_iter()
+            .map(|group| {
+                let subset: Vec<P> = group
+                    .iter()
+                    .map(|&i| primitives[i as usize].clone())
+                    .collect();
+                let mut build_time = Duration::ZERO;
+                // very_fast_build: measured on the 102k-triangle torus, frames are as fast as
+                // with medium_build (0.51 s vs 0.53 s single-threaded) and the build takes
+                // 0.055 s, not 0.071.
+                let bvh = build_cwbvh(&subset, BvhBuildParams::very_fast_build(), &mut build_time);
+                let order = bvh
+                    .primitive_indices
+                    .iter()
+                    .map(|&k| group[k as usize])
+                    .collect();
+                (bvh, order)
+            })
             .collect();
-        Some(Self { bvh, primitives })
+        let mut accel = Self {
+            parts: Vec::with_capacity(built.len()),
+            primitives: Vec::with_capacity(primitives.len()),
+            original: Vec::with_capacity(primitives.len()),
+        };
+        for (bvh, order) in built {
+            accel.parts.push(Part {
+                bvh,
+                offset: accel.primitives.len(),
+            });
+            accel
+                .primitives
+                .extend(order.iter().map(|&i| primitives[i as usize].clone()));
+            accel.original.extend(order);
+        }
+        Some(accel)
     }
+}
+
+/// The primitives (by input position) on either side of the median of their centroids along the
+/// longest axis of the centroids' bounds.
+fn split_at_median<P: Boundable>(primitives: &[P], mut indices: Vec<u32>) -> (Vec<u32>, Vec<u32>) {
+    let centre = |i: u32| primitives[i as usize].aabb().center();
+    let mut bounds = obvhs::aabb::Aabb::empty();
+    for &i in &indices {
+        bounds.extend(centre(i));
+    }
+    let axis = bounds.largest_axis();
+    let middle = indices.len() / 2;
+    indices.select_nth_unstable_by(middle, |&a, &b| {
+        centre(a)[axis].total_cmp(&centre(b)[axis]).then(a.cmp(&b))
+    });
+    let high = indices.split_off(middle);
+    (indices, high)
 }
 
 impl<P> Accel<P> {
@@ -54,7 +117,7 @@ impl<P> Accel<P> {
 
     /// The input position of the primitive at BVH position `index`.
     pub fn original_index(&self, index: u32) -> u32 {
-        self.bvh.primitive_indices[index as usize]
+        self.original[index as usize]
     }
 
     /// Number of primitives.
@@ -69,8 +132,63 @@ impl<P> Accel<P> {
 
     /// The bounds of everything in it, as (min, max).
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        let b = self.bvh.total_aabb;
+        let b = self.parts.iter().fold(obvhs::aabb::Aabb::empty(), |b, p| {
+            b.union(&p.bvh.total_aabb)
+        });
         (b.min.into(), b.max.into())
+    }
+
+    /// Closest-hit traversal: `hit` is called with the current ray and a BVH position and
+    /// returns the distance of its hit (infinity for none); the ray's `tmax` shrinks to each hit.
+    /// Parts are visited nearest first and skipped once their bounds lie beyond the nearest hit.
+    #[inline]
+    fn closest(&self, ray: &Ray, mut hit: impl FnMut(&obvhs::ray::Ray, usize) -> f32) {
+        let mut query = ray.to_obvhs();
+        let mut visit = |part: &Part, query: &mut obvhs::ray::Ray| {
+            let mut found = RayHit::none();
+            if part
+                .bvh
+                .ray_traverse(*query, &mut found, |r, id| hit(r, part.offset + id))
+            {
+                query.tmax = found.t;
+            }
+        };
+        match self.parts.as_slice() {
+            [only] => visit(only, &mut query),
+            [first, second] => {
+                let (a, b) = (
+                    first.bvh.total_aabb.intersect_ray(&query),
+                    second.bvh.total_aabb.intersect_ray(&query),
+                );
+                let (near, far, far_entry) = if b < a {
+                    (second, first, a)
+                } else {
+                    (first, second, b)
+                };
+                visit(near, &mut query);
+                if far_entry < query.tmax {
+                    visit(far, &mut query);
+                }
+            }
+            parts => {
+                for part in parts {
+                    visit(part, &mut query);
+                }
+            }
+        }
+    }
+
+    /// Any-hit traversal: whether `hit` reports a distance below the ray's `tmax` for some
+    /// primitive.
+    #[inline]
+    fn any(&self, ray: &Ray, mut hit: impl FnMut(usize) -> f32) -> bool {
+        let query = ray.to_obvhs();
+        self.parts.iter().any(|part| {
+            (self.parts.len() == 1 || part.bvh.total_aabb.intersect_ray(&query) < query.tmax)
+                && !part
+                    .bvh
+                    .ray_traverse_miss(query, |_, id| hit(part.offset + id))
+        })
     }
 }
 
@@ -196,51 +314,45 @@ impl Geometry {
         let mut tmax = ray.tmax;
         if let Some(triangles) = &self.triangles {
             let shear = ray.shear();
-            let mut hit = RayHit::none();
-            triangles
-                .bvh
-                .ray_traverse(ray.to_obvhs(), &mut hit, |r, id| {
-                    let query = Ray {
-                        tmax: r.tmax,
-                        ..*ray
-                    };
-                    match triangles.primitives[id].intersect(&query, &shear) {
-                        Some(h) => {
-                            best = Some(Hit {
-                                t: h.t,
-                                kind: HitKind::Triangle {
-                                    index: id as u32,
-                                    b1: h.b1,
-                                    b2: h.b2,
-                                },
-                            });
-                            h.t
-                        }
-                        None => f32::INFINITY,
+            triangles.closest(ray, |r, id| {
+                let query = Ray {
+                    tmax: r.tmax,
+                    ..*ray
+                };
+                match triangles.primitives[id].intersect(&query, &shear) {
+                    Some(h) => {
+                        best = Some(Hit {
+                            t: h.t,
+                            kind: HitKind::Triangle {
+                                index: id as u32,
+                                b1: h.b1,
+                                b2: h.b2,
+                            },
+                        });
+                        h.t
                     }
-                });
+                    None => f32::INFINITY,
+                }
+            });
             if let Some(h) = best {
                 tmax = h.t;
             }
         }
         if let Some(spheres) = &self.spheres {
-            let mut hit = RayHit::none();
             let query = Ray { tmax, ..*ray };
-            spheres
-                .bvh
-                .ray_traverse(query.to_obvhs(), &mut hit, |r, id| {
-                    let t = spheres.primitives[id].intersect(&Ray {
-                        tmax: r.tmax,
-                        ..*ray
-                    });
-                    if t < r.tmax {
-                        best = Some(Hit {
-                            t,
-                            kind: HitKind::Sphere(id as u32),
-                        });
-                    }
-                    t
+            spheres.closest(&query, |r, id| {
+                let t = spheres.primitives[id].intersect(&Ray {
+                    tmax: r.tmax,
+                    ..*ray
                 });
+                if t < r.tmax {
+                    best = Some(Hit {
+                        t,
+                        kind: HitKind::Sphere(id as u32),
+                    });
+                }
+                t
+            });
         }
         best
     }
@@ -249,15 +361,13 @@ impl Geometry {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         if let Some(spheres) = &self.spheres
-            && !spheres.bvh.ray_traverse_miss(ray.to_obvhs(), |_, id| {
-                spheres.primitives[id].intersect(ray)
-            })
+            && spheres.any(ray, |id| spheres.primitives[id].intersect(ray))
         {
             return true;
         }
         if let Some(triangles) = &self.triangles {
             let shear = ray.shear();
-            return !triangles.bvh.ray_traverse_miss(ray.to_obvhs(), |_, id| {
+            return triangles.any(ray, |id| {
                 triangles.primitives[id]
                     .intersect(ray, &shear)
                     .map_or(f32::INFINITY, |h| h.t)

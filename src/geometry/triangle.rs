@@ -114,11 +114,7 @@ impl Triangle {
         if det == 0.0 {
             return None;
         }
-        let (az, bz, cz) = (
-            shear.row_z.dot(a),
-            shear.row_z.dot(b),
-            shear.row_z.dot(c),
-        );
+        let (az, bz, cz) = (shear.row_z.dot(a), shear.row_z.dot(b), shear.row_z.dot(c));
         let t_scaled = u * az + v * bz + w * cz;
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;

@@ -92,8 +92,8 @@ pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<()
         ImageFormat::Png => encode_png(image),
         ImageFormat::Exr => encode_exr(image),
     };
-    let written = encoded
-        .and_then(|bytes| write_preallocated(&temporary, &bytes).map_err(|e| e.to_string()));
+    let written =
+        encoded.and_then(|bytes| write_preallocated(&temporary, &bytes).map_err(|e| e.to_string()));
     if let Err(e) = written {
         let _ = std::fs::remove_file(&temporary);
         return Err(fail(e));

@@ -417,9 +417,10 @@ fn refine_tile(
             let object = centres.objects[here];
             let other_object = centres.border_edges[here]
                 || (-1..=1).any(|dy| {
-                (-1..=1)
-                    .any(|dx| index(x + dx, y + dy).is_some_and(|i| centres.objects[i] != object))
-            });
+                    (-1..=1).any(|dx| {
+                        index(x + dx, y + dy).is_some_and(|i| centres.objects[i] != object)
+                    })
+                });
             let curved = [(1, 0), (0, 1), (1, 1), (1, -1)].iter().any(|&(dx, dy)| {
                 let side = |i: Option<usize>| i.map_or(colour, |i| centres.image.pixels[i]);
                 let mean = 0.5 * (side(index(x - dx, y - dy)) + side(index(x + dx, y + dy)));
