@@ -14,7 +14,7 @@ use obvhs::{
 };
 use rayon::prelude::*;
 
-use super::{Mesh, MeshStats, Ray, Sphere, Triangle, TriangleInfo};
+use super::{Mesh, MeshStats, PackedTriangle, Ray, Sphere, Triangle, TriangleInfo};
 
 /// Primitive counts from which a BVH is built as two halves, one per core: the build takes half
 /// the wall time (102k triangles: 44 -> 21 ms on 2 cores) for a few percent more traversal.
@@ -222,6 +222,8 @@ pub struct Hit {
 pub struct Geometry {
     spheres: Option<Accel<Sphere>>,
     triangles: Option<Accel<Triangle>>,
+    /// The triangles in BVH order again, laid out for the ray test.
+    packed: Vec<PackedTriangle>,
     /// For each triangle in BVH order, its mesh and face.
     triangle_info: Vec<TriangleInfo>,
     /// The meshes, with their normals, in scene order.
@@ -264,9 +266,13 @@ impl Geometry {
                 .collect(),
             None => Vec::new(),
         };
+        let packed = triangles.as_ref().map_or_else(Vec::new, |t| {
+            t.primitives.iter().map(PackedTriangle::from).collect()
+        });
         Self {
             spheres,
             triangles,
+            packed,
             triangle_info,
             meshes,
             mesh_stats: stats,
@@ -319,7 +325,7 @@ impl Geometry {
                     tmax: r.tmax,
                     ..*ray
                 };
-                match triangles.primitives[id].intersect(&query, &shear) {
+                match self.packed[id].intersect(&query, &shear) {
                     Some(h) => {
                         best = Some(Hit {
                             t: h.t,
@@ -368,7 +374,7 @@ impl Geometry {
         if let Some(triangles) = &self.triangles {
             let shear = ray.shear();
             return triangles.any(ray, |id| {
-                triangles.primitives[id]
+                self.packed[id]
                     .intersect(ray, &shear)
                     .map_or(f32::INFINITY, |h| h.t)
             });

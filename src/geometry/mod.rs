@@ -17,4 +17,4 @@ pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
 pub use offset::{offset_ray_origin, shadow_terminator_origin};
 pub use ray::Ray;
 pub use sphere::Sphere;
-pub use triangle::{RayShear, Triangle};
+pub use triangle::{PackedTriangle, RayShear, Triangle};

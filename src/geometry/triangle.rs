@@ -6,7 +6,7 @@
 //! ray through an edge or vertex of a closed mesh always hits one of them. Edge functions that
 //! come out exactly zero are recomputed in f64, as the paper recommends.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A, Vec3Swizzles};
 use obvhs::{Boundable, aabb::Aabb};
 
 use super::Ray;
@@ -80,42 +80,58 @@ pub struct TriangleHit {
     pub b2: f32,
 }
 
-impl Triangle {
-    /// The hit of `ray` (with its precomputed `shear`) in `(tmin, tmax)`, if any. Both sides of
-    /// the triangle are hit.
+/// A triangle's vertex coordinates stored by axis (`x` holds the three vertices' x), the layout
+/// the watertight test computes on: each of its steps then handles the three vertices (or the
+/// three edge functions) at once in one SIMD register.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PackedTriangle {
+    x: Vec3A,
+    y: Vec3A,
+    z: Vec3A,
+}
+
+impl From<&Triangle> for PackedTriangle {
+    fn from(t: &Triangle) -> Self {
+        let [a, b, c] = t.vertices;
+        Self {
+            x: Vec3A::new(a.x, b.x, c.x),
+            y: Vec3A::new(a.y, b.y, c.y),
+            z: Vec3A::new(a.z, b.z, c.z),
+        }
+    }
+}
+
+impl PackedTriangle {
+    /// The watertight test of [`Triangle::intersect`]. Every lane computes what the scalar
+    /// formulation computes, in the same order and without fused operations, so the edge
+    /// functions are bit for bit those of the paper and a shared edge is judged identically by
+    /// both of its triangles.
     #[inline]
     pub fn intersect(&self, ray: &Ray, shear: &RayShear) -> Option<TriangleHit> {
-        let a = self.vertices[0] - ray.origin;
-        let b = self.vertices[1] - ray.origin;
-        let c = self.vertices[2] - ray.origin;
-        let (ax, ay) = (shear.row_x.dot(a), shear.row_y.dot(a));
-        let (bx, by) = (shear.row_x.dot(b), shear.row_y.dot(b));
-        let (cx, cy) = (shear.row_x.dot(c), shear.row_y.dot(c));
-        let mut u = cx * by - cy * bx;
-        let mut v = ax * cy - ay * cx;
-        let mut w = bx * ay - by * ax;
-        if u == 0.0 || v == 0.0 || w == 0.0 {
-            let (ax, ay, bx, by, cx, cy) = (
-                f64::from(ax),
-                f64::from(ay),
-                f64::from(bx),
-                f64::from(by),
-                f64::from(cx),
-                f64::from(cy),
-            );
-            u = (cx * by - cy * bx) as f32;
-            v = (ax * cy - ay * cx) as f32;
-            w = (bx * ay - by * ax) as f32;
+        let o = ray.origin;
+        // Vertices relative to the ray origin: lanes (a, b, c).
+        let (px, py, pz) = (
+            self.x - Vec3A::splat(o.x),
+            self.y - Vec3A::splat(o.y),
+            self.z - Vec3A::splat(o.z),
+        );
+        let sheared = |row: Vec3| row.x * px + row.y * py + row.z * pz;
+        let (xs, ys) = (sheared(shear.row_x), sheared(shear.row_y));
+        // Edge functions (u, v, w) = (cx·by − cy·bx, ax·cy − ay·cx, bx·ay − by·ax).
+        let mut uvw = xs.zxy() * ys.yzx() - ys.zxy() * xs.yzx();
+        if uvw.cmpeq(Vec3A::ZERO).any() {
+            let (x, y) = (xs.as_dvec3(), ys.as_dvec3());
+            uvw = (x.zxy() * y.yzx() - y.zxy() * x.yzx()).as_vec3a();
         }
-        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        if uvw.cmplt(Vec3A::ZERO).any() && uvw.cmpgt(Vec3A::ZERO).any() {
             return None;
         }
-        let det = u + v + w;
+        let det = uvw.x + uvw.y + uvw.z;
         if det == 0.0 {
             return None;
         }
-        let (az, bz, cz) = (shear.row_z.dot(a), shear.row_z.dot(b), shear.row_z.dot(c));
-        let t_scaled = u * az + v * bz + w * cz;
+        let zs = sheared(shear.row_z);
+        let t_scaled = uvw.x * zs.x + uvw.y * zs.y + uvw.z * zs.z;
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
         if !(t > ray.tmin && t < ray.tmax) {
@@ -123,9 +139,18 @@ impl Triangle {
         }
         Some(TriangleHit {
             t,
-            b1: v * inv_det,
-            b2: w * inv_det,
+            b1: uvw.y * inv_det,
+            b2: uvw.z * inv_det,
         })
+    }
+}
+
+impl Triangle {
+    /// The hit of `ray` (with its precomputed `shear`) in `(tmin, tmax)`, if any. Both sides of
+    /// the triangle are hit. (The BVH tests the same thing on [`PackedTriangle`]s.)
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, shear: &RayShear) -> Option<TriangleHit> {
+        PackedTriangle::from(self).intersect(ray, shear)
     }
 
     /// The unnormalised geometric normal `(v1 − v0) × (v2 − v0)`, computed in f64 so that thin
