@@ -89,7 +89,7 @@ pub enum Command {
         )]
         samples: Vec<u32>,
         /// Runs per point; the median is kept.
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 5)]
         repeat: usize,
         /// Also time Mitsuba 3 (needs `pip install mitsuba`) in the same run.
         #[arg(long)]
