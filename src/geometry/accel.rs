@@ -45,12 +45,11 @@ impl<P: Boundable + Clone + Send + Sync> Accel<P> {
         if primitives.is_empty() {
             return None;
         }
-        let all: Vec<u32> = (0..primitives.len() as u32).collect();
         let groups = if primitives.len() >= SPLIT_BUILD_MIN {
-            let (low, high) = split_at_median(primitives, all);
+            let (low, high) = split_at_median(primitives);
             vec![low, high]
         } else {
-            vec![all]
+            vec![(0..primitives.len() as u32).collect()]
         };
         let built: Vec<(CwBvh, Vec<u32>)> = groups
             .into_par_iter()
@@ -93,16 +92,17 @@ impl<P: Boundable + Clone + Send + Sync> Accel<P> {
 
 /// The primitives (by input position) on either side of the median of their centroids along the
 /// longest axis of the centroids' bounds.
-fn split_at_median<P: Boundable>(primitives: &[P], mut indices: Vec<u32>) -> (Vec<u32>, Vec<u32>) {
-    let centre = |i: u32| primitives[i as usize].aabb().center();
-    let mut bounds = obvhs::aabb::Aabb::empty();
-    for &i in &indices {
-        bounds.extend(centre(i));
-    }
+fn split_at_median<P: Boundable + Sync>(primitives: &[P]) -> (Vec<u32>, Vec<u32>) {
+    let centres: Vec<_> = primitives.par_iter().map(|p| p.aabb().center()).collect();
+    let bounds = centres
+        .iter()
+        .fold(obvhs::aabb::Aabb::empty(), |mut b, &c| *b.extend(c));
     let axis = bounds.largest_axis();
+    let key: Vec<f32> = centres.iter().map(|c| c[axis]).collect();
+    let mut indices: Vec<u32> = (0..primitives.len() as u32).collect();
     let middle = indices.len() / 2;
     indices.select_nth_unstable_by(middle, |&a, &b| {
-        centre(a)[axis].total_cmp(&centre(b)[axis]).then(a.cmp(&b))
+        key[a as usize].total_cmp(&key[b as usize]).then(a.cmp(&b))
     });
     let high = indices.split_off(middle);
     (indices, high)
@@ -243,14 +243,21 @@ impl Geometry {
         let mut triangles = Vec::new();
         let mut info = Vec::new();
         for (m, mesh) in meshes.iter().enumerate() {
-            for f in 0..mesh.faces.len() {
-                let triangle = Triangle {
-                    vertices: mesh.face_positions(f),
-                };
-                if triangle.is_degenerate() {
+            // In parallel (in order): the f64 degeneracy test is a tenth of a large build.
+            let faces: Vec<Option<Triangle>> = (0..mesh.faces.len())
+                .into_par_iter()
+                .map(|f| {
+                    let triangle = Triangle {
+                        vertices: mesh.face_positions(f),
+                    };
+                    (!triangle.is_degenerate()).then_some(triangle)
+                })
+                .collect();
+            for (f, triangle) in faces.into_iter().enumerate() {
+                let Some(triangle) = triangle else {
                     stats.degenerate_triangles += 1;
                     continue;
-                }
+                };
                 triangles.push(triangle);
                 info.push(TriangleInfo {
                     mesh: m as u32,
