@@ -96,3 +96,29 @@ fn ray_traced_sphere_matches_the_equation_drawn_one() {
     assert!(compared > 10_000);
     assert!(silhouette_mismatches <= 4, "{silhouette_mismatches}");
 }
+
+#[test]
+fn edges_in_the_outer_half_of_border_pixels_are_antialiased() {
+    // A wall whose edge lies a fifth of the way into the left column (camera: 90° fov, 20 px
+    // wide, wall 10 units away, so column 0 spans x ∈ [−10, −9] there and the edge is at
+    // x = −9.8). The box-filtered value of column 0 is 0.2 × the wall's 0.5; its centre, and
+    // every neighbour's, sees the black background, so only the border probe can notice.
+    let text = r#"Scene(
+        camera: (position: (0.0, 0.0, 0.0), look_at: (0.0, 0.0, -1.0), fov: 90.0),
+        film: (width: 20, height: 20, samples: 64),
+        ambient: (0.5, 0.5, 0.5),
+        materials: { "wall": (ka: (1.0, 1.0, 1.0), kd: (0.0, 0.0, 0.0)) },
+        objects: [ Mesh(path: "plane.obj", material: "wall", shading: Flat,
+            transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: 90.0), Translate((-29.8, 0.0, -10.0))]) ],
+        lights: [],
+    )"#;
+    let image = common::render_text(text);
+    for y in 0..20 {
+        let edge = image.get(0, y);
+        assert!(
+            (edge - glam::Vec3::splat(0.1)).abs().max_element() < 0.015,
+            "column 0, row {y}: {edge} (expected 0.1)"
+        );
+        assert_eq!(image.get(1, y), glam::Vec3::ZERO, "column 1, row {y}");
+    }
+}

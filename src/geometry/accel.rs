@@ -460,4 +460,55 @@ mod tests {
         let g = Geometry::build(&[s], vec![mesh]);
         assert!((g.closest_hit(&ray).unwrap().t - 1.5).abs() < 1e-6);
     }
+
+    #[test]
+    fn split_bvh_finds_what_testing_every_triangle_finds() {
+        // 40 000 triangles: built as two halves. Oracle: the ray test on every triangle.
+        let data = crate::meshgen::torus(1.0, 0.35, 200, 100);
+        let mesh = Mesh {
+            positions: data.positions.iter().map(|p| p.as_vec3()).collect(),
+            faces: data.faces.clone(),
+            ..Default::default()
+        };
+        let triangles: Vec<Triangle> = (0..mesh.faces.len())
+            .map(|f| Triangle {
+                vertices: mesh.face_positions(f),
+            })
+            .collect();
+        assert!(triangles.len() >= SPLIT_BUILD_MIN);
+        let g = Geometry::build(&[], vec![mesh]);
+        let accel = g.triangles.as_ref().unwrap();
+        assert_eq!(accel.parts.len(), 2);
+        let mut state = 0x2545_f491_u32;
+        let mut random = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..3000 {
+            let origin = Vec3::new(random(), random(), random()) * 3.0 + Vec3::new(0.0, 0.0, 2.5);
+            let target = Vec3::new(random(), random(), random()) * 1.4;
+            let ray = Ray::new(origin, (target - origin).normalize(), f32::INFINITY);
+            let shear = ray.shear();
+            let nearest = triangles
+                .iter()
+                .filter_map(|t| t.intersect(&ray, &shear))
+                .map(|h| h.t)
+                .fold(f32::INFINITY, f32::min);
+            let found = g.closest_hit(&ray).map_or(f32::INFINITY, |h| h.t);
+            assert_eq!(found, nearest, "ray from {origin} to {target}");
+            assert_eq!(g.occluded(&ray), nearest.is_finite());
+            if nearest.is_finite() {
+                hits += 1;
+                // A segment that ends before the nearest hit is unoccluded.
+                let short = Ray::new(ray.origin, ray.direction, nearest * 0.999);
+                assert!(!g.occluded(&short));
+            } else {
+                misses += 1;
+            }
+        }
+        assert!(hits > 500 && misses > 500, "{hits} hits, {misses} misses");
+    }
 }

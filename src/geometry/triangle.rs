@@ -253,4 +253,72 @@ mod tests {
             assert!(a || b, "ray {i} leaked through the shared edge");
         }
     }
+
+    /// The paper's scalar formulation, indexing vertices by axis, as the oracle for the packed
+    /// three-lane test.
+    fn scalar_edge_functions(t: &Triangle, ray: &Ray) -> ([f32; 3], [f32; 3]) {
+        let d = ray.direction;
+        let abs = d.abs();
+        let kz = if abs.x > abs.y {
+            if abs.x > abs.z { 0 } else { 2 }
+        } else if abs.y > abs.z {
+            1
+        } else {
+            2
+        };
+        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let (sx, sy, sz) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+        let p = t.vertices.map(|v| v - ray.origin);
+        let x = p.map(|a| a[kx] - sx * a[kz]);
+        let y = p.map(|a| a[ky] - sy * a[kz]);
+        let z = p.map(|a| sz * a[kz]);
+        let u = x[2] * y[1] - y[2] * x[1];
+        let v = x[0] * y[2] - y[0] * x[2];
+        let w = x[1] * y[0] - y[1] * x[0];
+        ([u, v, w], z)
+    }
+
+    #[test]
+    fn packed_test_is_bit_identical_to_the_scalar_formulation() {
+        let mut state = 0x9e37_79b9_u32;
+        let mut random = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        let mut hits = 0;
+        for _ in 0..20_000 {
+            let t = Triangle {
+                vertices: [0; 3].map(|_| Vec3::new(random(), random(), random())),
+            };
+            let origin = Vec3::new(random(), random(), random()) * 4.0;
+            let direction = (Vec3::new(random(), random(), random()) * 0.5 - origin).normalize();
+            let ray = Ray::new(origin, direction, f32::INFINITY);
+            let ([u, v, w], z) = scalar_edge_functions(&t, &ray);
+            let inside = !((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0));
+            let det = u + v + w;
+            let expected = (inside && det != 0.0 && ![u, v, w].contains(&0.0))
+                .then(|| {
+                    let inv = 1.0 / det;
+                    let t = (u * z[0] + v * z[1] + w * z[2]) * inv;
+                    (t > 0.0).then_some(TriangleHit {
+                        t,
+                        b1: v * inv,
+                        b2: w * inv,
+                    })
+                })
+                .flatten();
+            if [u, v, w].contains(&0.0) {
+                continue; // the f64 fallback, covered by the watertightness tests
+            }
+            let got = PackedTriangle::from(&t).intersect(&ray, &ray.shear());
+            assert_eq!(got, expected, "{t:?} {ray:?}");
+            hits += got.is_some() as u32;
+        }
+        assert!(hits > 1000, "{hits} hits");
+    }
 }
