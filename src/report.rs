@@ -166,15 +166,27 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, AppError> {
         let reference =
             crate::image::read_exr(&root.join("renders/reference").join(format!("{name}.exr")))?;
         let image = work.join(format!("{name}.exr"));
-        for (mode, flag) in [("adaptive", "--max-samples"), ("uniform", "--samples")] {
-            for &spp in &options.samples {
+        let mitsuba = if options.mitsuba {
+            let scene = Scene::load(&scene_path)?;
+            let dir = work.join(format!("mitsuba_{name}"));
+            let xml =
+                crate::mitsuba::export(&scene, &dir).map_err(crate::scene::InputError::from)?;
+            Some((xml, work.join(format!("{name}_mitsuba.exr"))))
+        } else {
+            None
+        };
+        // Both renderers at one sample count, then the next: a burst of load on this shared
+        // machine then falls on both rather than on one renderer's whole curve.
+        let mut scene_points = Vec::new();
+        for &spp in &options.samples {
+            for (mode, flag) in [("adaptive", "--max-samples"), ("uniform", "--samples")] {
                 let seconds = time_phongrt(&scene_path, flag, spp, &image, options.repeat)?;
                 let m = metrics(&image, &reference)?;
                 eprintln!(
                     "{name} phongrt {mode} {spp} spp: {seconds:.4} s, relMSE {:.2e}",
                     m.rel_mse
                 );
-                points.push(Point {
+                scene_points.push(Point {
                     scene: name.clone(),
                     renderer: "phongrt".into(),
                     mode: mode.into(),
@@ -184,21 +196,14 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, AppError> {
                     bad_pixel_share: m.bad_pixel_share,
                 });
             }
-        }
-        if options.mitsuba {
-            let scene = Scene::load(&scene_path)?;
-            let dir = work.join(format!("mitsuba_{name}"));
-            let xml =
-                crate::mitsuba::export(&scene, &dir).map_err(crate::scene::InputError::from)?;
-            let image = work.join(format!("{name}_mitsuba.exr"));
-            for &spp in &options.samples {
-                let seconds = time_mitsuba(&xml, spp, &image, options.repeat)?;
-                let m = metrics(&image, &reference)?;
+            if let Some((xml, image)) = &mitsuba {
+                let seconds = time_mitsuba(xml, spp, image, options.repeat)?;
+                let m = metrics(image, &reference)?;
                 eprintln!(
                     "{name} mitsuba {spp} spp: {seconds:.4} s, relMSE {:.2e}",
                     m.rel_mse
                 );
-                points.push(Point {
+                scene_points.push(Point {
                     scene: name.clone(),
                     renderer: "mitsuba".into(),
                     mode: "independent".into(),
@@ -209,6 +214,13 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, AppError> {
                 });
             }
         }
+        // Listed by renderer and mode, each by sample count.
+        scene_points.sort_by_key(|p| match (p.renderer.as_str(), p.mode.as_str()) {
+            ("phongrt", "adaptive") => 0,
+            ("phongrt", _) => 1,
+            _ => 2,
+        });
+        points.extend(scene_points);
     }
     Ok(points)
 }
