@@ -2,7 +2,10 @@
 //! closest hit (camera rays) and any hit (shadow rays).
 //!
 //! Primitives are stored in the order of the BVH's leaves, so a traversal reads them
-//! sequentially; [`Accel::original_index`] maps back to the input order.
+//! sequentially; [`Accel::original_index`] maps back to the input order. Large sets
+//! ([`SPLIT_BUILD_MIN`] primitives or more) get two CWBVHs over the halves either side of the
+//! median centroid, built on two cores; a closest hit visits the nearer half first. Triangles
+//! are also kept as [`PackedTriangle`]s, the layout the ray test computes on.
 
 use std::time::{Duration, Instant};
 
