@@ -482,13 +482,7 @@ mod tests {
         let g = Geometry::build(&[], vec![mesh]);
         let accel = g.triangles.as_ref().unwrap();
         assert_eq!(accel.parts.len(), 2);
-        let mut state = 0x2545_f491_u32;
-        let mut random = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state as f32 / u32::MAX as f32 * 2.0 - 1.0
-        };
+        let mut random = super::super::test_random(0x2545_f491);
         let (mut hits, mut misses) = (0, 0);
         for _ in 0..3000 {
             let origin = Vec3::new(random(), random(), random()) * 3.0 + Vec3::new(0.0, 0.0, 2.5);

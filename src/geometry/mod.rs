@@ -19,3 +19,14 @@ pub use offset::{offset_ray_origin, shadow_terminator_origin};
 pub use ray::Ray;
 pub use sphere::Sphere;
 pub use triangle::{PackedTriangle, RayShear, Triangle};
+
+/// A deterministic xorshift generator of numbers in [−1, 1], for the geometry tests.
+#[cfg(test)]
+pub(crate) fn test_random(mut state: u32) -> impl FnMut() -> f32 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as f32 / u32::MAX as f32 * 2.0 - 1.0
+    }
+}

@@ -283,13 +283,7 @@ mod tests {
 
     #[test]
     fn packed_test_is_bit_identical_to_the_scalar_formulation() {
-        let mut state = 0x9e37_79b9_u32;
-        let mut random = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state as f32 / u32::MAX as f32 * 2.0 - 1.0
-        };
+        let mut random = super::super::test_random(0x9e37_79b9);
         let mut hits = 0;
         for _ in 0..20_000 {
             let t = Triangle {

@@ -349,23 +349,18 @@ fn centre_tile(integrator: &Integrator, tile: &Tile, threshold: f32) -> TileResu
             // ray at the middle of each outer side (2·(width + height) rays in all), refining
             // the pixel when the probe sees another object or a colour differing by more than
             // `threshold` (as the second-difference test would across a neighbour).
-            let mut probes = Vec::new();
-            if x == 0 {
-                probes.push((0.0, 0.5));
-            }
-            if x + 1 == film.width {
-                probes.push((1.0, 0.5));
-            }
-            if y == 0 {
-                probes.push((0.5, 0.0));
-            }
-            if y + 1 == film.height {
-                probes.push((0.5, 1.0));
-            }
-            if probes.iter().any(|&(u, v)| {
-                let probe = integrator.camera.ray(x as f32 + u, y as f32 + v);
-                let (probe_color, probe_object) = integrator.trace_object(&probe, &mut rays);
-                probe_object != object || colours_differ(probe_color, color, threshold)
+            let outer_sides = [
+                (x == 0, (0.0, 0.5)),
+                (x + 1 == film.width, (1.0, 0.5)),
+                (y == 0, (0.5, 0.0)),
+                (y + 1 == film.height, (0.5, 1.0)),
+            ];
+            if outer_sides.iter().any(|&(outer, (u, v))| {
+                outer && {
+                    let probe = integrator.camera.ray(x as f32 + u, y as f32 + v);
+                    let (probe_color, probe_object) = integrator.trace_object(&probe, &mut rays);
+                    probe_object != object || colours_differ(probe_color, color, threshold)
+                }
             }) {
                 border_edges.push((x, y));
             }
