@@ -291,6 +291,55 @@ struct ImageView<'a> {
     border_edges: &'a [bool],
 }
 
+impl ImageView<'_> {
+    /// Whether pixel (`x`, `y`) needs more than its centre sample (see [`refine_tile`]).
+    #[inline]
+    fn needs_refinement(&self, x: usize, y: usize, threshold: f32) -> bool {
+        let (w, h) = (self.image.width as usize, self.image.height as usize);
+        let here = y * w + x;
+        if self.border_edges[here] {
+            return true;
+        }
+        // The neighbour at (dx, dy); one beyond the image counts as the pixel itself (same
+        // object, same colour). Inside the image no bounds need checking.
+        let interior = x > 0 && y > 0 && x + 1 < w && y + 1 < h;
+        let at = |dx: isize, dy: isize| -> usize {
+            if interior {
+                (here as isize + dy * w as isize + dx) as usize
+            } else {
+                let (nx, ny) = (x as isize + dx, y as isize + dy);
+                if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
+                    here
+                } else {
+                    ny as usize * w + nx as usize
+                }
+            }
+        };
+        let object = self.objects[here];
+        const AROUND: [(isize, isize); 8] = [
+            (-1, -1),
+            (0, -1),
+            (1, -1),
+            (-1, 0),
+            (1, 0),
+            (-1, 1),
+            (0, 1),
+            (1, 1),
+        ];
+        if AROUND
+            .iter()
+            .any(|&(dx, dy)| self.objects[at(dx, dy)] != object)
+        {
+            return true;
+        }
+        let colour = self.image.pixels[here];
+        [(1, 0), (0, 1), (1, 1), (1, -1)].iter().any(|&(dx, dy)| {
+            let mean = 0.5 * (self.image.pixels[at(-dx, -dy)] + self.image.pixels[at(dx, dy)]);
+            colours_differ(colour, mean, threshold)
+        })
+    }
+}
+
 /// Renders `scene` through its own camera.
 pub fn render(
     scene: &Scene,
@@ -398,34 +447,16 @@ fn refine_tile(
     threshold: f32,
     centres: &ImageView,
 ) -> TileResult {
-    let (w, h) = (centres.image.width as i64, centres.image.height as i64);
-    let index = |x: i64, y: i64| -> Option<usize> {
-        (x >= 0 && y >= 0 && x < w && y < h).then(|| (y * w + x) as usize)
-    };
     let mut rays = RayCounts::default();
     let mut refined = 0;
     let mut pixels = Vec::with_capacity((tile.width * tile.height) as usize);
-    for y in tile.y as i64..(tile.y + tile.height) as i64 {
-        for x in tile.x as i64..(tile.x + tile.width) as i64 {
-            let here = (y * w + x) as usize;
-            let colour = centres.image.pixels[here];
-            let object = centres.objects[here];
-            let other_object = centres.border_edges[here]
-                || (-1..=1).any(|dy| {
-                    (-1..=1).any(|dx| {
-                        index(x + dx, y + dy).is_some_and(|i| centres.objects[i] != object)
-                    })
-                });
-            let curved = [(1, 0), (0, 1), (1, 1), (1, -1)].iter().any(|&(dx, dy)| {
-                let side = |i: Option<usize>| i.map_or(colour, |i| centres.image.pixels[i]);
-                let mean = 0.5 * (side(index(x - dx, y - dy)) + side(index(x + dx, y + dy)));
-                colours_differ(colour, mean, threshold)
-            });
-            if other_object || curved {
+    for y in tile.y..tile.y + tile.height {
+        for x in tile.x..tile.x + tile.width {
+            if centres.needs_refinement(x as usize, y as usize, threshold) {
                 refined += 1;
-                pixels.push(pixel(integrator, x as u32, y as u32, samples, &mut rays));
+                pixels.push(pixel(integrator, x, y, samples, &mut rays));
             } else {
-                pixels.push(colour);
+                pixels.push(centres.image.get(x, y));
             }
         }
     }
