@@ -438,8 +438,9 @@ pub fn colours_differ(a: Vec3, b: Vec3, threshold: f32) -> bool {
 /// a different object, or when its centre is not close to the mean of two opposite neighbours
 /// (horizontally, vertically or diagonally) — a second difference, which is what separates a
 /// pixel's box-filtered value from its centre value (about (f_xx + f_yy)/24 in pixel units), so
-/// linear gradients are never refined and edges and shadow boundaries always are. The other
-/// pixels keep their centre sample.
+/// linear gradients are never refined and edges and shadow boundaries always are; a border
+/// pixel is also refined when its probe beyond the image edge disagreed (see `centre_tile`). The
+/// other pixels keep their centre sample.
 fn refine_tile(
     integrator: &Integrator,
     tile: &Tile,
