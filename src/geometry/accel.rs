@@ -13,11 +13,10 @@ use glam::Vec3;
 use obvhs::{
     Boundable, BvhBuildParams,
     cwbvh::{CwBvh, builder::build_cwbvh},
-    ray::RayHit,
 };
 use rayon::prelude::*;
 
-use super::{Mesh, MeshStats, PackedTriangle, Ray, Sphere, Triangle, TriangleInfo};
+use super::{Mesh, MeshStats, PackedTriangle, Ray, Sphere, Triangle, TriangleInfo, traverse};
 
 /// Primitive counts from which a BVH is built as two halves, one per core: the build takes half
 /// the wall time (102k triangles: 44 -> 21 ms on 2 cores) for a few percent more traversal.
@@ -148,12 +147,8 @@ impl<P> Accel<P> {
     fn closest(&self, ray: &Ray, mut hit: impl FnMut(&obvhs::ray::Ray, usize) -> f32) {
         let mut query = ray.to_obvhs();
         let mut visit = |part: &Part, query: &mut obvhs::ray::Ray| {
-            let mut found = RayHit::none();
-            if part
-                .bvh
-                .ray_traverse(*query, &mut found, |r, id| hit(r, part.offset + id))
-            {
-                query.tmax = found.t;
+            if let Some(t) = traverse::closest(&part.bvh, query, |r, id| hit(r, part.offset + id)) {
+                query.tmax = t;
             }
         };
         match self.parts.as_slice() {
@@ -188,9 +183,7 @@ impl<P> Accel<P> {
         let query = ray.to_obvhs();
         self.parts.iter().any(|part| {
             (self.parts.len() == 1 || part.bvh.total_aabb.intersect_ray(&query) < query.tmax)
-                && !part
-                    .bvh
-                    .ray_traverse_miss(query, |_, id| hit(part.offset + id))
+                && traverse::any(&part.bvh, &query, |id| hit(part.offset + id))
         })
     }
 }

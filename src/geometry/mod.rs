@@ -11,6 +11,7 @@ mod mesh;
 mod offset;
 mod ray;
 mod sphere;
+mod traverse;
 mod triangle;
 
 pub use accel::{Accel, Geometry, Hit, HitKind, SPLIT_BUILD_MIN};
