@@ -6,7 +6,7 @@
 //! ray through an edge or vertex of a closed mesh always hits one of them. Edge functions that
 //! come out exactly zero are recomputed in f64, as the paper recommends.
 
-use glam::{Vec3, Vec3A, Vec3Swizzles};
+use glam::{BVec3, Vec3, Vec3A, Vec3Swizzles};
 use obvhs::{Boundable, aabb::Aabb};
 
 use super::Ray;
@@ -27,7 +27,8 @@ impl RayShear {
     /// The shear for a ray with the given (nonzero) direction.
     #[inline]
     pub fn new(direction: Vec3) -> Self {
-        let abs = direction.abs();
+        let d = direction;
+        let abs = d.abs();
         let kz = if abs.x > abs.y {
             if abs.x > abs.z { 0 } else { 2 }
         } else if abs.y > abs.z {
@@ -35,28 +36,24 @@ impl RayShear {
         } else {
             2
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if direction[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
+        // kx = (kz + 1) mod 3 and ky = (kx + 1) mod 3, swapped when the ray runs along −kz
+        // (which keeps the winding); the components along them read without indexing.
+        let (mut kx, mut ky, mut dx, mut dy, dz) = match kz {
+            0 => (1, 2, d.y, d.z, d.x),
+            1 => (2, 0, d.z, d.x, d.y),
+            _ => (0, 1, d.x, d.y, d.z),
+        };
+        if dz < 0.0 {
+            (kx, ky, dx, dy) = (ky, kx, dy, dx);
         }
-        let (sx, sy, sz) = (
-            direction[kx] / direction[kz],
-            direction[ky] / direction[kz],
-            1.0 / direction[kz],
-        );
-        let mut row_x = Vec3::ZERO;
-        row_x[kx] = 1.0;
-        row_x[kz] = -sx;
-        let mut row_y = Vec3::ZERO;
-        row_y[ky] = 1.0;
-        row_y[kz] = -sy;
-        let mut row_z = Vec3::ZERO;
-        row_z[kz] = sz;
+        let (sx, sy, sz) = (dx / dz, dy / dz, 1.0 / dz);
+        let axis = |k: usize| BVec3::new(k == 0, k == 1, k == 2);
+        let unit = |k: usize| Vec3::select(axis(k), Vec3::ONE, Vec3::ZERO);
+        let at_z = axis(kz);
         Self {
-            row_x,
-            row_y,
-            row_z,
+            row_x: Vec3::select(at_z, Vec3::splat(-sx), unit(kx)),
+            row_y: Vec3::select(at_z, Vec3::splat(-sy), unit(ky)),
+            row_z: Vec3::select(at_z, Vec3::splat(sz), Vec3::ZERO),
         }
     }
 }
