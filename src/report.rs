@@ -23,7 +23,7 @@ use crate::scene::Scene;
 
 /// The error bound the report measures time to.
 pub const REL_MSE_BOUND: f64 = 1e-4;
-/// The bad-pixel bound phongrt's points must also meet.
+/// The bad-pixel bound the summary's last column also asks of phongrt.
 pub const BAD_PIXEL_BOUND: f64 = 1e-3;
 
 /// One measured point.
@@ -225,14 +225,25 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, AppError> {
     Ok(points)
 }
 
-/// phongrt's time to the bounds: the fastest point that meets both.
-pub fn phongrt_time_to_bound(points: &[Point], scene: &str, mode: &str) -> Option<f64> {
+/// phongrt's fastest point with relMSE ≤ [`REL_MSE_BOUND`] (the criterion Mitsuba's time is read
+/// off by), and with `bad_pixels` also a bad-pixel share within that bound.
+pub fn phongrt_point_at_bound<'a>(
+    points: &'a [Point],
+    scene: &str,
+    mode: &str,
+    bad_pixels: Option<f64>,
+) -> Option<&'a Point> {
     points
         .iter()
         .filter(|p| p.scene == scene && p.renderer == "phongrt" && p.mode == mode)
-        .filter(|p| p.rel_mse <= REL_MSE_BOUND && p.bad_pixel_share <= BAD_PIXEL_BOUND)
-        .map(|p| p.seconds)
-        .min_by(f64::total_cmp)
+        .filter(|p| p.rel_mse <= REL_MSE_BOUND)
+        .filter(|p| bad_pixels.is_none_or(|b| p.bad_pixel_share <= b))
+        .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+}
+
+/// phongrt's time to relMSE ≤ [`REL_MSE_BOUND`]: its fastest point within it.
+pub fn phongrt_time_to_bound(points: &[Point], scene: &str, mode: &str) -> Option<f64> {
+    phongrt_point_at_bound(points, scene, mode, None).map(|p| p.seconds)
 }
 
 /// Mitsuba's time to relMSE ≤ bound, from its longest run: t · relMSE / bound.
@@ -249,27 +260,32 @@ pub fn summary(points: &[Point]) -> String {
     let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
     scenes.dedup();
     let mut out = String::from(
-        "| scene | phongrt adaptive (s) | phongrt uniform (s) | Mitsuba 3 llvm_ad_rgb (s) | Mitsuba ÷ phongrt |\n|---|---|---|---|---|\n",
+        "| scene | phongrt adaptive (s) | phongrt uniform (s) | Mitsuba 3 llvm_ad_rgb (s) | Mitsuba ÷ phongrt | phongrt bad pixels there | phongrt adaptive, also ≤ 0.1% bad (s) |\n|---|---|---|---|---|---|---|\n",
     );
     let show = |t: Option<f64>| t.map_or("—".to_string(), |t| format!("{t:.3}"));
     for scene in scenes {
-        let adaptive = phongrt_time_to_bound(points, scene, "adaptive");
-        let uniform = phongrt_time_to_bound(points, scene, "uniform");
+        let adaptive = phongrt_point_at_bound(points, scene, "adaptive", None);
+        let uniform = phongrt_point_at_bound(points, scene, "uniform", None);
+        let strict = phongrt_point_at_bound(points, scene, "adaptive", Some(BAD_PIXEL_BOUND));
         let mitsuba = mitsuba_time_to_bound(points, scene);
-        let best = match (adaptive, uniform) {
-            (Some(a), Some(u)) => Some(a.min(u)),
-            (a, u) => a.or(u),
-        };
+        let best = [adaptive, uniform]
+            .into_iter()
+            .flatten()
+            .min_by(|a, b| a.seconds.total_cmp(&b.seconds));
         let ratio = match (mitsuba, best) {
-            (Some(m), Some(b)) => format!("{:.1}×", m / b),
+            (Some(m), Some(b)) => format!("{:.1}×", m / b.seconds),
             _ => "—".into(),
         };
+        let bad = best.map_or("—".to_string(), |b| {
+            format!("{:.3}% ({} spp)", 100.0 * b.bad_pixel_share, b.spp)
+        });
         let _ = writeln!(
             out,
-            "| {scene} | {} | {} | {} | {ratio} |",
-            show(adaptive),
-            show(uniform),
-            show(mitsuba)
+            "| {scene} | {} | {} | {} | {ratio} | {bad} | {} |",
+            show(adaptive.map(|p| p.seconds)),
+            show(uniform.map(|p| p.seconds)),
+            show(mitsuba),
+            show(strict.map(|p| p.seconds)),
         );
     }
     out
@@ -467,7 +483,7 @@ pub fn run(options: &ReportOptions, replot: bool) -> Result<(), AppError> {
     let table = summary(&points);
     std::fs::write(options.output.join("summary.md"), &table).map_err(internal)?;
     println!(
-        "Time to reach relMSE ≤ 1e-4 (phongrt: whole process, also ≤ 0.1% bad pixels; Mitsuba: render only, t·relMSE/1e-4 from its longest run):\n{table}"
+        "Time to reach relMSE ≤ 1e-4 (phongrt: whole process, its fastest point within the bound; Mitsuba: render only, t·relMSE/1e-4 from its longest run):\n{table}"
     );
     Ok(())
 }
@@ -501,6 +517,16 @@ mod tests {
         assert_eq!(phongrt_time_to_bound(&points, "s", "uniform"), None);
         // From the longest run: 1.6 s × 2.5e-5 / 1e-4 = 0.4 s.
         assert!((mitsuba_time_to_bound(&points, "s").unwrap() - 0.4).abs() < 1e-12);
-        assert!(summary(&points).contains("| s | 0.050 | — | 0.400 | 8.0× |"));
+        assert!(
+            summary(&points).contains("| s | 0.050 | — | 0.400 | 8.0× | 0.000% (16 spp) | 0.050 |"),
+            "{}",
+            summary(&points)
+        );
+        // The bad-pixel column: a point within relMSE but not the bad-pixel bound is skipped.
+        let mut strict = points.to_vec();
+        strict[1].bad_pixel_share = 2e-3;
+        assert_eq!(phongrt_time_to_bound(&strict, "s", "adaptive"), Some(0.05));
+        let found = phongrt_point_at_bound(&strict, "s", "adaptive", Some(BAD_PIXEL_BOUND));
+        assert_eq!(found.map(|p| p.spp), Some(64));
     }
 }

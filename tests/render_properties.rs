@@ -122,3 +122,36 @@ fn edges_in_the_outer_half_of_border_pixels_are_antialiased() {
         assert_eq!(image.get(1, y), glam::Vec3::ZERO, "column 1, row {y}");
     }
 }
+
+#[test]
+fn refined_pixels_get_the_second_half_of_their_samples_only_at_high_contrast() {
+    // A wall (ambient 0.5) whose edge lies 0.3 of the way into column 10 of a 20-pixel-wide
+    // view (90° fov, wall 10 units away: column c spans x ∈ [c − 10, c − 9]). Columns 9 and 10
+    // see different objects at their centres, so both are refined; column 9's samples all see
+    // the wall (no contrast: 32 of 64 samples), column 10's see wall and background (64).
+    let text = r#"Scene(
+        camera: (position: (0.0, 0.0, 0.0), look_at: (0.0, 0.0, -1.0), fov: 90.0),
+        film: (width: 20, height: 20, samples: 64),
+        ambient: (0.5, 0.5, 0.5),
+        materials: { "wall": (ka: (1.0, 1.0, 1.0), kd: (0.0, 0.0, 0.0)) },
+        objects: [ Mesh(path: "plane.obj", material: "wall", shading: Flat,
+            transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: 90.0), Translate((-19.7, 0.0, -10.0))]) ],
+        lights: [],
+    )"#;
+    let mut scene = common::scene_from(text);
+    let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
+    let (image, stats) =
+        phongrt::render::render(&scene, &geometry, &RenderOptions::default()).expect("render");
+    assert_eq!(stats.refined_pixels, 40);
+    // First pass: every centre plus one probe per outer side of the border pixels.
+    let first_pass = 20 * 20 + 2 * (20 + 20);
+    assert_eq!(stats.rays.camera, first_pass + 40 * 32 + 20 * 32);
+    for y in 0..20 {
+        assert_eq!(image.get(9, y), glam::Vec3::splat(0.5), "row {y}");
+        let edge = image.get(10, y);
+        assert!(
+            (edge - glam::Vec3::splat(0.15)).abs().max_element() < 0.01,
+            "column 10, row {y}: {edge} (expected 0.15)"
+        );
+    }
+}

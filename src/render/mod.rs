@@ -385,7 +385,7 @@ fn pixel(integrator: &Integrator, x: u32, y: u32, samples: u32, rays: &mut RayCo
     sum * (1.0 / samples as f32)
 }
 
-/// A refined pixel: the first half of its `samples` stratified samples, and when they show a
+/// A refined pixel: the first half of its `samples` stratified samples (at least 2), and when they show a
 /// high contrast (some channel's spread above [`HIGH_CONTRAST`]` · (max + 0.1)`, as at an edge
 /// against a dark background) the other half too. The samples are a prefix of the pixel's Sobol
 /// sequence either way, so both counts stay stratified.
@@ -397,7 +397,7 @@ fn refined_pixel(
     samples: u32,
     rays: &mut RayCounts,
 ) -> Vec3 {
-    let first = (samples / 2).max(1);
+    let first = (samples / 2).max(2).min(samples);
     let mut sum = Vec3::ZERO;
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for s in 0..first {
