@@ -103,16 +103,7 @@ fn edges_in_the_outer_half_of_border_pixels_are_antialiased() {
     // wide, wall 10 units away, so column 0 spans x ∈ [−10, −9] there and the edge is at
     // x = −9.8). The box-filtered value of column 0 is 0.2 × the wall's 0.5; its centre, and
     // every neighbour's, sees the black background, so only the border probe can notice.
-    let text = r#"Scene(
-        camera: (position: (0.0, 0.0, 0.0), look_at: (0.0, 0.0, -1.0), fov: 90.0),
-        film: (width: 20, height: 20, samples: 64),
-        ambient: (0.5, 0.5, 0.5),
-        materials: { "wall": (ka: (1.0, 1.0, 1.0), kd: (0.0, 0.0, 0.0)) },
-        objects: [ Mesh(path: "plane.obj", material: "wall", shading: Flat,
-            transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: 90.0), Translate((-29.8, 0.0, -10.0))]) ],
-        lights: [],
-    )"#;
-    let image = common::render_text(text);
+    let image = common::render_text(&wall_scene(-29.8));
     for y in 0..20 {
         let edge = image.get(0, y);
         assert!(
@@ -129,16 +120,7 @@ fn refined_pixels_get_the_second_half_of_their_samples_only_at_high_contrast() {
     // view (90° fov, wall 10 units away: column c spans x ∈ [c − 10, c − 9]). Columns 9 and 10
     // see different objects at their centres, so both are refined; column 9's samples all see
     // the wall (no contrast: 32 of 64 samples), column 10's see wall and background (64).
-    let text = r#"Scene(
-        camera: (position: (0.0, 0.0, 0.0), look_at: (0.0, 0.0, -1.0), fov: 90.0),
-        film: (width: 20, height: 20, samples: 64),
-        ambient: (0.5, 0.5, 0.5),
-        materials: { "wall": (ka: (1.0, 1.0, 1.0), kd: (0.0, 0.0, 0.0)) },
-        objects: [ Mesh(path: "plane.obj", material: "wall", shading: Flat,
-            transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: 90.0), Translate((-19.7, 0.0, -10.0))]) ],
-        lights: [],
-    )"#;
-    let mut scene = common::scene_from(text);
+    let mut scene = common::scene_from(&wall_scene(-19.7));
     let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
     let (image, stats) =
         phongrt::render::render(&scene, &geometry, &RenderOptions::default()).expect("render");
@@ -154,4 +136,21 @@ fn refined_pixels_get_the_second_half_of_their_samples_only_at_high_contrast() {
             "column 10, row {y}: {edge} (expected 0.15)"
         );
     }
+}
+
+/// A 20×20-pixel view (90° fov, 64 samples) of a wall 10 units away lit by ambient 0.5 alone,
+/// moved `x` along x; column c sees x ∈ [c − 10, c − 9] of the wall's plane, whose 40-unit-wide
+/// plane then ends at x = `x` + 20.
+fn wall_scene(x: f32) -> String {
+    format!(
+        r#"Scene(
+        camera: (position: (0.0, 0.0, 0.0), look_at: (0.0, 0.0, -1.0), fov: 90.0),
+        film: (width: 20, height: 20, samples: 64),
+        ambient: (0.5, 0.5, 0.5),
+        materials: {{ "wall": (ka: (1.0, 1.0, 1.0), kd: (0.0, 0.0, 0.0)) }},
+        objects: [ Mesh(path: "plane.obj", material: "wall", shading: Flat,
+            transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: 90.0), Translate(({x:?}, 0.0, -10.0))]) ],
+        lights: [],
+    )"#
+    )
 }
