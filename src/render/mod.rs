@@ -60,9 +60,9 @@ pub enum Sampling {
     /// `threshold · (max + 0.1)` in some channel (see [`colours_differ`]). Edges, silhouettes
     /// and shadow boundaries are refined; smooth regions keep their centre sample, whose error
     /// against the box-filtered value is about a 24th of the second differences that stayed
-    /// below the threshold. A refined pixel gets `film.samples / 2` stratified samples, and all
-    /// `film.samples` when those show a high contrast (see [`HIGH_CONTRAST`]), so
-    /// `film.samples` is the most any pixel gets.
+    /// below the threshold. A refined pixel gets half of `film.samples` (at least 2) stratified
+    /// samples, and all `film.samples` when those show a high contrast (see [`HIGH_CONTRAST`]),
+    /// so `film.samples` is the most any pixel gets.
     Adaptive {
         /// Relative colour difference that triggers refinement.
         threshold: f32,
@@ -385,9 +385,9 @@ fn pixel(integrator: &Integrator, x: u32, y: u32, samples: u32, rays: &mut RayCo
     sum * (1.0 / samples as f32)
 }
 
-/// A refined pixel: the first half of its `samples` stratified samples (at least 2), and when they show a
-/// high contrast (some channel's spread above [`HIGH_CONTRAST`]` · (max + 0.1)`, as at an edge
-/// against a dark background) the other half too. The samples are a prefix of the pixel's Sobol
+/// A refined pixel: the first half of its `samples` stratified samples (at least 2), and when
+/// they show a high contrast (some channel's spread above [`HIGH_CONTRAST`]` · (max + 0.1)`, as
+/// at an edge against a dark background) the other half too. The samples are a prefix of the pixel's Sobol
 /// sequence either way, so both counts stay stratified.
 #[inline]
 fn refined_pixel(
