@@ -28,17 +28,17 @@ pub const SPLIT_BUILD_MIN: usize = 32_768;
 /// their longest axis, built in parallel. Positions run over the parts in turn.
 #[derive(Clone, Debug)]
 pub struct Accel<P> {
-    parts: Vec<Part>,
-    primitives: Vec<P>,
+    pub(super) parts: Vec<Part>,
+    pub(super) primitives: Vec<P>,
     /// For each BVH position, the primitive's input position.
     original: Vec<u32>,
 }
 
 /// One CWBVH and where its primitives start among the accel's positions.
 #[derive(Clone, Debug)]
-struct Part {
-    bvh: CwBvh,
-    offset: usize,
+pub(super) struct Part {
+    pub(super) bvh: CwBvh,
+    pub(super) offset: usize,
 }
 
 impl<P: Boundable + Clone + Send + Sync> Accel<P> {
@@ -216,10 +216,10 @@ pub struct Hit {
 /// All of a scene's geometry: one BVH per primitive kind, either absent when the scene has none.
 #[derive(Clone, Debug)]
 pub struct Geometry {
-    spheres: Option<Accel<Sphere>>,
-    triangles: Option<Accel<Triangle>>,
+    pub(super) spheres: Option<Accel<Sphere>>,
+    pub(super) triangles: Option<Accel<Triangle>>,
     /// The triangles in BVH order again, laid out for the ray test.
-    packed: Vec<PackedTriangle>,
+    pub(super) packed: Vec<PackedTriangle>,
     /// For each triangle in BVH order, its mesh and face.
     triangle_info: Vec<TriangleInfo>,
     /// The meshes, with their normals, in scene order.

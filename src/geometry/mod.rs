@@ -7,6 +7,8 @@
 //! the sphere path.
 
 mod accel;
+mod bundle;
+mod frustum;
 mod mesh;
 mod offset;
 mod ray;
@@ -15,6 +17,8 @@ mod traverse;
 mod triangle;
 
 pub use accel::{Accel, Geometry, Hit, HitKind, SPLIT_BUILD_MIN};
+pub use bundle::{BUNDLE_PRIMITIVES, Bundle};
+pub use frustum::Frustum;
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
 pub use offset::{offset_ray_origin, shadow_terminator_origin};
 pub use ray::Ray;

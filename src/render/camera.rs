@@ -6,7 +6,7 @@
 
 use glam::Vec3;
 
-use crate::geometry::Ray;
+use crate::geometry::{Frustum, Ray};
 use crate::scene::CameraSpec;
 
 /// How rays leave the film.
@@ -81,20 +81,40 @@ impl Camera {
     /// The ray through film position (`x`, `y`) in pixels, measured from the top-left corner.
     #[inline]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
-        // Film coordinates in [-1, 1] horizontally, scaled by the aspect ratio vertically.
-        let sx = 2.0 * x / self.width - 1.0;
-        let sy = (1.0 - 2.0 * y / self.height) * (self.height / self.width);
+        let film = self.film_offset(x, y);
         match self.projection {
             Projection::Perspective { tan_half_fov } => {
-                let d = self.forward + tan_half_fov * (sx * self.right + sy * self.up);
+                let d = self.forward + tan_half_fov * film;
                 Ray::new(self.position, d.normalize(), f32::INFINITY)
             }
             Projection::Orthographic { half_width } => Ray::new(
-                self.position + half_width * (sx * self.right + sy * self.up),
+                self.position + half_width * film,
                 self.forward,
                 f32::INFINITY,
             ),
         }
+    }
+
+    /// The offset from the film centre of film position (`x`, `y`), with the film's width
+    /// running from −1 to 1 (and its height scaled by the aspect ratio), along `right` and `up`.
+    #[inline]
+    fn film_offset(&self, x: f32, y: f32) -> Vec3 {
+        let sx = 2.0 * x / self.width - 1.0;
+        let sy = (1.0 - 2.0 * y / self.height) * (self.height / self.width);
+        sx * self.right + sy * self.up
+    }
+
+    /// The pyramid holding every camera ray through film positions in `x0..=x1` × `y0..=y1`
+    /// (perspective cameras only: orthographic rays share no apex).
+    pub fn frustum(&self, x0: f32, y0: f32, x1: f32, y1: f32) -> Option<Frustum> {
+        let Projection::Perspective { tan_half_fov } = self.projection else {
+            return None;
+        };
+        let edge = |x: f32, y: f32| self.forward + tan_half_fov * self.film_offset(x, y);
+        Frustum::new(
+            self.position,
+            [edge(x0, y0), edge(x1, y0), edge(x1, y1), edge(x0, y1)],
+        )
     }
 
     /// The unit vector from `point` towards the viewer.

@@ -5,7 +5,7 @@ use glam::Vec3;
 
 use super::Camera;
 use crate::geometry::{
-    Geometry, Hit, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
+    Bundle, Geometry, Hit, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
 use crate::shade::{ShadingVertex, shade, shade_gouraud};
@@ -46,15 +46,25 @@ impl Integrator<'_> {
     /// The colour seen along `ray`.
     #[inline]
     pub fn trace(&self, ray: &Ray, counts: &mut RayCounts) -> Vec3 {
-        self.trace_object(ray, counts).0
+        self.trace_object(ray, None, counts).0
     }
 
     /// The colour seen along `ray` and which object it hit: 0 for none, then spheres (by BVH
-    /// position) and meshes (by scene position) numbered from 1.
+    /// position) and meshes (by scene position) numbered from 1. A camera ray of a [`Bundle`]
+    /// tests only the bundle's primitives (the same hit, see [`Geometry::closest_hit_in`]).
     #[inline]
-    pub fn trace_object(&self, ray: &Ray, counts: &mut RayCounts) -> (Vec3, u32) {
+    pub fn trace_object(
+        &self,
+        ray: &Ray,
+        bundle: Option<&Bundle>,
+        counts: &mut RayCounts,
+    ) -> (Vec3, u32) {
         counts.camera += 1;
-        let Some(hit) = self.geometry.closest_hit(ray) else {
+        let hit = match bundle {
+            Some(bundle) => self.geometry.closest_hit_in(ray, bundle),
+            None => self.geometry.closest_hit(ray),
+        };
+        let Some(hit) = hit else {
             return (self.scene.background, 0);
         };
         (self.shade_hit(ray, hit, counts), self.object(hit))

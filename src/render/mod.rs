@@ -12,6 +12,7 @@
 //! whole-image result and sum samples in a fixed order, so the image is bit-identical whatever
 //! the thread count or tile size.
 
+mod blocks;
 mod camera;
 mod integrator;
 pub mod sampler;
@@ -22,10 +23,11 @@ use std::time::Instant;
 use glam::Vec3;
 use rayon::prelude::*;
 
+use blocks::TileBundles;
 pub use camera::{Camera, Projection};
 pub use integrator::{Integrator, RayCounts};
 
-use crate::geometry::Geometry;
+use crate::geometry::{Bundle, Geometry};
 use crate::image::Image;
 use crate::scene::Scene;
 
@@ -362,9 +364,17 @@ pub fn render(
 fn uniform_tile(integrator: &Integrator, tile: &Tile, samples: u32) -> TileResult {
     let mut rays = RayCounts::default();
     let mut pixels = Vec::with_capacity((tile.width * tile.height) as usize);
+    let bundles = TileBundles::new(integrator, tile);
     for y in tile.y..tile.y + tile.height {
         for x in tile.x..tile.x + tile.width {
-            pixels.push(pixel(integrator, x, y, samples, &mut rays));
+            pixels.push(pixel(
+                integrator,
+                x,
+                y,
+                samples,
+                bundles.at(x, y),
+                &mut rays,
+            ));
         }
     }
     TileResult {
@@ -378,9 +388,16 @@ fn uniform_tile(integrator: &Integrator, tile: &Tile, samples: u32) -> TileResul
 
 /// The box-filtered value of pixel (`x`, `y`) from `samples` stratified samples.
 #[inline]
-fn pixel(integrator: &Integrator, x: u32, y: u32, samples: u32, rays: &mut RayCounts) -> Vec3 {
+fn pixel(
+    integrator: &Integrator,
+    x: u32,
+    y: u32,
+    samples: u32,
+    bundle: Option<&Bundle>,
+    rays: &mut RayCounts,
+) -> Vec3 {
     let sum: Vec3 = (0..samples)
-        .map(|s| sample(integrator, x, y, s, samples, rays))
+        .map(|s| sample(integrator, x, y, s, samples, bundle, rays))
         .sum();
     sum * (1.0 / samples as f32)
 }
@@ -395,13 +412,14 @@ fn refined_pixel(
     x: u32,
     y: u32,
     samples: u32,
+    bundle: Option<&Bundle>,
     rays: &mut RayCounts,
 ) -> Vec3 {
     let first = (samples / 2).max(2).min(samples);
     let mut sum = Vec3::ZERO;
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for s in 0..first {
-        let colour = sample(integrator, x, y, s, samples, rays);
+        let colour = sample(integrator, x, y, s, samples, bundle, rays);
         (lo, hi) = (lo.min(colour), hi.max(colour));
         sum += colour;
     }
@@ -409,7 +427,7 @@ fn refined_pixel(
         return sum * (1.0 / first as f32);
     }
     for s in first..samples {
-        sum += sample(integrator, x, y, s, samples, rays);
+        sum += sample(integrator, x, y, s, samples, bundle, rays);
     }
     sum * (1.0 / samples as f32)
 }
@@ -422,11 +440,12 @@ fn sample(
     y: u32,
     index: u32,
     count: u32,
+    bundle: Option<&Bundle>,
     rays: &mut RayCounts,
 ) -> Vec3 {
     let (u, v) = sampler::sample_offset(x, y, index, count);
     let ray = integrator.camera.ray(x as f32 + u, y as f32 + v);
-    integrator.trace(&ray, rays)
+    integrator.trace_object(&ray, bundle, rays).0
 }
 
 /// Adaptive pass 1: one sample at each pixel centre, and the object it hit.
@@ -436,10 +455,12 @@ fn centre_tile(integrator: &Integrator, tile: &Tile, threshold: f32) -> TileResu
     let (mut pixels, mut objects) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut border_edges = Vec::new();
     let film = integrator.scene.film;
+    let bundles = TileBundles::new(integrator, tile);
     for y in tile.y..tile.y + tile.height {
         for x in tile.x..tile.x + tile.width {
+            let bundle = bundles.at(x, y);
             let ray = integrator.camera.ray(x as f32 + 0.5, y as f32 + 0.5);
-            let (color, object) = integrator.trace_object(&ray, &mut rays);
+            let (color, object) = integrator.trace_object(&ray, bundle, &mut rays);
             pixels.push(color);
             objects.push(object);
             // A pixel on the image border has no neighbour beyond it to reveal an edge or a
@@ -456,7 +477,8 @@ fn centre_tile(integrator: &Integrator, tile: &Tile, threshold: f32) -> TileResu
             if outer_sides.iter().any(|&(outer, (u, v))| {
                 outer && {
                     let probe = integrator.camera.ray(x as f32 + u, y as f32 + v);
-                    let (probe_color, probe_object) = integrator.trace_object(&probe, &mut rays);
+                    let (probe_color, probe_object) =
+                        integrator.trace_object(&probe, bundle, &mut rays);
                     probe_object != object || colours_differ(probe_color, color, threshold)
                 }
             }) {
@@ -500,11 +522,16 @@ fn refine_tile(
     let mut rays = RayCounts::default();
     let mut refined = 0;
     let mut pixels = Vec::with_capacity((tile.width * tile.height) as usize);
+    let mut bundles = None;
     for y in tile.y..tile.y + tile.height {
         for x in tile.x..tile.x + tile.width {
             if centres.needs_refinement(x as usize, y as usize, threshold) {
                 refined += 1;
-                pixels.push(refined_pixel(integrator, x, y, samples, &mut rays));
+                // Only tiles with refined pixels need their bundles again.
+                let bundle = bundles
+                    .get_or_insert_with(|| TileBundles::new(integrator, tile))
+                    .at(x, y);
+                pixels.push(refined_pixel(integrator, x, y, samples, bundle, &mut rays));
             } else {
                 pixels.push(centres.image.get(x, y));
             }

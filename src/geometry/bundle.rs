@@ -1,0 +1,255 @@
+//! Closest hits for a bundle of camera rays: the BVHs are traversed once with the bundle's
+//! [`Frustum`], and when that reaches only a few primitives every ray of the bundle tests just
+//! those, without a traversal of its own.
+//!
+//! A ray's hit always lies inside the boxes of every BVH node above the primitive it hits, and
+//! inside the frustum, so the primitives whose boxes the frustum may touch include every one a
+//! ray of the bundle can hit: the direct tests find the same nearest hit as a traversal. (Only
+//! the choice between two primitives hit at exactly the same distance can differ: the one
+//! tested first wins, in the order the frustum traversal found them, which depends only on the
+//! bundle, never on tiles or threads.)
+
+use super::{Accel, Frustum, Geometry, Hit, HitKind, Ray};
+
+/// The most primitives a bundle's rays test directly. A rejected triangle or sphere costs
+/// 25–40 instructions, a CWBVH traversal 60 to set up and about 130 per node, so direct tests
+/// pay even for a few dozen primitives. Measured (callgrind, 16 spp adaptive, one thread,
+/// instructions against traversing every camera ray): limits 4 / 8 / 16 / 32 give meshes
+/// −4% / −4% / −12% / −20%, spheres −18% at all of them, big_mesh −3.5%.
+pub const BUNDLE_PRIMITIVES: usize = 32;
+
+/// Nodes a frustum traversal visits before it gives up: a bundle that meets more of a BVH than
+/// this has more primitives than [`BUNDLE_PRIMITIVES`] in all but contrived cases.
+const BUNDLE_NODES: usize = 32;
+
+/// The primitives (BVH positions) a bundle of rays may hit, by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Bundle {
+    spheres: Positions,
+    triangles: Positions,
+}
+
+/// Up to [`BUNDLE_PRIMITIVES`] BVH positions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Positions {
+    ids: [u32; BUNDLE_PRIMITIVES],
+    len: usize,
+}
+
+impl Positions {
+    fn as_slice(&self) -> &[u32] {
+        &self.ids[..self.len]
+    }
+}
+
+impl Bundle {
+    /// Number of primitives the bundle's rays test.
+    pub fn len(&self) -> usize {
+        self.spheres.len + self.triangles.len
+    }
+
+    /// Whether the bundle's rays can hit nothing at all.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl<P> Accel<P> {
+    /// Adds to `out` the positions of the primitives in leaves whose boxes `frustum` may touch;
+    /// false when there are more than `out` holds or the search visits more than
+    /// [`BUNDLE_NODES`] nodes.
+    fn frustum_candidates(&self, frustum: &Frustum, out: &mut Positions, room: usize) -> bool {
+        let mut visited = 0;
+        let mut stack = [0u32; BUNDLE_NODES];
+        for part in &self.parts {
+            let nodes = &part.bvh.nodes;
+            if nodes.is_empty() {
+                continue;
+            }
+            let mut depth = 1;
+            stack[0] = 0;
+            while depth > 0 {
+                depth -= 1;
+                visited += 1;
+                if visited > BUNDLE_NODES {
+                    return false;
+                }
+                let node = &nodes[stack[depth] as usize];
+                for child in 0..8 {
+                    if node.is_child_empty(child) {
+                        continue;
+                    }
+                    let b = node.child_aabb(child);
+                    if !frustum.may_touch(b.min.into(), b.max.into()) {
+                        continue;
+                    }
+                    if node.is_leaf(child) {
+                        let (start, count) = node.child_primitives(child);
+                        for k in start..start + count {
+                            if out.len == room {
+                                return false;
+                            }
+                            out.ids[out.len] = (part.offset + k as usize) as u32;
+                            out.len += 1;
+                        }
+                    } else {
+                        if depth == BUNDLE_NODES {
+                            return false;
+                        }
+                        stack[depth] = node.child_node_index(child);
+                        depth += 1;
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+impl Geometry {
+    /// The primitives that rays from the frustum's apex inside it may hit, when there are at
+    /// most [`BUNDLE_PRIMITIVES`]; `None` when the rays should traverse the BVHs instead.
+    pub fn bundle(&self, frustum: &Frustum) -> Option<Bundle> {
+        let mut bundle = Bundle::default();
+        if let Some(spheres) = &self.spheres
+            && !spheres.frustum_candidates(frustum, &mut bundle.spheres, BUNDLE_PRIMITIVES)
+        {
+            return None;
+        }
+        if let Some(triangles) = &self.triangles {
+            let room = BUNDLE_PRIMITIVES - bundle.spheres.len;
+            if !triangles.frustum_candidates(frustum, &mut bundle.triangles, room) {
+                return None;
+            }
+        }
+        Some(bundle)
+    }
+
+    /// The nearest hit along `ray`, a ray of `bundle`'s frustum, among the bundle's primitives:
+    /// the hit [`Geometry::closest_hit`] finds, by direct tests.
+    #[inline]
+    pub fn closest_hit_in(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut tmax = ray.tmax;
+        if bundle.triangles.len > 0 {
+            let shear = ray.shear();
+            for &id in bundle.triangles.as_slice() {
+                let query = Ray { tmax, ..*ray };
+                if let Some(h) = self.packed[id as usize].intersect(&query, &shear) {
+                    tmax = h.t;
+                    best = Some(Hit {
+                        t: h.t,
+                        kind: HitKind::Triangle {
+                            index: id,
+                            b1: h.b1,
+                            b2: h.b2,
+                        },
+                    });
+                }
+            }
+        }
+        if let Some(spheres) = &self.spheres {
+            for &id in bundle.spheres.as_slice() {
+                let t = spheres.primitives[id as usize].intersect(&Ray { tmax, ..*ray });
+                if t < tmax {
+                    tmax = t;
+                    best = Some(Hit {
+                        t,
+                        kind: HitKind::Sphere(id),
+                    });
+                }
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::geometry::{Mesh, Sphere};
+
+    /// Spheres and a mesh of small triangles scattered in front of the origin.
+    fn scattered(spheres: usize, triangles: usize) -> Geometry {
+        let mut random = super::super::test_random(0x2545_f491);
+        let sphere_list: Vec<Sphere> = (0..spheres)
+            .map(|_| Sphere {
+                center: Vec3::new(random() * 4.0, random() * 4.0, -6.0 + random() * 3.0),
+                radius: 0.2 + 0.3 * random().abs(),
+                material: 0,
+            })
+            .collect();
+        let mut mesh = Mesh::default();
+        for _ in 0..triangles {
+            let c = Vec3::new(random() * 4.0, random() * 4.0, -6.0 + random() * 3.0);
+            let base = mesh.positions.len() as u32;
+            for _ in 0..3 {
+                mesh.positions
+                    .push(c + 0.6 * Vec3::new(random(), random(), random()));
+            }
+            mesh.faces.push([base, base + 1, base + 2]);
+        }
+        let meshes = if triangles > 0 {
+            vec![mesh]
+        } else {
+            Vec::new()
+        };
+        Geometry::build(&sphere_list, meshes)
+    }
+
+    #[test]
+    fn bundles_find_the_hits_of_a_full_traversal() {
+        // Oracle: closest_hit's own traversal, for rays of many small frustums (8×8 blocks of a
+        // 64×64 image looking down −z) over scenes with few and with many primitives.
+        let mut bundled_rays = 0;
+        for (spheres, triangles) in [(3, 0), (0, 5), (6, 40), (40, 400)] {
+            let g = scattered(spheres, triangles);
+            let direction = |x: f32, y: f32| Vec3::new(x / 32.0 - 1.0, 1.0 - y / 32.0, -1.0);
+            for by in 0..8 {
+                for bx in 0..8 {
+                    let (x0, y0) = (bx as f32 * 8.0, by as f32 * 8.0);
+                    let edges = [
+                        direction(x0, y0),
+                        direction(x0 + 8.0, y0),
+                        direction(x0 + 8.0, y0 + 8.0),
+                        direction(x0, y0 + 8.0),
+                    ];
+                    let frustum = Frustum::new(Vec3::ZERO, edges).unwrap();
+                    let Some(bundle) = g.bundle(&frustum) else {
+                        continue;
+                    };
+                    // Pixel corners and centres, and the block's own edges.
+                    for k in 0..=16 {
+                        for j in 0..=16 {
+                            let d = direction(x0 + k as f32 * 0.5, y0 + j as f32 * 0.5);
+                            let ray = Ray::new(Vec3::ZERO, d.normalize(), f32::INFINITY);
+                            assert_eq!(g.closest_hit_in(&ray, &bundle), g.closest_hit(&ray));
+                            bundled_rays += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            bundled_rays > 10_000,
+            "{bundled_rays} rays took the bundle path"
+        );
+    }
+
+    #[test]
+    fn many_primitives_in_view_give_no_bundle() {
+        let g = scattered(40, 400);
+        let edges = [
+            Vec3::new(-1.0, -1.0, -1.0),
+            Vec3::new(1.0, -1.0, -1.0),
+            Vec3::new(1.0, 1.0, -1.0),
+            Vec3::new(-1.0, 1.0, -1.0),
+        ];
+        assert!(
+            g.bundle(&Frustum::new(Vec3::ZERO, edges).unwrap())
+                .is_none()
+        );
+    }
+}
