@@ -11,8 +11,8 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::geometry::{Geometry, Ray};
-use crate::render::{self, Camera, Integrator, RayCounts, RenderOptions};
+use crate::geometry::{Bundle, Geometry, Ray};
+use crate::render::{self, Camera, Integrator, RayCounts, RenderOptions, TileBundles};
 use crate::scene::{InputError, Scene};
 
 /// Median, minimum and maximum of repeated measurements.
@@ -164,8 +164,9 @@ pub fn run(
     })
 }
 
-/// Times, single-threaded over one centre sample per pixel: camera rays with closest hit only;
-/// the same plus a shadow ray to every light from every hit (no shading); and full tracing.
+/// Times, single-threaded over one centre sample per pixel (camera rays in the renderer's
+/// bundles, see [`TileBundles`]): camera rays with closest hit only; the same plus a shadow ray
+/// to every light from every hit (no shading); and full tracing.
 fn breakdown(scene: &Scene, geometry: &Geometry, terminator_fix: bool) -> Breakdown {
     let camera = Camera::perspective(&scene.camera, scene.film.width, scene.film.height);
     let integrator = Integrator {
@@ -174,10 +175,18 @@ fn breakdown(scene: &Scene, geometry: &Geometry, terminator_fix: bool) -> Breakd
         camera,
         terminator_fix,
     };
-    let rays: Vec<Ray> = (0..scene.film.height)
-        .flat_map(|y| (0..scene.film.width).map(move |x| (x, y)))
-        .map(|(x, y)| camera.ray(x as f32 + 0.5, y as f32 + 0.5))
-        .collect();
+    // Every pixel-centre ray, block by block as the renderer bundles them.
+    let each_camera_ray = |f: &mut dyn FnMut(&Ray, Option<&Bundle>)| {
+        for tile in render::tiles(scene.film.width, scene.film.height, render::BLOCK) {
+            let bundles = TileBundles::new(&integrator, &tile);
+            for y in tile.y..tile.y + tile.height {
+                for x in tile.x..tile.x + tile.width {
+                    let ray = camera.ray(x as f32 + 0.5, y as f32 + 0.5);
+                    f(&ray, bundles.at(x, y));
+                }
+            }
+        }
+    };
     let time = |f: &mut dyn FnMut()| {
         let mut best = f64::INFINITY;
         for _ in 0..3 {
@@ -189,14 +198,14 @@ fn breakdown(scene: &Scene, geometry: &Geometry, terminator_fix: bool) -> Breakd
     };
     let mut sink = 0u64;
     let primary = time(&mut || {
-        for r in &rays {
-            sink += geometry.closest_hit(r).is_some() as u64;
-        }
+        each_camera_ray(&mut |r, bundle| {
+            sink += geometry.closest_hit_among(r, bundle).is_some() as u64;
+        })
     });
     let shadows = scene.shadows;
     let with_shadows = time(&mut || {
-        for r in &rays {
-            if let Some(h) = geometry.closest_hit(r)
+        each_camera_ray(&mut |r, bundle| {
+            if let Some(h) = geometry.closest_hit_among(r, bundle)
                 && shadows
             {
                 let p = r.at(h.t);
@@ -211,13 +220,18 @@ fn breakdown(scene: &Scene, geometry: &Geometry, terminator_fix: bool) -> Breakd
                     }
                 }
             }
-        }
+        })
     });
     let full = time(&mut || {
         let mut counts = RayCounts::default();
-        for r in &rays {
-            sink += integrator.trace(r, &mut counts).x.to_bits() as u64 & 1;
-        }
+        each_camera_ray(&mut |r, bundle| {
+            sink += integrator
+                .trace_object(r, bundle, &mut counts)
+                .0
+                .x
+                .to_bits() as u64
+                & 1;
+        })
     });
     std::hint::black_box(sink);
     let full = full.max(with_shadows).max(1e-12);

@@ -125,6 +125,16 @@ impl Geometry {
         Some(bundle)
     }
 
+    /// The nearest hit along `ray`: by direct tests when it is a ray of `bundle`, else by
+    /// traversing the BVHs.
+    #[inline]
+    pub fn closest_hit_among(&self, ray: &Ray, bundle: Option<&Bundle>) -> Option<Hit> {
+        match bundle {
+            Some(bundle) => self.closest_hit_in(ray, bundle),
+            None => self.closest_hit(ray),
+        }
+    }
+
     /// The nearest hit along `ray`, a ray of `bundle`'s frustum, among the bundle's primitives:
     /// the hit [`Geometry::closest_hit`] finds, by direct tests.
     #[inline]

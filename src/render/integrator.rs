@@ -60,11 +60,7 @@ impl Integrator<'_> {
         counts: &mut RayCounts,
     ) -> (Vec3, u32) {
         counts.camera += 1;
-        let hit = match bundle {
-            Some(bundle) => self.geometry.closest_hit_in(ray, bundle),
-            None => self.geometry.closest_hit(ray),
-        };
-        let Some(hit) = hit else {
+        let Some(hit) = self.geometry.closest_hit_among(ray, bundle) else {
             return (self.scene.background, 0);
         };
         (self.shade_hit(ray, hit, counts), self.object(hit))

@@ -23,7 +23,7 @@ use std::time::Instant;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use blocks::TileBundles;
+pub use blocks::{BLOCK, TileBundles};
 pub use camera::{Camera, Projection};
 pub use integrator::{Integrator, RayCounts};
 
