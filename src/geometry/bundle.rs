@@ -125,31 +125,6 @@ impl Geometry {
         Some(bundle)
     }
 
-    /// Whether anything lies along `ray` in `(tmin, tmax)` (as [`Geometry::occluded`]
-    /// answers), for a ray whose whole segment lies in the frustum of `bundle`: by direct tests
-    /// of the bundle's primitives.
-    #[inline]
-    pub fn occluded_in(&self, ray: &Ray, bundle: &Bundle) -> bool {
-        if let Some(spheres) = &self.spheres
-            && bundle
-                .spheres
-                .as_slice()
-                .iter()
-                .any(|&id| spheres.primitives[id as usize].intersect(ray) < ray.tmax)
-        {
-            return true;
-        }
-        if bundle.triangles.len > 0 {
-            let shear = ray.shear();
-            return bundle
-                .triangles
-                .as_slice()
-                .iter()
-                .any(|&id| self.packed[id as usize].intersect(ray, &shear).is_some());
-        }
-        false
-    }
-
     /// The nearest hit along `ray`: by direct tests when it is a ray of `bundle`, else by
     /// traversing the BVHs.
     #[inline]

@@ -14,9 +14,6 @@ pub struct Frustum {
     origin: Vec3,
     /// Inward normals of the four side planes (all through `origin`).
     normals: [Vec3; 4],
-    /// Absolute slack of the plane tests, for rays that may stray from the pyramid by a fixed
-    /// distance (shadow rays start a little off the points the pyramid was built over).
-    tolerance: f32,
 }
 
 /// Relative slack of the plane tests: rays rounded to f32 stray from the ideal pyramid by a few
@@ -43,49 +40,7 @@ impl Frustum {
             }
             *normal = n;
         }
-        Some(Self {
-            origin,
-            normals,
-            tolerance: 0.0,
-        })
-    }
-
-    /// The pyramid from `apex` over the box `min`..`max` (every segment from the apex to a
-    /// point of the box lies inside), with plane tests widened by `tolerance`; `None` when the
-    /// box is not wholly in front of the apex (seen from the apex, it would span 180° or more).
-    pub fn over_box(apex: Vec3, min: Vec3, max: Vec3, tolerance: f32) -> Option<Self> {
-        let axis = (0.5 * (min + max) - apex).normalize_or_zero();
-        if axis == Vec3::ZERO || !axis.is_finite() {
-            return None;
-        }
-        let (u, v) = axis.any_orthonormal_pair();
-        // The box's corners seen from the apex, projected onto the plane one unit along the
-        // axis: the rectangle of their projections spans the pyramid.
-        let (mut lo, mut hi) = (glam::Vec2::INFINITY, glam::Vec2::NEG_INFINITY);
-        for k in 0..8 {
-            let corner = Vec3::select(
-                glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0),
-                max,
-                min,
-            );
-            let q = corner - apex;
-            let depth = q.dot(axis);
-            if !(depth > 0.0) {
-                return None;
-            }
-            let p = glam::Vec2::new(q.dot(u), q.dot(v)) / depth;
-            (lo, hi) = (lo.min(p), hi.max(p));
-        }
-        // Widened by a thousandth of the rectangle (at least 10⁻⁶) against rounding above.
-        let pad = ((hi - lo).max_element() * 1e-3).max(1e-6);
-        let (lo, hi) = (lo - pad, hi + pad);
-        let edge = |a: f32, b: f32| axis + a * u + b * v;
-        let mut frustum = Self::new(
-            apex,
-            [edge(lo.x, lo.y), edge(hi.x, lo.y), edge(hi.x, hi.y), edge(lo.x, hi.y)],
-        )?;
-        frustum.tolerance = tolerance;
-        Some(frustum)
+        Some(Self { origin, normals })
     }
 
     /// Whether the box `min`..`max` may meet the pyramid. False only when the whole box lies
@@ -98,7 +53,7 @@ impl Frustum {
         self.normals.iter().all(|n| {
             // The box corner farthest along `n`.
             let farthest = n.dot(centre) + n.abs().dot(half);
-            farthest >= -(SLACK * reach + self.tolerance)
+            farthest >= -SLACK * reach
         })
     }
 }
@@ -149,36 +104,6 @@ mod tests {
             let outside = t * Vec3::new(1.5 + u.abs(), v, -1.0);
             assert!(!f.may_touch(outside - Vec3::splat(r), outside + Vec3::splat(r)));
         }
-    }
-
-    #[test]
-    fn a_pyramid_over_a_box_holds_every_segment_from_the_apex_into_the_box() {
-        // Oracle: points on segments from the apex to random points of the box, each in a small
-        // box that must never be culled; boxes beside the target box's shadow always are.
-        let mut random = super::super::test_random(0x0bad_cafe);
-        for round in 0..200 {
-            let apex = Vec3::new(random(), random(), random()) * 10.0;
-            let centre = Vec3::new(random(), random(), random()) * 10.0;
-            let half = Vec3::new(random().abs(), random().abs(), random().abs()) + Vec3::splat(0.01);
-            let (min, max) = (centre - half, centre + half);
-            let Some(f) = Frustum::over_box(apex, min, max, 0.0) else {
-                // Only when the apex is (nearly) inside the box.
-                assert!((apex - centre).abs().cmplt(half * 2.0).all(), "round {round}");
-                continue;
-            };
-            for _ in 0..50 {
-                let target = centre + half * Vec3::new(random(), random(), random());
-                let point = apex + (target - apex) * (random() + 1.0) * 0.5;
-                let r = 1e-4 * (1.0 + point.length());
-                assert!(f.may_touch(point - Vec3::splat(r), point + Vec3::splat(r)));
-            }
-            // A small box on the far side of the apex, away from the target box (the plane
-            // tests are per plane, so a box behind a narrow pyramid's apex must be small).
-            let behind = apex - (centre - apex).normalize() * 5.0;
-            assert!(!f.may_touch(behind - Vec3::splat(1e-3), behind + Vec3::splat(1e-3)));
-        }
-        // A box around the apex has no pyramid.
-        assert!(Frustum::over_box(Vec3::ZERO, -Vec3::ONE, Vec3::ONE, 0.0).is_none());
     }
 
     #[test]

@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 pub use blocks::{BLOCK, TileBundles};
 pub use camera::{Camera, Projection};
-pub use integrator::{Integrator, RayCounts, ShadowBundles};
+pub use integrator::{Integrator, RayCounts};
 
 use crate::geometry::{Bundle, Geometry};
 use crate::image::Image;

@@ -142,14 +142,6 @@ impl Light {
         }
     }
 
-    /// Where the light is, for lights that have a position (point and spot lights).
-    pub fn position(&self) -> Option<Vec3> {
-        match *self {
-            Light::Point { position, .. } | Light::Spot { position, .. } => Some(position),
-            Light::Directional { .. } => None,
-        }
-    }
-
     /// The unit direction from `point` towards the light and the distance to it (infinite for
     /// directional lights), whether or not the light reaches the point; `None` at the light's
     /// own position. This is what a front end aims a shadow ray along.
