@@ -9,6 +9,8 @@
 //! tested first wins, in the order the frustum traversal found them, which depends only on the
 //! bundle, never on tiles or threads.)
 
+use obvhs::Boundable;
+
 use super::{Accel, Frustum, Geometry, Hit, HitKind, Ray};
 
 /// The most primitives a bundle's rays test directly. A rejected triangle or sphere costs
@@ -54,10 +56,10 @@ impl Bundle {
     }
 }
 
-impl<P> Accel<P> {
-    /// Adds to `out` the positions of the primitives in leaves whose boxes `frustum` may touch;
-    /// false when there are more than `out` holds or the search visits more than
-    /// [`BUNDLE_NODES`] nodes.
+impl<P: Boundable> Accel<P> {
+    /// Adds to `out` the positions of the primitives in leaves whose boxes `frustum` may touch
+    /// and whose own (unquantised) boxes it may touch too; false when there are more than
+    /// `out` holds or the search visits more than [`BUNDLE_NODES`] nodes.
     fn frustum_candidates(&self, frustum: &Frustum, out: &mut Positions, room: usize) -> bool {
         let mut visited = 0;
         let mut stack = [0u32; BUNDLE_NODES];
@@ -86,10 +88,18 @@ impl<P> Accel<P> {
                     if node.is_leaf(child) {
                         let (start, count) = node.child_primitives(child);
                         for k in start..start + count {
+                            let position = part.offset + k as usize;
+                            // Child boxes are quantised to a grid of a 255th of the node's
+                            // extent: next to a huge primitive (a ground sphere), a small one's
+                            // box can be many times its size.
+                            let own = self.primitives[position].aabb();
+                            if !frustum.may_touch(own.min.into(), own.max.into()) {
+                                continue;
+                            }
                             if out.len == room {
                                 return false;
                             }
-                            out.ids[out.len] = (part.offset + k as usize) as u32;
+                            out.ids[out.len] = position as u32;
                             out.len += 1;
                         }
                     } else {
