@@ -212,7 +212,17 @@ pub fn render_with_camera(
     let results = match adaptive {
         None => each_tile(&|tile| uniform_tile(&integrator, tile, film.samples))?,
         Some(threshold) => {
-            let first = each_tile(&|tile| centre_tile(&integrator, tile, threshold))?;
+            let mut first = each_tile(&|tile| centre_tile(&integrator, tile, threshold))?;
+            // The second pass reuses the first's bundles, found by the tile's position.
+            let bundles: Vec<TileBundles> = first
+                .iter_mut()
+                .filter_map(|result| result.bundles.take())
+                .collect();
+            let tile_columns = film.width.div_ceil(options.tile.max(1));
+            let tile_index = |tile: &Tile| {
+                let edge = options.tile.max(1);
+                ((tile.y / edge) * tile_columns + tile.x / edge) as usize
+            };
             let mut ids = vec![0u32; image.pixels.len()];
             let mut border_edges = vec![false; image.pixels.len()];
             for (tile, result) in tiles.iter().zip(first) {
@@ -234,7 +244,10 @@ pub fn render_with_camera(
                 objects: &ids,
                 border_edges: &border_edges,
             };
-            each_tile(&|tile| refine_tile(&integrator, tile, film.samples, threshold, &centres))?
+            each_tile(&|tile| {
+                let bundles = &bundles[tile_index(tile)];
+                refine_tile(&integrator, tile, film.samples, threshold, &centres, bundles)
+            })?
         }
     };
     bar.finish_and_clear();
@@ -277,6 +290,8 @@ struct TileResult {
     pixels: Vec<Vec3>,
     objects: Vec<u32>,
     border_edges: Vec<(u32, u32)>,
+    /// The tile's camera-ray bundles (first adaptive pass only, for the second to reuse).
+    bundles: Option<TileBundles>,
     rays: RayCounts,
     refined: usize,
 }
@@ -381,6 +396,7 @@ fn uniform_tile(integrator: &Integrator, tile: &Tile, samples: u32) -> TileResul
         pixels,
         objects: Vec::new(),
         border_edges: Vec::new(),
+        bundles: None,
         rays,
         refined: 0,
     }
@@ -490,6 +506,7 @@ fn centre_tile(integrator: &Integrator, tile: &Tile, threshold: f32) -> TileResu
         pixels,
         objects,
         border_edges,
+        bundles: Some(bundles),
         rays,
         refined: 0,
     }
@@ -518,19 +535,16 @@ fn refine_tile(
     samples: u32,
     threshold: f32,
     centres: &ImageView,
+    bundles: &TileBundles,
 ) -> TileResult {
     let mut rays = RayCounts::default();
     let mut refined = 0;
     let mut pixels = Vec::with_capacity((tile.width * tile.height) as usize);
-    let mut bundles = None;
     for y in tile.y..tile.y + tile.height {
         for x in tile.x..tile.x + tile.width {
             if centres.needs_refinement(x as usize, y as usize, threshold) {
                 refined += 1;
-                // Only tiles with refined pixels need their bundles again.
-                let bundle = bundles
-                    .get_or_insert_with(|| TileBundles::new(integrator, tile))
-                    .at(x, y);
+                let bundle = bundles.at(x, y);
                 pixels.push(refined_pixel(integrator, x, y, samples, bundle, &mut rays));
             } else {
                 pixels.push(centres.image.get(x, y));
@@ -541,6 +555,7 @@ fn refine_tile(
         pixels,
         objects: Vec::new(),
         border_edges: Vec::new(),
+        bundles: None,
         rays,
         refined,
     }
