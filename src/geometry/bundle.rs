@@ -259,6 +259,53 @@ mod tests {
     }
 
     #[test]
+    fn bundles_inside_a_closed_cube_never_leak() {
+        // A camera at the centre of the 12-triangle cube, looking at a corner so that the rays
+        // of the middle blocks run exactly through edges and the vertex: every bundled ray
+        // hits, at the traversal's distance (which face of an edge wins may differ).
+        let cube = crate::meshgen::cube();
+        let mesh = Mesh {
+            positions: cube.positions.iter().map(|p| p.as_vec3()).collect(),
+            faces: cube.faces,
+            ..Mesh::default()
+        };
+        let g = Geometry::build(&[], vec![mesh]);
+        let forward = Vec3::ONE.normalize();
+        let right = forward.cross(Vec3::Y).normalize();
+        let up = right.cross(forward);
+        let direction = |x: f32, y: f32| forward + (x / 32.0 - 1.0) * right + (1.0 - y / 32.0) * up;
+        let mut bundled = 0;
+        for by in 0..8 {
+            for bx in 0..8 {
+                let (x0, y0) = (bx as f32 * 8.0, by as f32 * 8.0);
+                let edges = [
+                    direction(x0, y0),
+                    direction(x0 + 8.0, y0),
+                    direction(x0 + 8.0, y0 + 8.0),
+                    direction(x0, y0 + 8.0),
+                ];
+                let bundle = g
+                    .bundle(&Frustum::new(Vec3::ZERO, edges).unwrap())
+                    .expect("12 triangles fit a bundle");
+                for k in 0..=16 {
+                    for j in 0..=16 {
+                        let d = direction(x0 + k as f32 * 0.5, y0 + j as f32 * 0.5);
+                        let ray = Ray::new(Vec3::ZERO, d.normalize(), f32::INFINITY);
+                        let (direct, traversed) =
+                            (g.closest_hit_in(&ray, &bundle), g.closest_hit(&ray));
+                        let (Some(direct), Some(traversed)) = (direct, traversed) else {
+                            panic!("leak at block ({bx}, {by}) ray ({k}, {j})");
+                        };
+                        assert_eq!(direct.t, traversed.t);
+                        bundled += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(bundled, 64 * 17 * 17);
+    }
+
+    #[test]
     fn many_primitives_in_view_give_no_bundle() {
         let g = scattered(40, 400);
         let edges = [

@@ -246,7 +246,14 @@ pub fn render_with_camera(
             };
             each_tile(&|tile| {
                 let bundles = &bundles[tile_index(tile)];
-                refine_tile(&integrator, tile, film.samples, threshold, &centres, bundles)
+                refine_tile(
+                    &integrator,
+                    tile,
+                    film.samples,
+                    threshold,
+                    &centres,
+                    bundles,
+                )
             })?
         }
     };
