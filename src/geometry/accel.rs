@@ -12,7 +12,9 @@ use std::time::{Duration, Instant};
 use glam::Vec3;
 use obvhs::{
     Boundable, BvhBuildParams,
-    cwbvh::{CwBvh, builder::build_cwbvh},
+    bvh2::reinsertion::ReinsertionOptimizer,
+    cwbvh::{CwBvh, builder::build_cwbvh, bvh2_to_cwbvh::bvh2_to_cwbvh},
+    ploc::PlocBuilder,
 };
 use rayon::prelude::*;
 
@@ -47,7 +49,8 @@ impl<P: Boundable + Clone + Send + Sync> Accel<P> {
         if primitives.is_empty() {
             return None;
         }
-        let groups = if primitives.len() >= SPLIT_BUILD_MIN {
+        let split = primitives.len() >= SPLIT_BUILD_MIN;
+        let groups = if split {
             let (low, high) = split_at_median(primitives);
             vec![low, high]
         } else {
@@ -60,11 +63,15 @@ impl<P: Boundable + Clone + Send + Sync> Accel<P> {
                     .iter()
                     .map(|&i| primitives[i as usize].clone())
                     .collect();
-                let mut build_time = Duration::ZERO;
-                // very_fast_build: measured on the 102k-triangle torus, frames are as fast as
-                // with medium_build (0.51 s vs 0.53 s single-threaded) and the build takes
-                // 0.055 s, not 0.071.
-                let bvh = build_cwbvh(&subset, BvhBuildParams::very_fast_build(), &mut build_time);
+                let bvh = if split {
+                    build_large(&subset)
+                } else {
+                    // very_fast_build: measured on the 102k-triangle torus, frames are as fast
+                    // as with medium_build (0.51 s vs 0.53 s single-threaded) and the build
+                    // takes 0.055 s, not 0.071.
+                    let mut build_time = Duration::ZERO;
+                    build_cwbvh(&subset, BvhBuildParams::very_fast_build(), &mut build_time)
+                };
                 let order = bvh
                     .primitive_indices
                     .iter()
@@ -90,6 +97,24 @@ impl<P: Boundable + Clone + Send + Sync> Accel<P> {
         }
         Some(accel)
     }
+}
+
+/// obvhs's `very_fast_build` of a large set, without ordering each node's children by ray
+/// octant while converting to a CWBVH: that ordering is a fifth of the build's instructions
+/// (46 M of 240 M for the two halves of the 102k-triangle torus) and saves only 1.6% of
+/// traversal, so a whole `big_mesh` render at 24 spp takes 2.5% fewer instructions without it
+/// (callgrind, one thread: 1 169 M → 1 140 M). The hits are the same either way.
+fn build_large<P: Boundable>(primitives: &[P]) -> CwBvh {
+    let params = BvhBuildParams::very_fast_build();
+    let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
+        params.ploc_search_distance,
+        primitives,
+        (0..primitives.len() as u32).collect(),
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), false, false)
 }
 
 /// The primitives (by input position) on either side of the median of their centroids along the
