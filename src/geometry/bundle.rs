@@ -191,6 +191,33 @@ mod tests {
     use super::*;
     use crate::geometry::{Mesh, Sphere};
 
+    /// The 8×8 blocks of a 64×64 film whose film position (`x`, `y`) looks along
+    /// `direction(x, y)` from the origin: each block's frustum and rays through its pixels'
+    /// corners and centres (its own edges included).
+    fn blocks(direction: impl Fn(f32, f32) -> Vec3) -> Vec<(Frustum, Vec<Ray>)> {
+        let mut out = Vec::new();
+        for by in 0..8 {
+            for bx in 0..8 {
+                let (x0, y0) = (bx as f32 * 8.0, by as f32 * 8.0);
+                let edges = [
+                    direction(x0, y0),
+                    direction(x0 + 8.0, y0),
+                    direction(x0 + 8.0, y0 + 8.0),
+                    direction(x0, y0 + 8.0),
+                ];
+                let rays = (0..=16)
+                    .flat_map(|k| (0..=16).map(move |j| (k, j)))
+                    .map(|(k, j)| {
+                        let d = direction(x0 + k as f32 * 0.5, y0 + j as f32 * 0.5);
+                        Ray::new(Vec3::ZERO, d.normalize(), f32::INFINITY)
+                    })
+                    .collect();
+                out.push((Frustum::new(Vec3::ZERO, edges).unwrap(), rays));
+            }
+        }
+        out
+    }
+
     /// Spheres and a mesh of small triangles scattered in front of the origin.
     fn scattered(spheres: usize, triangles: usize) -> Geometry {
         let mut random = super::super::test_random(0x2545_f491);
@@ -227,28 +254,13 @@ mod tests {
         for (spheres, triangles) in [(3, 0), (0, 5), (6, 40), (40, 400)] {
             let g = scattered(spheres, triangles);
             let direction = |x: f32, y: f32| Vec3::new(x / 32.0 - 1.0, 1.0 - y / 32.0, -1.0);
-            for by in 0..8 {
-                for bx in 0..8 {
-                    let (x0, y0) = (bx as f32 * 8.0, by as f32 * 8.0);
-                    let edges = [
-                        direction(x0, y0),
-                        direction(x0 + 8.0, y0),
-                        direction(x0 + 8.0, y0 + 8.0),
-                        direction(x0, y0 + 8.0),
-                    ];
-                    let frustum = Frustum::new(Vec3::ZERO, edges).unwrap();
-                    let Some(bundle) = g.bundle(&frustum) else {
-                        continue;
-                    };
-                    // Pixel corners and centres, and the block's own edges.
-                    for k in 0..=16 {
-                        for j in 0..=16 {
-                            let d = direction(x0 + k as f32 * 0.5, y0 + j as f32 * 0.5);
-                            let ray = Ray::new(Vec3::ZERO, d.normalize(), f32::INFINITY);
-                            assert_eq!(g.closest_hit_in(&ray, &bundle), g.closest_hit(&ray));
-                            bundled_rays += 1;
-                        }
-                    }
+            for (frustum, rays) in blocks(direction) {
+                let Some(bundle) = g.bundle(&frustum) else {
+                    continue;
+                };
+                for ray in rays {
+                    assert_eq!(g.closest_hit_in(&ray, &bundle), g.closest_hit(&ray));
+                    bundled_rays += 1;
                 }
             }
         }
@@ -275,31 +287,15 @@ mod tests {
         let up = right.cross(forward);
         let direction = |x: f32, y: f32| forward + (x / 32.0 - 1.0) * right + (1.0 - y / 32.0) * up;
         let mut bundled = 0;
-        for by in 0..8 {
-            for bx in 0..8 {
-                let (x0, y0) = (bx as f32 * 8.0, by as f32 * 8.0);
-                let edges = [
-                    direction(x0, y0),
-                    direction(x0 + 8.0, y0),
-                    direction(x0 + 8.0, y0 + 8.0),
-                    direction(x0, y0 + 8.0),
-                ];
-                let bundle = g
-                    .bundle(&Frustum::new(Vec3::ZERO, edges).unwrap())
-                    .expect("12 triangles fit a bundle");
-                for k in 0..=16 {
-                    for j in 0..=16 {
-                        let d = direction(x0 + k as f32 * 0.5, y0 + j as f32 * 0.5);
-                        let ray = Ray::new(Vec3::ZERO, d.normalize(), f32::INFINITY);
-                        let (direct, traversed) =
-                            (g.closest_hit_in(&ray, &bundle), g.closest_hit(&ray));
-                        let (Some(direct), Some(traversed)) = (direct, traversed) else {
-                            panic!("leak at block ({bx}, {by}) ray ({k}, {j})");
-                        };
-                        assert_eq!(direct.t, traversed.t);
-                        bundled += 1;
-                    }
-                }
+        for (frustum, rays) in blocks(direction) {
+            let bundle = g.bundle(&frustum).expect("12 triangles fit a bundle");
+            for ray in rays {
+                let (direct, traversed) = (g.closest_hit_in(&ray, &bundle), g.closest_hit(&ray));
+                let (Some(direct), Some(traversed)) = (direct, traversed) else {
+                    panic!("a ray leaks out of the cube: {ray:?}");
+                };
+                assert_eq!(direct.t, traversed.t);
+                bundled += 1;
             }
         }
         assert_eq!(bundled, 64 * 17 * 17);
