@@ -184,17 +184,19 @@ pub fn render_with_camera(
         _ => None,
     };
     let threads = options.threads.unwrap_or_else(rayon::current_num_threads);
-    // Runs `f` on every tile in parallel, in the pool, with progress and cancellation.
+    // Runs `f` on every tile (and its position in `tiles`) in parallel, in the pool, with
+    // progress and cancellation.
     let each_tile =
-        |f: &(dyn Fn(&Tile) -> TileResult + Sync)| -> Result<Vec<TileResult>, RenderError> {
+        |f: &(dyn Fn(usize, &Tile) -> TileResult + Sync)| -> Result<Vec<TileResult>, RenderError> {
             let work = || {
                 tiles
                     .par_iter()
-                    .map(|tile| {
+                    .enumerate()
+                    .map(|(index, tile)| {
                         if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                             return None;
                         }
-                        let result = f(tile);
+                        let result = f(index, tile);
                         bar.inc(1);
                         Some(result)
                     })
@@ -210,19 +212,14 @@ pub fn render_with_camera(
     let mut rays = RayCounts::default();
     let mut refined = 0;
     let results = match adaptive {
-        None => each_tile(&|tile| uniform_tile(&integrator, tile, film.samples))?,
+        None => each_tile(&|_, tile| uniform_tile(&integrator, tile, film.samples))?,
         Some(threshold) => {
-            let mut first = each_tile(&|tile| centre_tile(&integrator, tile, threshold))?;
-            // The second pass reuses the first's bundles, found by the tile's position.
-            let bundles: Vec<TileBundles> = first
+            let mut first = each_tile(&|_, tile| centre_tile(&integrator, tile, threshold))?;
+            // The second pass reuses the first's bundles, tile by tile.
+            let bundles: Vec<Option<TileBundles>> = first
                 .iter_mut()
-                .filter_map(|result| result.bundles.take())
+                .map(|result| result.bundles.take())
                 .collect();
-            let tile_columns = film.width.div_ceil(options.tile.max(1));
-            let tile_index = |tile: &Tile| {
-                let edge = options.tile.max(1);
-                ((tile.y / edge) * tile_columns + tile.x / edge) as usize
-            };
             let mut ids = vec![0u32; image.pixels.len()];
             let mut border_edges = vec![false; image.pixels.len()];
             for (tile, result) in tiles.iter().zip(first) {
@@ -244,8 +241,8 @@ pub fn render_with_camera(
                 objects: &ids,
                 border_edges: &border_edges,
             };
-            each_tile(&|tile| {
-                let bundles = &bundles[tile_index(tile)];
+            each_tile(&|index, tile| {
+                let bundles = bundles[index].as_ref();
                 refine_tile(
                     &integrator,
                     tile,
@@ -542,7 +539,7 @@ fn refine_tile(
     samples: u32,
     threshold: f32,
     centres: &ImageView,
-    bundles: &TileBundles,
+    bundles: Option<&TileBundles>,
 ) -> TileResult {
     let mut rays = RayCounts::default();
     let mut refined = 0;
@@ -551,7 +548,7 @@ fn refine_tile(
         for x in tile.x..tile.x + tile.width {
             if centres.needs_refinement(x as usize, y as usize, threshold) {
                 refined += 1;
-                let bundle = bundles.at(x, y);
+                let bundle = bundles.and_then(|b| b.at(x, y));
                 pixels.push(refined_pixel(integrator, x, y, samples, bundle, &mut rays));
             } else {
                 pixels.push(centres.image.get(x, y));
