@@ -44,18 +44,6 @@ impl Positions {
     }
 }
 
-impl Bundle {
-    /// Number of primitives the bundle's rays test.
-    pub fn len(&self) -> usize {
-        self.spheres.len + self.triangles.len
-    }
-
-    /// Whether the bundle's rays can hit nothing at all.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-}
-
 impl<P: Boundable> Accel<P> {
     /// Adds to `out` the positions of the primitives in leaves whose boxes `frustum` may touch
     /// and whose own (unquantised) boxes it may touch too; false when there are more than
