@@ -2,7 +2,7 @@
 //! from the camera through a block of pixels, and a conservative test of boxes against it.
 //!
 //! The renderer traverses each BVH once per block of pixels with this pyramid (see
-//! [`super::Accel::candidates`]); when only a few primitives can be met, each camera ray of the
+//! [`super::Geometry::bundle`]); when only a few primitives can be met, each camera ray of the
 //! block tests just those instead of traversing the BVH again.
 
 use glam::Vec3;

@@ -43,12 +43,6 @@ pub struct Integrator<'a> {
 }
 
 impl Integrator<'_> {
-    /// The colour seen along `ray`.
-    #[inline]
-    pub fn trace(&self, ray: &Ray, counts: &mut RayCounts) -> Vec3 {
-        self.trace_object(ray, None, counts).0
-    }
-
     /// The colour seen along `ray` and which object it hit: 0 for none, then spheres (by BVH
     /// position) and meshes (by scene position) numbered from 1. A camera ray of a [`Bundle`]
     /// tests only the bundle's primitives (the same hit, see [`Geometry::closest_hit_in`]).
