@@ -7,9 +7,9 @@ use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
-use phongrt::geometry::{Geometry, Ray};
-use phongrt::render::{Camera, RenderOptions, render};
-use phongrt::scene::Scene;
+use phongrt::PreparedScene;
+use phongrt::geometry::Ray;
+use phongrt::render::{Camera, RenderOptions};
 use phongrt::shade::{Falloff, Light, Material, shade};
 
 fn root() -> PathBuf {
@@ -26,29 +26,29 @@ fn frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("frame");
     group.sample_size(10);
     for file in files {
-        let mut scene = Scene::load(&file).unwrap();
-        let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
+        let scene = PreparedScene::load(&file).unwrap();
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();
         group.bench_function(&name, |b| {
-            b.iter(|| black_box(render(&scene, &geometry, &RenderOptions::default()).unwrap()))
+            b.iter(|| black_box(scene.render(&RenderOptions::default()).unwrap()))
         });
     }
     group.finish();
 }
 
-fn big_mesh() -> (Scene, Geometry, Vec<Ray>) {
-    let mut scene = Scene::load(&root().join("scenes/big_mesh.ron")).unwrap();
-    let geometry = Geometry::build(&[], std::mem::take(&mut scene.meshes));
-    let camera = Camera::perspective(&scene.camera, 320, 240);
+/// The 102 400-triangle torus and a camera ray through every pixel center.
+fn big_mesh() -> (PreparedScene, Vec<Ray>) {
+    let scene = PreparedScene::load(&root().join("scenes/big_mesh.ron")).unwrap();
+    let camera = Camera::perspective(&scene.scene().camera, 320, 240);
     let rays = (0..240)
         .flat_map(|y| (0..320).map(move |x| (x, y)))
         .map(|(x, y)| camera.ray(x as f32 + 0.5, y as f32 + 0.5))
         .collect();
-    (scene, geometry, rays)
+    (scene, rays)
 }
 
 fn traversal(c: &mut Criterion) {
-    let (_, geometry, rays) = big_mesh();
+    let (scene, rays) = big_mesh();
+    let geometry = scene.geometry();
     // Shadow rays: from each camera hit towards a light above.
     let light = Vec3::new(2.5, 4.0, -3.5);
     let shadow_rays: Vec<Ray> = rays

@@ -2,18 +2,20 @@
 //!
 //! Loads the scene and builds its BVHs (timed), renders one warm-up frame, then `frames` frames
 //! with all threads and `frames` with one, and reports per-frame medians and spreads of seconds,
-//! tiles/s, camera and shadow rays/s and rays per pixel, the thread scaling, and a breakdown of
-//! where a frame's time goes (measured single-threaded on one centre sample per pixel:
-//! primary-ray traversal, shadow-ray traversal, and shading with everything else).
+//! tiles/s, camera and shadow rays/s and rays per pixel, the thread scaling, and where a frame's
+//! time goes. The split is measured through the renderer itself, single-threaded, on one center
+//! sample per pixel: camera rays finding their hits only ([`Trace::HitsOnly`]), then with
+//! shading ([`Trace::NoShadowRays`]), then everything; the differences are the shares.
 
 use std::path::Path;
 use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::geometry::{Bundle, Geometry, Ray};
-use crate::render::{self, Camera, Integrator, RayCounts, RenderOptions, TileBundles};
-use crate::scene::{InputError, Scene};
+use crate::render::{RenderOptions, RenderStats, Sampling, Trace};
+use crate::scene::Scene;
+use crate::simd::Level;
+use crate::{Error, PreparedScene};
 
 /// Median, minimum and maximum of repeated measurements.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
@@ -64,12 +66,12 @@ pub struct FrameStats {
 /// Where a frame's time goes.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Breakdown {
-    /// Share of the time in camera-ray generation and closest-hit traversal.
-    pub primary_traversal: f64,
-    /// Share in shadow-ray any-hit traversal.
-    pub shadow_traversal: f64,
-    /// Share in shading, sampling and everything else.
-    pub shading_and_rest: f64,
+    /// Share of the time in tiles, sampling, camera rays and their closest hits.
+    pub camera_rays: f64,
+    /// Share in shading.
+    pub shading: f64,
+    /// Share in shadow rays.
+    pub shadow_rays: f64,
 }
 
 /// Everything `phongrt bench` reports.
@@ -81,6 +83,8 @@ pub struct BenchReport {
     pub film: (u32, u32, u32),
     /// Spheres and triangles in the BVHs.
     pub primitives: (usize, usize),
+    /// The instruction set the traversal ran on.
+    pub simd: Level,
     /// Seconds to parse and validate the scene and load its meshes.
     pub load_seconds: f64,
     /// Seconds to build the BVHs.
@@ -105,53 +109,45 @@ pub struct BenchReport {
     pub breakdown: Breakdown,
 }
 
-/// Runs the benchmark.
+/// Runs the benchmark of the scene file at `path` with render `options` (whose `threads` and
+/// `progress` it sets itself).
 pub fn run(
     path: &Path,
     frames: usize,
     threads: Option<usize>,
     options: &RenderOptions,
-) -> Result<BenchReport, crate::cli::AppError> {
+) -> Result<BenchReport, Error> {
     let start = Instant::now();
-    let mut scene = Scene::load(path).map_err(InputError::into_app)?;
+    let scene = Scene::load(path)?;
     let load_seconds = start.elapsed().as_secs_f64();
-    let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
+    let prepared = PreparedScene::new(scene);
     let all = threads.unwrap_or_else(rayon::current_num_threads);
-    let frame = |threads: usize| -> Result<render::RenderStats, crate::cli::AppError> {
+    let frame = |threads: usize| -> Result<RenderStats, Error> {
         let o = RenderOptions {
             threads: Some(threads),
             progress: false,
             ..*options
         };
-        Ok(render::render(&scene, &geometry, &o)?.1)
+        Ok(prepared.render(&o)?.stats)
     };
     let warm = frame(all)?;
-    let measure = |threads: usize| -> Result<FrameStats, crate::cli::AppError> {
-        let mut runs = Vec::new();
-        for _ in 0..frames.max(1) {
-            runs.push(frame(threads)?);
-        }
-        let per = |f: &dyn Fn(&render::RenderStats) -> f64| {
-            Spread::of(&runs.iter().map(f).collect::<Vec<_>>())
-        };
-        Ok(FrameStats {
-            threads,
-            seconds: per(&|s| s.seconds),
-            tiles_per_second: per(&|s| s.tiles as f64 / s.seconds),
-            camera_rays_per_second: per(&|s| s.rays.camera as f64 / s.seconds),
-            shadow_rays_per_second: per(&|s| s.rays.shadow as f64 / s.seconds),
-            mrays_per_second: per(&|s| (s.rays.camera + s.rays.shadow) as f64 / s.seconds / 1e6),
-        })
+    let measure = |threads: usize| -> Result<FrameStats, Error> {
+        let runs = (0..frames.max(1))
+            .map(|_| frame(threads))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(FrameStats::of(threads, &runs))
     };
     let all_threads = measure(all)?;
     let one_thread = measure(1)?;
-    let pixels = scene.film.width as f64 * scene.film.height as f64;
+    let film = prepared.scene().film;
+    let pixels = film.width as f64 * film.height as f64;
     Ok(BenchReport {
         scene: path.display().to_string(),
-        film: (scene.film.width, scene.film.height, scene.film.samples),
-        primitives: geometry.counts(),
+        film: (film.width, film.height, film.samples),
+        primitives: prepared.geometry().counts(),
+        simd: prepared.geometry().simd().level(),
         load_seconds,
-        bvh_build_seconds: geometry.build_seconds,
+        bvh_build_seconds: prepared.geometry().build_seconds,
         tiles: warm.tiles,
         camera_rays: warm.rays.camera,
         shadow_rays: warm.rays.shadow,
@@ -160,86 +156,54 @@ pub fn run(
         thread_scaling: one_thread.seconds.median / all_threads.seconds.median,
         all_threads,
         one_thread,
-        breakdown: breakdown(&scene, &geometry, options.terminator_fix),
+        breakdown: breakdown(&prepared, options)?,
     })
 }
 
-/// Times, single-threaded over one centre sample per pixel (camera rays in the renderer's
-/// bundles, see [`TileBundles`]): camera rays with closest hit only; the same plus a shadow ray
-/// to every light from every hit (no shading); and full tracing.
-fn breakdown(scene: &Scene, geometry: &Geometry, terminator_fix: bool) -> Breakdown {
-    let camera = Camera::perspective(&scene.camera, scene.film.width, scene.film.height);
-    let integrator = Integrator {
-        scene,
-        geometry,
-        camera,
-        terminator_fix,
-    };
-    // Every pixel-centre ray, block by block as the renderer bundles them.
-    let each_camera_ray = |f: &mut dyn FnMut(&Ray, Option<&Bundle>)| {
-        for tile in render::tiles(scene.film.width, scene.film.height, render::BLOCK) {
-            let bundles = TileBundles::new(&integrator, &tile);
-            for y in tile.y..tile.y + tile.height {
-                for x in tile.x..tile.x + tile.width {
-                    let ray = camera.ray(x as f32 + 0.5, y as f32 + 0.5);
-                    f(&ray, bundles.at(x, y));
-                }
-            }
+impl FrameStats {
+    /// The spreads of `runs` at `threads` threads.
+    fn of(threads: usize, runs: &[RenderStats]) -> Self {
+        let per =
+            |f: &dyn Fn(&RenderStats) -> f64| Spread::of(&runs.iter().map(f).collect::<Vec<_>>());
+        FrameStats {
+            threads,
+            seconds: per(&|s| s.seconds),
+            tiles_per_second: per(&|s| s.tiles as f64 / s.seconds),
+            camera_rays_per_second: per(&|s| s.rays.camera as f64 / s.seconds),
+            shadow_rays_per_second: per(&|s| s.rays.shadow as f64 / s.seconds),
+            mrays_per_second: per(&|s| (s.rays.camera + s.rays.shadow) as f64 / s.seconds / 1e6),
         }
-    };
-    let time = |f: &mut dyn FnMut()| {
+    }
+}
+
+/// Where the time of a single-threaded render of the pixel centers goes, from the fastest of
+/// three renders at each [`Trace`] level.
+fn breakdown(prepared: &PreparedScene, options: &RenderOptions) -> Result<Breakdown, Error> {
+    let mut scene = prepared.scene().clone();
+    scene.film.samples = 1;
+    let centers = PreparedScene::new(scene).with_simd(prepared.geometry().simd());
+    let time = |trace: Trace| -> Result<f64, Error> {
+        let o = RenderOptions {
+            threads: Some(1),
+            progress: false,
+            sampling: Sampling::Uniform,
+            trace,
+            ..*options
+        };
         let mut best = f64::INFINITY;
         for _ in 0..3 {
-            let t = Instant::now();
-            f();
-            best = best.min(t.elapsed().as_secs_f64());
+            best = best.min(centers.render(&o)?.stats.seconds);
         }
-        best
+        Ok(best)
     };
-    let mut sink = 0u64;
-    let primary = time(&mut || {
-        each_camera_ray(&mut |r, bundle| {
-            sink += geometry.closest_hit_among(r, bundle).is_some() as u64;
-        })
-    });
-    let shadows = scene.shadows;
-    let with_shadows = time(&mut || {
-        each_camera_ray(&mut |r, bundle| {
-            if let Some(h) = geometry.closest_hit_among(r, bundle)
-                && shadows
-            {
-                let p = r.at(h.t);
-                for light in &scene.lights {
-                    if let Some((l, d)) = light.direction_from(p) {
-                        let start = crate::geometry::offset_ray_origin(
-                            p - r.direction * (1e-4 * h.t),
-                            l,
-                            0.0,
-                        );
-                        sink += geometry.occluded(&Ray::new(start, l, d)) as u64;
-                    }
-                }
-            }
-        })
-    });
-    let full = time(&mut || {
-        let mut counts = RayCounts::default();
-        each_camera_ray(&mut |r, bundle| {
-            sink += integrator
-                .trace_object(r, bundle, &mut counts)
-                .0
-                .x
-                .to_bits() as u64
-                & 1;
-        })
-    });
-    std::hint::black_box(sink);
-    let full = full.max(with_shadows).max(1e-12);
-    Breakdown {
-        primary_traversal: primary / full,
-        shadow_traversal: (with_shadows - primary).max(0.0) / full,
-        shading_and_rest: (full - with_shadows).max(0.0) / full,
-    }
+    let hits = time(Trace::HitsOnly)?;
+    let shaded = time(Trace::NoShadowRays)?.max(hits);
+    let full = time(Trace::Full)?.max(shaded).max(1e-12);
+    Ok(Breakdown {
+        camera_rays: hits / full,
+        shading: (shaded - hits) / full,
+        shadow_rays: (full - shaded) / full,
+    })
 }
 
 /// The human-readable report.
@@ -258,13 +222,14 @@ pub fn format(r: &BenchReport) -> String {
         )
     };
     format!(
-        "{}: {}x{} at {} spp, {} spheres + {} triangles\n  load {:.4} s, BVH build {:.4} s\n  per frame: {} tiles, {} camera rays ({:.2}/pixel), {} shadow rays ({:.2}/pixel)\n{}{}  thread scaling: {:.2}x\n  time split: {:.0}% primary traversal, {:.0}% shadow traversal, {:.0}% shading and the rest",
+        "{}: {}x{} at {} spp, {} spheres + {} triangles, {} traversal\n  load {:.4} s, BVH build {:.4} s\n  per frame: {} tiles, {} camera rays ({:.2}/pixel), {} shadow rays ({:.2}/pixel)\n{}{}  thread scaling: {:.2}x\n  time split (one thread, pixel centers): {:.0}% camera rays and the rest, {:.0}% shading, {:.0}% shadow rays",
         r.scene,
         r.film.0,
         r.film.1,
         r.film.2,
         r.primitives.0,
         r.primitives.1,
+        r.simd,
         r.load_seconds,
         r.bvh_build_seconds,
         r.tiles,
@@ -275,9 +240,9 @@ pub fn format(r: &BenchReport) -> String {
         line("all threads", &r.all_threads),
         line("one thread", &r.one_thread),
         r.thread_scaling,
-        100.0 * r.breakdown.primary_traversal,
-        100.0 * r.breakdown.shadow_traversal,
-        100.0 * r.breakdown.shading_and_rest,
+        100.0 * r.breakdown.camera_rays,
+        100.0 * r.breakdown.shading,
+        100.0 * r.breakdown.shadow_rays,
     )
 }
 

@@ -17,8 +17,10 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::cli::AppError;
-use crate::compare::{Metrics, compare, read_image};
+use crate::Error;
+use crate::export::export_mitsuba;
+use crate::image::compare::{Metrics, compare};
+use crate::image::{Image, read_exr, read_image};
 use crate::scene::Scene;
 
 /// The error bound the report measures time to.
@@ -60,8 +62,8 @@ pub struct ReportOptions {
     pub output: PathBuf,
 }
 
-fn internal(e: impl std::fmt::Display) -> AppError {
-    AppError::Internal(e.to_string())
+fn internal(e: impl std::fmt::Display) -> Error {
+    Error::Measurement(e.to_string())
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -69,7 +71,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn referenced_scenes(root: &Path) -> Result<Vec<String>, AppError> {
+fn referenced_scenes(root: &Path) -> Result<Vec<String>, Error> {
     let mut names: Vec<String> = std::fs::read_dir(root.join("renders/reference"))
         .map_err(|e| internal(format!("renders/reference: {e}")))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -80,7 +82,7 @@ fn referenced_scenes(root: &Path) -> Result<Vec<String>, AppError> {
     Ok(names)
 }
 
-fn metrics(image: &Path, reference: &crate::image::Image) -> Result<Metrics, AppError> {
+fn metrics(image: &Path, reference: &Image) -> Result<Metrics, Error> {
     let ours = read_image(image)?;
     compare(&ours, reference).ok_or_else(|| internal("image and reference differ in size"))
 }
@@ -92,7 +94,7 @@ fn time_phongrt(
     spp: u32,
     out: &Path,
     repeat: usize,
-) -> Result<f64, AppError> {
+) -> Result<f64, Error> {
     let exe = std::env::current_exe().map_err(internal)?;
     let mut times = Vec::new();
     for _ in 0..repeat.max(1) {
@@ -118,7 +120,7 @@ fn time_phongrt(
 }
 
 /// Times Mitsuba on the exported scene; returns its median render seconds.
-fn time_mitsuba(xml: &Path, spp: u32, out: &Path, repeat: usize) -> Result<f64, AppError> {
+fn time_mitsuba(xml: &Path, spp: u32, out: &Path, repeat: usize) -> Result<f64, Error> {
     let output = Command::new("python3")
         .arg("reference/mitsuba_render.py")
         .arg(xml)
@@ -151,7 +153,7 @@ fn time_mitsuba(xml: &Path, spp: u32, out: &Path, repeat: usize) -> Result<f64, 
 }
 
 /// Measures every point; prints progress on stderr.
-pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, AppError> {
+pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, Error> {
     let root = std::env::current_dir().map_err(internal)?;
     let scenes = if options.scenes.is_empty() {
         referenced_scenes(&root)?
@@ -163,14 +165,12 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, AppError> {
     let mut points = Vec::new();
     for name in &scenes {
         let scene_path = root.join("scenes").join(format!("{name}.ron"));
-        let reference =
-            crate::image::read_exr(&root.join("renders/reference").join(format!("{name}.exr")))?;
+        let reference = read_exr(&root.join("renders/reference").join(format!("{name}.exr")))?;
         let image = work.join(format!("{name}.exr"));
         let mitsuba = if options.mitsuba {
             let scene = Scene::load(&scene_path)?;
             let dir = work.join(format!("mitsuba_{name}"));
-            let xml =
-                crate::mitsuba::export(&scene, &dir).map_err(crate::scene::InputError::from)?;
+            let xml = export_mitsuba(&scene, &dir)?;
             Some((xml, work.join(format!("{name}_mitsuba.exr"))))
         } else {
             None
@@ -292,7 +292,7 @@ pub fn summary(points: &[Point]) -> String {
 }
 
 /// Writes the CSV.
-pub fn write_csv(points: &[Point], path: &Path) -> Result<(), AppError> {
+pub fn write_csv(points: &[Point], path: &Path) -> Result<(), Error> {
     let mut csv = String::from("scene,renderer,mode,spp,seconds,rel_mse,bad_pixel_share\n");
     for p in points {
         let _ = writeln!(
@@ -329,7 +329,7 @@ pub fn register_plot_font() -> bool {
 }
 
 /// Plots seconds against relMSE, one panel per scene, log-log, with the bound as a line.
-pub fn plot(points: &[Point], path: &Path) -> Result<(), AppError> {
+pub fn plot(points: &[Point], path: &Path) -> Result<(), Error> {
     use plotters::prelude::*;
     let has_font = register_plot_font();
     let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
@@ -435,7 +435,7 @@ pub fn plot(points: &[Point], path: &Path) -> Result<(), AppError> {
 }
 
 /// Reads points back from a CSV written by [`write_csv`].
-pub fn read_csv(path: &Path) -> Result<Vec<Point>, AppError> {
+pub fn read_csv(path: &Path) -> Result<Vec<Point>, Error> {
     let text =
         std::fs::read_to_string(path).map_err(|e| internal(format!("{}: {e}", path.display())))?;
     text.lines()
@@ -469,7 +469,7 @@ pub fn read_csv(path: &Path) -> Result<Vec<Point>, AppError> {
 }
 
 /// Runs the whole report; with `replot`, redraws the plot and summary from the existing CSV.
-pub fn run(options: &ReportOptions, replot: bool) -> Result<(), AppError> {
+pub fn run(options: &ReportOptions, replot: bool) -> Result<(), Error> {
     std::fs::create_dir_all(&options.output).map_err(internal)?;
     let csv = options.output.join("speed_vs_error.csv");
     let points = if replot {

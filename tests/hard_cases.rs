@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 
 use common::{TestCamera, render_scene, render_scene_with, root};
 use glam::{DVec3, Vec3};
-use phongrt::compare::compare;
 use phongrt::geometry::{Geometry, HitKind};
+use phongrt::image::compare::compare;
 use phongrt::image::{Image, linear_to_srgb};
 use phongrt::render::{Camera, RenderOptions};
 use phongrt::scene::Scene;
@@ -195,8 +195,7 @@ fn terminator_steps(fix: bool) -> usize {
     };
     let on = render_scene_with(&sc, &options);
     let off = render_scene(&scene(without_shadows(d)));
-    let mut sc2 = sc.clone();
-    let geometry = Geometry::build(&sc2.spheres, std::mem::take(&mut sc2.meshes));
+    let geometry = Geometry::build(&sc.spheres, &sc.meshes);
     let camera = Camera::perspective(&sc.camera, sc.film.width, sc.film.height);
     let (w, h) = (sc.film.width, sc.film.height);
     let hit = |x: i64, y: i64| {
@@ -274,9 +273,9 @@ fn closed_meshes_are_watertight_from_inside() {
     let dir = std::env::temp_dir().join(format!("phongrt-watertight-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let big = dir.join("ico81920.ply");
-    let m = phongrt::meshgen::icosphere(6);
+    let m = phongrt::scene::procedural::icosphere(6);
     let positions: Vec<Vec3> = m.positions.iter().map(|p| p.as_vec3()).collect();
-    phongrt::scene::mesh_file::write_ply(&big, &positions, &[], &m.faces).unwrap();
+    phongrt::export::write_ply(&big, &positions, &[], &m.faces).unwrap();
     let meshes = [
         (hard().join("meshes/cube.ply"), "cube, 12 triangles"),
         (
@@ -292,7 +291,7 @@ fn closed_meshes_are_watertight_from_inside() {
             faces: data.faces.clone(),
             ..Default::default()
         };
-        let geometry = Geometry::build(&[], vec![mesh.clone()]);
+        let geometry = Geometry::build(&[], std::slice::from_ref(&mesh));
         let mut targets: Vec<Vec3> = vec![Vec3::X, -Vec3::Y, Vec3::new(1.0, 1.0, 0.0), Vec3::ONE];
         // Every vertex and edge midpoint as a view direction: the centre pixel aims at it.
         for f in &mesh.faces {
@@ -348,8 +347,7 @@ fn closed_meshes_are_watertight_from_inside() {
 #[test]
 fn camera_inside_a_sphere_sees_only_the_sphere() {
     let sc = scene(description("inside_sphere"));
-    let mut s = sc.clone();
-    let geometry = Geometry::build(&s.spheres, std::mem::take(&mut s.meshes));
+    let geometry = Geometry::build(&sc.spheres, &sc.meshes);
     let camera = Camera::perspective(&sc.camera, sc.film.width, sc.film.height);
     for y in 0..sc.film.height {
         for x in 0..sc.film.width {
@@ -498,8 +496,7 @@ fn a_light_on_a_surface_neither_shadows_it_nor_leaks_through_a_wall() {
     let sc = scene(description("light_on_surface"));
     let on = render_scene(&sc);
     let off = render_scene(&scene(without_shadows(description("light_on_surface"))));
-    let mut s = sc.clone();
-    let geometry = Geometry::build(&s.spheres, std::mem::take(&mut s.meshes));
+    let geometry = Geometry::build(&sc.spheres, &sc.meshes);
     let camera = Camera::perspective(&sc.camera, sc.film.width, sc.film.height);
     let mut sphere_pixels = 0;
     for y in 0..sc.film.height {
@@ -553,8 +550,7 @@ fn degenerate_input_never_gives_nan_and_is_counted() {
         "{:?}",
         sc.warnings
     );
-    let mut s = sc.clone();
-    let geometry = Geometry::build(&s.spheres, std::mem::take(&mut s.meshes));
+    let geometry = Geometry::build(&sc.spheres, &sc.meshes);
     assert_eq!(geometry.mesh_stats.degenerate_triangles, 4);
     let image = render_scene(&sc);
     assert!(

@@ -6,7 +6,8 @@
 mod common;
 
 use common::root;
-use phongrt::compare::compare;
+use phongrt::PreparedScene;
+use phongrt::image::compare::compare;
 use phongrt::image::read_exr;
 use phongrt::render::{RenderOptions, Sampling};
 use phongrt::scene::Scene;
@@ -32,10 +33,8 @@ fn every_referenced_scene_matches_mitsuba() {
                 sampling,
                 ..Default::default()
             };
-            let mut s = scene.clone();
-            let geometry =
-                phongrt::geometry::Geometry::build(&s.spheres, std::mem::take(&mut s.meshes));
-            let (ours, stats) = phongrt::render::render(&s, &geometry, &options).unwrap();
+            let rendered = PreparedScene::new(scene.clone()).render(&options).unwrap();
+            let (ours, stats) = (rendered.image, rendered.stats);
             let m = compare(&ours, &theirs).expect("same size");
             let label = if sampling == Sampling::Uniform {
                 "uniform"

@@ -4,8 +4,8 @@
 mod common;
 
 use common::{render_scene, render_scene_with, root};
-use phongrt::geometry::Geometry;
-use phongrt::render::{RenderOptions, Sampling, render_with_camera};
+use phongrt::PreparedScene;
+use phongrt::render::{RenderOptions, Sampling};
 use phongrt::scene::{DEFAULT_SCENE, Scene};
 use phongrt::sphere_demo::SphereDemo;
 
@@ -77,9 +77,10 @@ fn ray_traced_sphere_matches_the_equation_drawn_one() {
     let demo = SphereDemo::new(129);
     let drawn = demo.draw();
     let (scene, camera) = demo.scene();
-    let geometry = Geometry::build(&scene.spheres, Vec::new());
-    let (traced, _) =
-        render_with_camera(&scene, &geometry, camera, &RenderOptions::default()).unwrap();
+    let traced = PreparedScene::new(scene)
+        .render_with_camera(camera, &RenderOptions::default())
+        .unwrap()
+        .image;
     let mut silhouette_mismatches = 0;
     let mut compared = 0;
     for (a, b) in drawn.pixels.iter().zip(&traced.pixels) {
@@ -120,10 +121,9 @@ fn refined_pixels_get_the_second_half_of_their_samples_only_at_high_contrast() {
     // view (90° fov, wall 10 units away: column c spans x ∈ [c − 10, c − 9]). Columns 9 and 10
     // see different objects at their centres, so both are refined; column 9's samples all see
     // the wall (no contrast: 32 of 64 samples), column 10's see wall and background (64).
-    let mut scene = common::scene_from(&wall_scene(-19.7));
-    let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
-    let (image, stats) =
-        phongrt::render::render(&scene, &geometry, &RenderOptions::default()).expect("render");
+    let scene = PreparedScene::new(common::scene_from(&wall_scene(-19.7)));
+    let rendered = scene.render(&RenderOptions::default()).expect("render");
+    let (image, stats) = (rendered.image, rendered.stats);
     assert_eq!(stats.refined_pixels, 40);
     // First pass: every centre plus one probe per outer side of the border pixels.
     let first_pass = 20 * 20 + 2 * (20 + 20);

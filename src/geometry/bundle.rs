@@ -12,12 +12,10 @@
 use obvhs::Boundable;
 
 use super::{Accel, Frustum, Geometry, Hit, HitKind, Ray};
+use crate::simd::{Kernels, SimdWork};
 
-/// The most primitives a bundle's rays test directly. A rejected triangle or sphere costs
-/// 25–40 instructions, a CWBVH traversal 60 to set up and about 130 per node, so direct tests
-/// pay even for a few dozen primitives. Measured (callgrind, 16 spp adaptive, one thread,
-/// instructions against traversing every camera ray): limits 4 / 8 / 16 / 32 give meshes
-/// −4% / −4% / −12% / −20%, spheres −18% at all of them, big_mesh −3.5%.
+/// The most primitives a bundle's rays test directly: a rejected triangle or sphere costs a
+/// fraction of a CWBVH node visit, so direct tests pay even for a few dozen primitives.
 pub const BUNDLE_PRIMITIVES: usize = 32;
 
 /// Nodes a frustum traversal visits before it gives up: a bundle that meets more of a BVH than
@@ -123,20 +121,43 @@ impl Geometry {
         Some(bundle)
     }
 
-    /// The nearest hit along `ray`: by direct tests when it is a ray of `bundle`, else by
-    /// traversing the BVHs.
-    #[inline]
-    pub fn closest_hit_among(&self, ray: &Ray, bundle: Option<&Bundle>) -> Option<Hit> {
-        match bundle {
-            Some(bundle) => self.closest_hit_in(ray, bundle),
-            None => self.closest_hit(ray),
+    /// The nearest hit of a camera ray: by direct tests of its `bundle`'s primitives when the ray
+    /// belongs to one, else by traversing the BVHs.
+    pub fn camera_ray_hit(&self, ray: &Ray, bundle: Option<&Bundle>) -> Option<Hit> {
+        struct Work<'a>(&'a Geometry, &'a Ray, Option<&'a Bundle>);
+        impl SimdWork for Work<'_> {
+            type Output = Option<Hit>;
+            #[inline(always)]
+            fn run<K: Kernels>(self, kernels: K) -> Option<Hit> {
+                self.0.camera_ray_hit_with(kernels, self.1, self.2)
+            }
         }
+        self.simd().dispatch(Work(self, ray, bundle))
     }
 
     /// The nearest hit along `ray`, a ray of `bundle`'s frustum, among the bundle's primitives:
     /// the hit [`Geometry::closest_hit`] finds, by direct tests.
-    #[inline]
-    pub fn closest_hit_in(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {
+    pub fn closest_hit_in_bundle(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {
+        self.camera_ray_hit(ray, Some(bundle))
+    }
+
+    /// [`Geometry::camera_ray_hit`] with `kernels`, compiled where it is called.
+    #[inline(always)]
+    pub(crate) fn camera_ray_hit_with<K: Kernels>(
+        &self,
+        kernels: K,
+        ray: &Ray,
+        bundle: Option<&Bundle>,
+    ) -> Option<Hit> {
+        match bundle {
+            Some(bundle) => self.test_bundle(ray, bundle),
+            None => self.closest_hit_with(kernels, ray),
+        }
+    }
+
+    /// [`Geometry::closest_hit_in_bundle`], compiled where it is called.
+    #[inline(always)]
+    fn test_bundle(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         if bundle.triangles.len > 0 {
@@ -231,7 +252,7 @@ mod tests {
         } else {
             Vec::new()
         };
-        Geometry::build(&sphere_list, meshes)
+        Geometry::build(&sphere_list, &meshes)
     }
 
     #[test]
@@ -247,7 +268,7 @@ mod tests {
                     continue;
                 };
                 for ray in rays {
-                    assert_eq!(g.closest_hit_in(&ray, &bundle), g.closest_hit(&ray));
+                    assert_eq!(g.closest_hit_in_bundle(&ray, &bundle), g.closest_hit(&ray));
                     bundled_rays += 1;
                 }
             }
@@ -263,13 +284,13 @@ mod tests {
         // A camera at the centre of the 12-triangle cube, looking at a corner so that the rays
         // of the middle blocks run exactly through edges and the vertex: every bundled ray
         // hits, at the traversal's distance (which face of an edge wins may differ).
-        let cube = crate::meshgen::cube();
+        let cube = crate::scene::procedural::cube();
         let mesh = Mesh {
             positions: cube.positions.iter().map(|p| p.as_vec3()).collect(),
             faces: cube.faces,
             ..Mesh::default()
         };
-        let g = Geometry::build(&[], vec![mesh]);
+        let g = Geometry::build(&[], &[mesh]);
         let forward = Vec3::ONE.normalize();
         let right = forward.cross(Vec3::Y).normalize();
         let up = right.cross(forward);
@@ -278,7 +299,8 @@ mod tests {
         for (frustum, rays) in blocks(direction) {
             let bundle = g.bundle(&frustum).expect("12 triangles fit a bundle");
             for ray in rays {
-                let (direct, traversed) = (g.closest_hit_in(&ray, &bundle), g.closest_hit(&ray));
+                let (direct, traversed) =
+                    (g.closest_hit_in_bundle(&ray, &bundle), g.closest_hit(&ray));
                 let (Some(direct), Some(traversed)) = (direct, traversed) else {
                     panic!("a ray leaks out of the cube: {ray:?}");
                 };

@@ -45,7 +45,7 @@ impl Frustum {
 
     /// Whether the box `min`..`max` may meet the pyramid. False only when the whole box lies
     /// outside one side plane (by more than the slack): then no ray of the bundle can reach it.
-    #[inline]
+    #[inline(always)]
     pub fn may_touch(&self, min: Vec3, max: Vec3) -> bool {
         let centre = 0.5 * (min + max) - self.origin;
         let half = 0.5 * (max - min);

@@ -14,9 +14,10 @@
 use glam::{DVec3, Vec3};
 
 /// How a mesh's surface normal, and so its shading, varies across each triangle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 pub enum Shading {
     /// One normal per face.
+    #[default]
     Flat,
     /// Phong shading: vertex normals interpolated, the shader evaluated per hit.
     Smooth,
@@ -29,14 +30,14 @@ pub enum Shading {
 pub struct Mesh {
     /// Vertex positions.
     pub positions: Vec<Vec3>,
-    /// Unit vertex normals, one per position; empty for flat meshes.
+    /// Unit vertex normals, one per position; may be empty for flat meshes.
     pub normals: Vec<Vec3>,
     /// Vertex indices of each triangle.
     pub faces: Vec<[u32; 3]>,
     /// Index into the scene's material list.
     pub material: u32,
-    /// How it is shaded.
-    pub shading: Option<Shading>,
+    /// How it is shaded (`Smooth` and `Gouraud` meshes have normals).
+    pub shading: Shading,
 }
 
 /// Which mesh face a BVH triangle came from.
@@ -56,23 +57,14 @@ pub struct MeshStats {
 }
 
 impl Mesh {
-    /// The shading actually used: the requested one, else `Smooth` when there are vertex normals.
-    pub fn effective_shading(&self) -> Shading {
-        match self.shading {
-            Some(s) => s,
-            None if !self.normals.is_empty() => Shading::Smooth,
-            None => Shading::Flat,
-        }
-    }
-
     /// The three vertex positions of a face.
-    #[inline]
+    #[inline(always)]
     pub fn face_positions(&self, face: usize) -> [Vec3; 3] {
         self.faces[face].map(|i| self.positions[i as usize])
     }
 
     /// The three vertex normals of a face (only for meshes with normals).
-    #[inline]
+    #[inline(always)]
     pub fn face_normals(&self, face: usize) -> [Vec3; 3] {
         self.faces[face].map(|i| self.normals[i as usize])
     }
@@ -92,7 +84,7 @@ impl Mesh {
                 let (Some(e1), Some(e2)) = (e1.try_normalize(), e2.try_normalize()) else {
                     continue;
                 };
-                let angle = e1.dot(e2).clamp(-1.0, 1.0).acos();
+                let angle = libm::acos(e1.dot(e2).clamp(-1.0, 1.0));
                 sums[face[k] as usize] += angle * n;
             }
         }

@@ -5,25 +5,30 @@
 //! puts each kind of primitive in its own CWBVH (two for very large sets, see [`Accel`]) so that
 //! a scene without meshes never touches the triangle path and one without spheres never touches
 //! the sphere path. [`Geometry::bundle`] finds the few primitives a block of camera rays can
-//! meet (through a [`Frustum`]), which those rays then test without traversing.
+//! meet (through a [`Frustum`]), which those rays then test without traversing. The queries run
+//! at the instruction set level chosen once at run time ([`crate::simd`]).
 
 mod accel;
 mod bundle;
 mod frustum;
 mod mesh;
 mod offset;
+mod queries;
 mod ray;
 mod sphere;
 mod traverse;
 mod triangle;
 
-pub use accel::{Accel, Geometry, Hit, HitKind, SPLIT_BUILD_MIN};
+pub use accel::{Accel, SPLIT_BUILD_MIN};
 pub use bundle::{BUNDLE_PRIMITIVES, Bundle};
 pub use frustum::Frustum;
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
 pub use offset::{offset_ray_origin, shadow_terminator_origin};
+pub use queries::{Geometry, Hit, HitKind};
 pub use ray::Ray;
 pub use sphere::Sphere;
+#[cfg(target_arch = "x86_64")]
+pub(crate) use traverse::cwbvh_node_hits_avx2;
 pub use triangle::{PackedTriangle, RayShear, Triangle};
 
 /// A deterministic xorshift generator of numbers in [−1, 1], for the geometry tests.

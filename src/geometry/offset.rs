@@ -22,7 +22,7 @@ const RELATIVE_OFFSET: f32 = 1.0 / 131_072.0;
 /// `point` moved off its surface along the unit `normal` (which must point to the side the new
 /// ray leaves on). `magnitude` is the largest absolute coordinate that went into computing
 /// `point` (the point's own coordinates are included here).
-#[inline]
+#[inline(always)]
 pub fn offset_ray_origin(point: Vec3, normal: Vec3, magnitude: f32) -> Vec3 {
     let scale = magnitude
         .max(point.abs().max_element())
@@ -35,7 +35,7 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, magnitude: f32) -> Vec3 {
 /// only move outward (along the normals); where the flat triangle already lies above a tangent
 /// plane, that vertex contributes no lift. `normals` must be oriented to the same side as the
 /// geometric normal used for the offset.
-#[inline]
+#[inline(always)]
 pub fn shadow_terminator_origin(
     point: Vec3,
     vertices: [Vec3; 3],

@@ -19,7 +19,7 @@ pub struct Ray {
 
 impl Ray {
     /// A ray from `origin` along the unit vector `direction` up to `tmax`.
-    #[inline]
+    #[inline(always)]
     pub fn new(origin: Vec3, direction: Vec3, tmax: f32) -> Self {
         Self {
             origin,
@@ -30,7 +30,7 @@ impl Ray {
     }
 
     /// The point at distance `t`.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, t: f32) -> Vec3 {
         self.origin + t * self.direction
     }
@@ -40,7 +40,7 @@ impl Ray {
     /// Negative zeros in the direction are made positive: obvhs 0.4 picks the traversal octant
     /// from the sign bits, and a `-0.0` component (as in `-Vec3::Z`) makes it miss boxes that
     /// the ray passes through.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn to_obvhs(self) -> obvhs::ray::Ray {
         obvhs::ray::Ray::new(
             self.origin.into(),
@@ -51,7 +51,7 @@ impl Ray {
     }
 
     /// The shear constants of the watertight triangle test for this ray.
-    #[inline]
+    #[inline(always)]
     pub fn shear(&self) -> RayShear {
         RayShear::new(self.direction)
     }

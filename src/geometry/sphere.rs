@@ -29,7 +29,7 @@ pub struct Sphere {
 impl Sphere {
     /// The nearest distance `t` in `(ray.tmin, ray.tmax)` at which `ray` meets the sphere, or
     /// infinity. `ray.direction` must be a unit vector.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> f32 {
         let d = ray.direction.as_dvec3();
         let f = ray.origin.as_dvec3() - self.center.as_dvec3();
@@ -75,7 +75,7 @@ impl Sphere {
 
     /// The surface point nearest to `near` (a hit point computed as `o + t·d`) and the outward
     /// unit normal there, computed in f64 so the point is accurate to an ulp of itself.
-    #[inline]
+    #[inline(always)]
     pub fn surface_point(&self, near: Vec3) -> (Vec3, Vec3) {
         let c = self.center.as_dvec3();
         let n = (near.as_dvec3() - c)

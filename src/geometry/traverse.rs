@@ -1,25 +1,24 @@
 //! Closest-hit and any-hit traversal of an obvhs CWBVH, driven by obvhs's own `traverse!`
-//! macro, with a node test that checks all eight children at once.
+//! macro, with the node test of the chosen [`Kernels`].
 //!
-//! obvhs 0.4's node test widens the 48 quantised child planes to `f32` one byte at a time and
-//! tests four children per step; on the 642-triangle `meshes` scene it was a third of all
-//! instructions. With AVX2 (the build targets x86-64-v3) each plane array is one 8-byte load
-//! widened in two instructions and the eight slab tests run in one register. Each lane does
-//! exactly obvhs's arithmetic (unfused multiply and add, the same min/max order, entry clamped
-//! at obvhs's `EPSILON`), so the children found, and therefore the images, are bit for bit those
-//! of obvhs's `ray_traverse`. Without AVX2 obvhs's own node test is used.
+//! obvhs's node test widens the 48 quantized child planes to `f32` one byte at a time and tests
+//! four children per step. With AVX2 ([`cwbvh_node_hits_avx2`]) each plane array is one 8-byte
+//! load widened in two instructions and the eight slab tests run in one register. Each lane does
+//! exactly obvhs's arithmetic (unfused multiply and add, the same min/max order, entry clamped at
+//! obvhs's `EPSILON`), so the children found, and therefore the images, are bit for bit those of
+//! obvhs's own test, which is the portable kernel.
 
 use glam::UVec2;
 use obvhs::cwbvh::{CwBvh, node::CwBvhNode};
 
-/// obvhs's lower clamp of a child's entry distance (`cwbvh::node::EPSILON`, private there).
-const ENTRY_EPSILON: f32 = 0.0001;
+use crate::simd::Kernels;
 
 /// The closest hit along `ray`: `hit` gets the ray (its `tmax` at the nearest hit so far) and a
 /// primitive position in `bvh`'s leaf order and returns the hit distance (infinity for none).
 /// Returns the nearest distance below the initial `tmax`, if any.
-#[inline]
-pub fn closest(
+#[inline(always)]
+pub fn closest<K: Kernels>(
+    kernels: K,
     bvh: &CwBvh,
     ray: &obvhs::ray::Ray,
     mut hit: impl FnMut(&obvhs::ray::Ray, usize) -> f32,
@@ -32,7 +31,7 @@ pub fn closest(
         bvh,
         node,
         state,
-        intersect_node(node, &query, state.oct_inv4),
+        kernels.cwbvh_node_hits(node, &query, state.oct_inv4),
         {
             let t = hit(&query, state.primitive_id as usize);
             if t < query.tmax {
@@ -46,8 +45,13 @@ pub fn closest(
 
 /// Whether `hit` reports a distance below `ray.tmax` for some primitive (by position in `bvh`'s
 /// leaf order); stops at the first.
-#[inline]
-pub fn any(bvh: &CwBvh, ray: &obvhs::ray::Ray, mut hit: impl FnMut(usize) -> f32) -> bool {
+#[inline(always)]
+pub fn any<K: Kernels>(
+    kernels: K,
+    bvh: &CwBvh,
+    ray: &obvhs::ray::Ray,
+    mut hit: impl FnMut(usize) -> f32,
+) -> bool {
     let mut state = bvh.new_traversal(ray.direction);
     let mut node: &CwBvhNode;
     let mut occluded = false;
@@ -56,7 +60,7 @@ pub fn any(bvh: &CwBvh, ray: &obvhs::ray::Ray, mut hit: impl FnMut(usize) -> f32
             bvh,
             node,
             state,
-            intersect_node(node, ray, state.oct_inv4),
+            kernels.cwbvh_node_hits(node, ray, state.oct_inv4),
             {
                 if hit(state.primitive_id as usize) < ray.tmax {
                     occluded = true;
@@ -68,25 +72,31 @@ pub fn any(bvh: &CwBvh, ray: &obvhs::ray::Ray, mut hit: impl FnMut(usize) -> f32
     occluded
 }
 
+/// obvhs's lower clamp of a child's entry distance (`cwbvh::node::EPSILON`, private there).
+#[cfg(target_arch = "x86_64")]
+const ENTRY_EPSILON: f32 = 0.0001;
+
 /// The hit mask of obvhs's `CwBvhNode::intersect_ray` (children hit by `ray`, encoded for the
-/// traversal order of octant `oct_inv4`), all eight children at once in AVX2 registers
-/// (safe_arch's safe wrappers of the intrinsics).
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-#[inline(always)]
-fn intersect_node(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
-    use safe_arch::*;
+/// traversal order of octant `oct_inv4`), all eight children at once in AVX2 registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub fn cwbvh_node_hits_avx2(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
+    use std::arch::x86_64::*;
 
     let scale = node.compute_extent() * ray.inv_direction;
     let shift = (glam::Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
-    let widen =
-        |bytes: u64| convert_to_i16_m256i_from_lower8_u8_m128i(set_i64_m128i_s(bytes as i64));
+    let widen = |bytes: u64| _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(bytes as i64));
     // The distances to one axis's near and far planes of all children: the ray's sign picks
-    // which quantised plane comes first.
+    // which quantized plane comes first.
     let axis = |negative: bool, min: &[u8; 8], max: &[u8; 8], scale: f32, shift: f32| {
         let (near, far) = if negative { (max, min) } else { (min, max) };
         let distance = |plane: &[u8; 8]| {
-            let q = convert_to_m256_from_i32_m256i(widen(u64::from_le_bytes(*plane)));
-            add_m256(mul_m256(q, set_splat_m256(scale)), set_splat_m256(shift))
+            let q = _mm256_cvtepi32_ps(widen(u64::from_le_bytes(*plane)));
+            _mm256_add_ps(
+                _mm256_mul_ps(q, _mm256_set1_ps(scale)),
+                _mm256_set1_ps(shift),
+            )
         };
         (distance(near), distance(far))
     };
@@ -111,33 +121,24 @@ fn intersect_node(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32
         scale.z,
         shift.z,
     );
-    let entry = max_m256(x.0, max_m256(y.0, z.0));
-    let exit = min_m256(x.1, min_m256(y.1, z.1));
-    let entry = max_m256(entry, set_splat_m256(ENTRY_EPSILON));
-    let exit = min_m256(exit, set_splat_m256(ray.tmax));
-    let hit = cast_to_m256i_from_m256(cmp_op_mask_m256::<{ cmp_op!(LessEqualOrdered) }>(
-        entry, exit,
-    ));
+    let entry = _mm256_max_ps(x.0, _mm256_max_ps(y.0, z.0));
+    let exit = _mm256_min_ps(x.1, _mm256_min_ps(y.1, z.1));
+    let entry = _mm256_max_ps(entry, _mm256_set1_ps(ENTRY_EPSILON));
+    let exit = _mm256_min_ps(exit, _mm256_set1_ps(ray.tmax));
+    let hit = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit));
     // Each hit child contributes its bits shifted to its index; missed or empty ones nothing.
     let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
-    let bits = bitand_m256i(
-        shl_each_u32_m256i(widen(child_bits8), widen(bit_index8)),
+    let bits = _mm256_and_si256(
+        _mm256_sllv_epi32(widen(child_bits8), widen(bit_index8)),
         hit,
     );
-    let half = bitor_m128i(
-        cast_to_m128i_from_m256i(bits),
-        extract_m128i_m256i::<1>(bits),
+    let half = _mm_or_si128(
+        _mm256_castsi256_si128(bits),
+        _mm256_extracti128_si256::<1>(bits),
     );
-    let quarter = bitor_m128i(half, shuffle_ai_f32_all_m128i::<0b01_00_11_10>(half));
-    let one = bitor_m128i(quarter, shuffle_ai_f32_all_m128i::<0b10_11_00_01>(quarter));
-    get_i32_from_m128i_s(one) as u32
-}
-
-/// Without AVX2: obvhs's own node test.
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
-#[inline(always)]
-fn intersect_node(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
-    node.intersect_ray(ray, oct_inv4)
+    let quarter = _mm_or_si128(half, _mm_shuffle_epi32::<0b01_00_11_10>(half));
+    let one = _mm_or_si128(quarter, _mm_shuffle_epi32::<0b10_11_00_01>(quarter));
+    _mm_cvtsi128_si32(one) as u32
 }
 
 #[cfg(test)]
@@ -147,9 +148,10 @@ mod tests {
     use obvhs::{BvhBuildParams, cwbvh::builder::build_cwbvh_from_tris, triangle::Triangle};
 
     #[test]
-    fn node_test_matches_obvhs_on_every_node() {
-        // Oracle: obvhs's own node test, on every node of a BVH over random triangles, for rays
-        // of every octant (and axis-parallel ones, with infinite inverse components).
+    fn every_level_s_node_test_matches_obvhs_on_every_node() {
+        // Oracle: obvhs's scalar node test, on every node of a BVH over random triangles, for
+        // rays of every octant (and axis-parallel ones, with infinite inverse components); every
+        // level this CPU supports must give its bits.
         let mut random = super::super::test_random(0x9e37_79b9);
         let triangles: Vec<Triangle> = (0..3000)
             .map(|_| {
@@ -167,26 +169,52 @@ mod tests {
             BvhBuildParams::very_fast_build(),
             &mut Default::default(),
         );
-        let mut compared = 0;
-        let mut hits = 0;
-        for i in 0..400 {
-            let origin = Vec3A::new(random(), random(), random()) * 14.0;
-            let target = Vec3A::new(random(), random(), random()) * 10.0;
-            let mut direction = target - origin;
-            if i % 10 == 0 {
-                direction = Vec3A::new(0.0, 0.0, -1.0);
-            }
-            let direction = direction.normalize() + Vec3A::ZERO;
-            let tmax = if i % 3 == 0 { 5.0 } else { f32::INFINITY };
-            let ray = obvhs::ray::Ray::new(origin, direction, 0.0, tmax);
-            let oct_inv4 = bvh.new_traversal(ray.direction).oct_inv4;
-            for node in &bvh.nodes {
-                let expected = node.intersect_ray(&ray, oct_inv4);
-                assert_eq!(intersect_node(node, &ray, oct_inv4), expected, "{node:?}");
-                compared += 1;
-                hits += (expected != 0) as usize;
+        let rays: Vec<obvhs::ray::Ray> = (0..400)
+            .map(|i| {
+                let origin = Vec3A::new(random(), random(), random()) * 14.0;
+                let target = Vec3A::new(random(), random(), random()) * 10.0;
+                let mut direction = target - origin;
+                if i % 10 == 0 {
+                    direction = Vec3A::new(0.0, 0.0, -1.0);
+                }
+                let direction = direction.normalize() + Vec3A::ZERO;
+                let tmax = if i % 3 == 0 { 5.0 } else { f32::INFINITY };
+                obvhs::ray::Ray::new(origin, direction, 0.0, tmax)
+            })
+            .collect();
+        // Every node against every ray, with one level's kernel.
+        struct AllNodes<'a>(&'a CwBvh, &'a [obvhs::ray::Ray]);
+        impl crate::simd::SimdWork for AllNodes<'_> {
+            type Output = Vec<u32>;
+            #[inline(always)]
+            fn run<K: Kernels>(self, kernels: K) -> Vec<u32> {
+                let AllNodes(bvh, rays) = self;
+                rays.iter()
+                    .flat_map(|ray| {
+                        let oct_inv4 = bvh.new_traversal(ray.direction).oct_inv4;
+                        bvh.nodes
+                            .iter()
+                            .map(move |node| kernels.cwbvh_node_hits(node, ray, oct_inv4))
+                    })
+                    .collect()
             }
         }
+        let expected: Vec<u32> = rays
+            .iter()
+            .flat_map(|ray| {
+                let oct_inv4 = bvh.new_traversal(ray.direction).oct_inv4;
+                bvh.nodes
+                    .iter()
+                    .map(move |node| node.intersect_ray_basic(ray, oct_inv4))
+            })
+            .collect();
+        let levels = crate::simd::Simd::supported();
+        for simd in &levels {
+            let found = simd.dispatch(AllNodes(&bvh, &rays));
+            assert!(found == expected, "{:?} differs from obvhs", simd.level());
+        }
+        let (compared, hits) = (expected.len(), expected.iter().filter(|&&m| m != 0).count());
+        eprintln!("{compared} node tests agree at {} levels", levels.len());
         // A ray meets a handful of the 398 nodes; these rays meet about seven each.
         assert!(hits > 2000, "{hits} of {compared} nodes hit");
     }

@@ -25,7 +25,7 @@ pub struct RayShear {
 
 impl RayShear {
     /// The shear for a ray with the given (nonzero) direction.
-    #[inline]
+    #[inline(always)]
     pub fn new(direction: Vec3) -> Self {
         let d = direction;
         let abs = d.abs();
@@ -103,7 +103,7 @@ impl PackedTriangle {
     /// formulation computes, in the same order and without fused operations, so the edge
     /// functions are bit for bit those of the paper and a shared edge is judged identically by
     /// both of its triangles.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray, shear: &RayShear) -> Option<TriangleHit> {
         let o = ray.origin;
         // Vertices relative to the ray origin: lanes (a, b, c).
@@ -145,14 +145,14 @@ impl PackedTriangle {
 impl Triangle {
     /// The hit of `ray` (with its precomputed `shear`) in `(tmin, tmax)`, if any. Both sides of
     /// the triangle are hit. (The BVH tests the same thing on [`PackedTriangle`]s.)
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray, shear: &RayShear) -> Option<TriangleHit> {
         PackedTriangle::from(self).intersect(ray, shear)
     }
 
     /// The unnormalised geometric normal `(v1 − v0) × (v2 − v0)`, computed in f64 so that thin
     /// triangles keep a reliable direction.
-    #[inline]
+    #[inline(always)]
     pub fn normal(&self) -> Vec3 {
         let [a, b, c] = self.vertices.map(|p| p.as_dvec3());
         (b - a).cross(c - a).as_vec3()
@@ -168,7 +168,7 @@ impl Triangle {
     }
 
     /// The point with barycentric weights `(1 − b1 − b2, b1, b2)`.
-    #[inline]
+    #[inline(always)]
     pub fn point(&self, b1: f32, b2: f32) -> Vec3 {
         let [a, b, c] = self.vertices;
         a * (1.0 - b1 - b2) + b * b1 + c * b2

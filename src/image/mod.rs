@@ -1,14 +1,17 @@
-//! Images: a linear RGB float buffer, and its output as PNG (sRGB, clamped) or EXR (linear
-//! float), always written to a temporary file and renamed into place so that an existing image is
-//! never replaced by a broken one.
+//! Images: a linear RGB float buffer, its output as PNG (sRGB, clamped) or EXR (linear float),
+//! always written to a temporary file and renamed into place so that an existing image is never
+//! replaced by a broken one, reading images back, and comparing them ([`compare`]).
 //!
 //! On the command line: `phongrt render scene.ron -o out.png -o out.exr`.
 
+pub mod compare;
+mod input;
 mod output;
 
 use glam::Vec3;
 
-pub use output::{ImageFormat, OutputError, check_output_path, read_exr, write_image};
+pub use input::{read_exr, read_image};
+pub use output::{ImageFormat, OutputError, check_output_path, write_image};
 
 /// A linear RGB image, row by row from the top-left.
 #[derive(Clone, Debug, PartialEq)]
@@ -62,7 +65,17 @@ pub fn linear_to_srgb(c: f32) -> f32 {
     if c <= 0.003_130_8 {
         12.92 * c
     } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
+        1.055 * libm::powf(c, 1.0 / 2.4) - 0.055
+    }
+}
+
+/// The inverse of the sRGB transfer curve.
+#[inline]
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        libm::powf((c + 0.055) / 1.055, 2.4)
     }
 }
 
@@ -77,5 +90,8 @@ mod tests {
         assert!((linear_to_srgb(0.18) - 0.4614).abs() < 1e-3);
         assert_eq!(linear_to_srgb(7.0), linear_to_srgb(1.0));
         assert_eq!(linear_to_srgb(f32::NAN), 0.0);
+        for c in [0.0, 0.001, 0.04, 0.2, 0.5, 1.0] {
+            assert!((srgb_to_linear(linear_to_srgb(c)) - c).abs() < 1e-6, "{c}");
+        }
     }
 }

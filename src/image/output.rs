@@ -1,11 +1,9 @@
-//! Writing PNG and EXR files safely, and reading EXR references.
+//! Writing PNG and EXR files safely: output paths are checked before any work, and images are
+//! written to a temporary file beside the target and renamed into place.
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
-
 use super::Image;
-use crate::scene::{InputError, InputErrorKind};
 
 /// The image formats written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -16,20 +14,35 @@ pub enum ImageFormat {
     Exr,
 }
 
-/// Failure to write an image that was valid to ask for (disk full, permissions changed).
-#[derive(Debug, thiserror::Error)]
-#[error("{path}: cannot write image: {message}")]
-pub struct OutputError {
-    /// The image that was not written.
-    pub path: String,
-    /// Why.
-    pub message: String,
+/// Why an image was not written.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum OutputError {
+    /// The output path cannot take an image (unknown extension, missing folder): found before
+    /// any work is done.
+    #[error("{}: {message}", path.display())]
+    Path {
+        /// The output path.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Writing failed although the path was fine (disk full, permissions changed).
+    #[error("{}: cannot write image: {message}", path.display())]
+    Write {
+        /// The image that was not written.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
 }
 
 /// Checks, before any rendering, that `path` can receive an image: a known extension and an
 /// existing folder. Returns its format.
-pub fn check_output_path(path: &Path) -> Result<ImageFormat, InputError> {
-    let error = |m: String| InputError::new(InputErrorKind::Output, path, m);
+pub fn check_output_path(path: &Path) -> Result<ImageFormat, OutputError> {
+    let error = |message: String| OutputError::Path {
+        path: path.to_path_buf(),
+        message,
+    };
     let format = match path
         .extension()
         .and_then(|e| e.to_str())
@@ -72,9 +85,9 @@ fn parent_dir(path: &Path) -> PathBuf {
 /// Writes `image` to `path` in `format`: to a temporary file beside it, then renamed into place,
 /// so the destination is either the old file or the complete new one.
 pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<(), OutputError> {
-    let fail = |m: String| OutputError {
-        path: path.display().to_string(),
-        message: m,
+    let fail = |message: String| OutputError::Write {
+        path: path.to_path_buf(),
+        message,
     };
     let name = path
         .file_name()
@@ -86,8 +99,7 @@ pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<()
     };
     let temporary =
         parent_dir(path).join(format!(".{name}.tmp-{}.{extension}", std::process::id()));
-    // Encoded in memory and written with one call (EXR at 320x240: 0.45 ms in all, where exr's
-    // own parallel file writer took 2.5 ms).
+    // Encoded in memory and written with one call: faster than exr's own file writer.
     let encoded = match format {
         ImageFormat::Png => encode_png(image),
         ImageFormat::Exr => encode_exr(image),
@@ -123,9 +135,8 @@ fn encode_exr(image: &Image) -> Result<Vec<u8>, String> {
     use exr::meta::{BlockDescription, attribute, header::Header};
     use exr::prelude::*;
     // Uncompressed scan lines (the fastest to write; float data barely compresses), laid out
-    // here and framed by exr's block writer: the whole write takes 0.45 ms for 320x240, against
-    // 0.8 ms through exr's per-pixel image writer, and the file is byte for byte the same.
-    // Channels go in exr's order, B, G, R.
+    // here and framed by exr's block writer, which is faster than exr's per-pixel image writer
+    // and gives the same bytes. Channels go in exr's order, B, G, R.
     let (width, height) = (image.width as usize, image.height as usize);
     let channels = [Text::from("B"), Text::from("G"), Text::from("R")]
         .into_iter()
@@ -147,9 +158,8 @@ fn encode_exr(image: &Image) -> Result<Vec<u8>, String> {
             for (index, block) in block::enumerate_ordered_header_block_indices(&meta.headers) {
                 let (x0, y0) = (block.pixel_position.x(), block.pixel_position.y());
                 let (w, h) = (block.pixel_size.width(), block.pixel_size.height());
-                // Each scan line holds its B, G and R runs in turn (sized up front, so the
-                // loop only stores: 1.9 M instructions fewer for 320×240 than pushing sample by
-                // sample).
+                // Each scan line holds its B, G and R runs in turn, sized up front so that the
+                // loop only stores.
                 let mut data = vec![0u8; w * h * 12];
                 for (line, y) in data.chunks_exact_mut(w * 12).zip(y0..y0 + h) {
                     let row = &image.pixels[y * width + x0..y * width + x0 + w];
@@ -170,13 +180,14 @@ fn encode_exr(image: &Image) -> Result<Vec<u8>, String> {
     Ok(encoded.into_inner())
 }
 
-/// Writes `bytes` to a new file at `path`, reserving its blocks first. Without the reservation
-/// ext4 (delayed allocation) allocates and flushes the whole file when the rename replaces an
-/// existing image: 1.4 ms of a 15 ms render, against 0.4 ms with it. Where reserving is not
-/// supported the file is written all the same.
+/// Writes `bytes` to a new file at `path`, on Linux reserving its blocks first: without the
+/// reservation ext4's delayed allocation flushes the whole file when the rename replaces an
+/// existing image, which costs more than the write. Where reserving is not supported the file is
+/// written all the same.
 fn write_preallocated(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
     let mut file = std::fs::File::create(path)?;
+    #[cfg(target_os = "linux")]
     let _ = rustix::fs::fallocate(
         &file,
         rustix::fs::FallocateFlags::empty(),
@@ -186,28 +197,10 @@ fn write_preallocated(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     file.write_all(bytes)
 }
 
-/// Reads the first RGB(A) layer of an EXR file as a linear image.
-pub fn read_exr(path: &Path) -> Result<Image, InputError> {
-    let result = exr::prelude::read_first_rgba_layer_from_file(
-        path,
-        |resolution, _| Image::new(resolution.width() as u32, resolution.height() as u32),
-        |image: &mut Image, position, (r, g, b, _a): (f32, f32, f32, f32)| {
-            image.set(position.x() as u32, position.y() as u32, Vec3::new(r, g, b));
-        },
-    );
-    result
-        .map(|i| i.layer_data.channel_data.pixels)
-        .map_err(|e| {
-            InputError::new(
-                InputErrorKind::Unreadable,
-                path,
-                format!("cannot read EXR image: {e}"),
-            )
-        })
-}
-
 #[cfg(test)]
 mod tests {
+    use glam::Vec3;
+
     use super::*;
 
     #[test]
@@ -219,7 +212,7 @@ mod tests {
         image.set(0, 0, Vec3::new(1.0, 0.5, 0.125));
         let path = dir.join("a.exr");
         write_image(&image, &path, ImageFormat::Exr).unwrap();
-        assert_eq!(read_exr(&path).unwrap(), image);
+        assert_eq!(super::super::read_exr(&path).unwrap(), image);
         let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
         assert_eq!(leftovers.len(), 1, "no temporary file left behind");
         std::fs::remove_dir_all(&dir).unwrap();
@@ -230,8 +223,8 @@ mod tests {
         assert!(check_output_path(Path::new("x.png")).is_ok());
         assert!(check_output_path(Path::new("x.EXR")).is_ok());
         let e = check_output_path(Path::new("x.jpg")).unwrap_err();
-        assert!(e.message.contains(".jpg"), "{e}");
+        assert!(e.to_string().contains(".jpg"), "{e}");
         let e = check_output_path(Path::new("/no/such/folder/x.png")).unwrap_err();
-        assert!(e.message.contains("does not exist"), "{e}");
+        assert!(e.to_string().contains("does not exist"), "{e}");
     }
 }

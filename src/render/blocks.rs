@@ -5,12 +5,13 @@
 
 use super::{Integrator, Tile};
 use crate::geometry::Bundle;
+use crate::simd::Kernels;
 
 /// Edge of a block in pixels.
 pub const BLOCK: u32 = 8;
 
 /// The bundles of the blocks a tile covers (`None` for blocks whose rays traverse the BVHs).
-pub struct TileBundles {
+pub(super) struct TileBundles {
     first_column: u32,
     first_row: u32,
     columns: u32,
@@ -19,7 +20,8 @@ pub struct TileBundles {
 
 impl TileBundles {
     /// The bundles of the blocks under `tile`.
-    pub fn new(integrator: &Integrator, tile: &Tile) -> Self {
+    #[inline(always)]
+    pub(super) fn new<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> Self {
         let (first_column, first_row) = (tile.x / BLOCK, tile.y / BLOCK);
         let columns = (tile.x + tile.width).div_ceil(BLOCK) - first_column;
         let rows = (tile.y + tile.height).div_ceil(BLOCK) - first_row;
@@ -45,8 +47,8 @@ impl TileBundles {
     }
 
     /// The bundle of the block holding pixel (`x`, `y`), which must lie in the tile.
-    #[inline]
-    pub fn at(&self, x: u32, y: u32) -> Option<&Bundle> {
+    #[inline(always)]
+    pub(super) fn at(&self, x: u32, y: u32) -> Option<&Bundle> {
         let (column, row) = (x / BLOCK - self.first_column, y / BLOCK - self.first_row);
         self.bundles[(row * self.columns + column) as usize].as_ref()
     }

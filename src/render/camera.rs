@@ -44,7 +44,7 @@ pub struct Camera {
 impl Camera {
     /// The pinhole camera of a scene, for a `width` × `height` film.
     pub fn perspective(spec: &CameraSpec, width: u32, height: u32) -> Self {
-        let tan_half_fov = (spec.fov_degrees.to_radians() * 0.5).tan();
+        let tan_half_fov = libm::tanf(spec.fov_degrees.to_radians() * 0.5);
         Self::new(
             spec.position,
             spec.forward,
@@ -79,7 +79,7 @@ impl Camera {
     }
 
     /// The ray through film position (`x`, `y`) in pixels, measured from the top-left corner.
-    #[inline]
+    #[inline(always)]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
         let film = self.film_offset(x, y);
         match self.projection {
@@ -97,7 +97,7 @@ impl Camera {
 
     /// The offset from the film centre of film position (`x`, `y`), with the film's width
     /// running from −1 to 1 (and its height scaled by the aspect ratio), along `right` and `up`.
-    #[inline]
+    #[inline(always)]
     fn film_offset(&self, x: f32, y: f32) -> Vec3 {
         let sx = 2.0 * x / self.width - 1.0;
         let sy = (1.0 - 2.0 * y / self.height) * (self.height / self.width);
@@ -118,7 +118,7 @@ impl Camera {
     }
 
     /// The unit vector from `point` towards the viewer.
-    #[inline]
+    #[inline(always)]
     pub fn view_from(&self, point: Vec3) -> Vec3 {
         match self.projection {
             Projection::Perspective { .. } => (self.position - point).normalize_or(-self.forward),

@@ -1,14 +1,15 @@
-//! From a camera ray to a colour: the closest hit, the surface frame at it (flat, smooth or
-//! Gouraud normals, facing the viewer), and the shader, with shadow rays for visibility.
+//! From a camera ray to a color: the closest hit, the surface there (flat, smooth or Gouraud
+//! normals, facing the viewer), and the shader, with shadow rays for visibility.
 
 use glam::Vec3;
 
-use super::Camera;
+use super::{Camera, RenderOptions, Trace};
 use crate::geometry::{
     Bundle, Geometry, Hit, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
-use crate::shade::{ShadingVertex, shade, shade_gouraud};
+use crate::shade::{Material, ShadingVertex, Visibility, shade, shade_gouraud};
+use crate::simd::{Kernels, Portable};
 
 /// Rays traced, for statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -30,23 +31,93 @@ impl std::ops::AddAssign for RayCounts {
 /// light, so a light lying on a surface is not shadowed by that surface.
 const SHADOW_RAY_SHORTENING: f32 = 1.0 / 65_536.0;
 
-/// Everything a ray needs to find its colour.
-pub struct Integrator<'a> {
-    /// The scene: materials, lights, background.
+/// Everything a ray needs to find its color, with the traversal kernels `K` of one instruction
+/// set level.
+pub(super) struct Integrator<'a, K = Portable> {
+    /// The scene: materials, lights, background, meshes' normals.
     pub scene: &'a Scene,
     /// Its geometry.
     pub geometry: &'a Geometry,
     /// The camera, for view vectors at Gouraud vertices.
     pub camera: Camera,
     /// Whether smooth and Gouraud meshes start shadow rays from Hanika's lifted point.
-    pub terminator_fix: bool,
+    terminator_fix: bool,
+    /// How much of the work to do.
+    trace: Trace,
+    kernels: K,
 }
 
-impl Integrator<'_> {
-    /// The colour seen along `ray` and which object it hit: 0 for none, then spheres (by BVH
+/// The shader's [`Visibility`] at a surface: shadow rays (a struct rather than a closure, so
+/// that it is compiled at the integrator's instruction set level).
+struct ShadowRays<'a, 's, K> {
+    integrator: &'a Integrator<'s, K>,
+    surface: &'a Surface<'s>,
+    counts: &'a mut RayCounts,
+}
+
+impl<K: Kernels> Visibility for ShadowRays<'_, '_, K> {
+    #[inline(always)]
+    fn visibility(&mut self, _light: usize, direction: Vec3, distance: f32) -> f32 {
+        self.integrator
+            .visibility(self.surface, direction, distance, self.counts)
+    }
+}
+
+/// The surface where a camera ray hit: what the shader and the shadow rays need.
+struct Surface<'a> {
+    /// The hit point.
+    point: Vec3,
+    /// Unit shading normal, facing the viewer.
+    normal: Vec3,
+    /// Unit geometric normal, facing the viewer: shadow rays leave along it.
+    geometric_normal: Vec3,
+    /// Where shadow rays start before the offset (Hanika's lifted point on smooth meshes).
+    shadow_origin: Vec3,
+    /// The largest coordinate the hit point was computed from, which bounds its error.
+    magnitude: f32,
+    material: &'a Material,
+    /// Gouraud triangles: the vertices to shade and the hit's barycentric weights.
+    gouraud: Option<([ShadingVertex; 3], [f32; 3])>,
+}
+
+impl<'a> Integrator<'a> {
+    /// The integrator for a render of `scene` through `camera`.
+    pub fn new(
+        scene: &'a Scene,
+        geometry: &'a Geometry,
+        camera: Camera,
+        options: &RenderOptions,
+    ) -> Self {
+        Self {
+            scene,
+            geometry,
+            camera,
+            terminator_fix: options.terminator_fix,
+            trace: options.trace,
+            kernels: Portable,
+        }
+    }
+
+    /// The same integrator with `kernels`.
+    #[inline(always)]
+    pub fn with_kernels<L: Kernels>(&self, kernels: L) -> Integrator<'a, L> {
+        Integrator {
+            scene: self.scene,
+            geometry: self.geometry,
+            camera: self.camera,
+            terminator_fix: self.terminator_fix,
+            trace: self.trace,
+            kernels,
+        }
+    }
+}
+
+impl<K: Kernels> Integrator<'_, K> {
+    /// The color seen along `ray` and which object it hit: 0 for none, then spheres (by BVH
     /// position) and meshes (by scene position) numbered from 1. A camera ray of a [`Bundle`]
-    /// tests only the bundle's primitives (the same hit, see [`Geometry::closest_hit_in`]).
-    #[inline]
+    /// tests only the bundle's primitives (the same hit, see
+    /// [`Geometry::closest_hit_in_bundle`]).
+    #[inline(always)]
     pub fn trace_object(
         &self,
         ray: &Ray,
@@ -54,14 +125,19 @@ impl Integrator<'_> {
         counts: &mut RayCounts,
     ) -> (Vec3, u32) {
         counts.camera += 1;
-        let Some(hit) = self.geometry.closest_hit_among(ray, bundle) else {
+        let hit = self.geometry.camera_ray_hit_with(self.kernels, ray, bundle);
+        let Some(hit) = hit else {
             return (self.scene.background, 0);
         };
-        (self.shade_hit(ray, hit, counts), self.object(hit))
+        let color = match self.trace {
+            Trace::HitsOnly => Vec3::ONE,
+            Trace::Full | Trace::NoShadowRays => self.shade_hit(ray, hit, counts),
+        };
+        (color, self.object(hit))
     }
 
     /// The object number of a hit (see [`Integrator::trace_object`]).
-    #[inline]
+    #[inline(always)]
     fn object(&self, hit: Hit) -> u32 {
         match hit.kind {
             HitKind::Sphere(index) => 1 + index,
@@ -72,117 +148,138 @@ impl Integrator<'_> {
         }
     }
 
-    /// The colour of a hit: the surface frame there and the shader, with shadow rays.
-    #[inline]
+    /// The color of a hit: the shader at its surface, with shadow rays for visibility.
+    #[inline(always)]
     fn shade_hit(&self, ray: &Ray, hit: Hit, counts: &mut RayCounts) -> Vec3 {
         let scene = self.scene;
         let view = -ray.direction;
-        let shadows = scene.shadows;
-        let geometry = self.geometry;
-        // A shadow test from `origin` (offset along the geometric normal `ng` to the side of the
-        // light); `ng` faces the viewer; `magnitude` bounds the coordinates the hit came from.
-        let mut visible =
-            |origin: Vec3, ng: Vec3, magnitude: f32, direction: Vec3, distance: f32| -> f32 {
-                if !shadows {
-                    return 1.0;
-                }
-                counts.shadow += 1;
-                let side = if ng.dot(direction) >= 0.0 { ng } else { -ng };
-                let start = offset_ray_origin(origin, side, magnitude);
-                let tmax = if distance.is_finite() {
-                    distance * (1.0 - SHADOW_RAY_SHORTENING)
-                } else {
-                    f32::INFINITY
-                };
-                let shadow_ray = Ray::new(start, direction, tmax);
-                if geometry.occluded(&shadow_ray) {
-                    0.0
-                } else {
-                    1.0
-                }
-            };
-        match hit.kind {
-            HitKind::Sphere(index) => {
-                let sphere = geometry.sphere(index);
-                // Re-projected onto the surface: more accurate than o + t·d.
-                let (point, mut n) = sphere.surface_point(ray.at(hit.t));
-                if n.dot(view) < 0.0 {
-                    n = -n;
-                }
-                let material = &scene.materials[sphere.material as usize];
-                // The f64 re-projection leaves an error of about an ulp of the point itself.
-                let magnitude = 0.0;
-                shade(
-                    point,
-                    n,
-                    view,
-                    material,
-                    scene.ambient,
-                    &scene.lights,
-                    |_, l, d| visible(point, n, magnitude, l, d),
-                )
-            }
-            HitKind::Triangle { index, b1, b2 } => {
-                let (triangle, info) = geometry.triangle(index);
-                let mesh = &geometry.meshes[info.mesh as usize];
-                let material = &scene.materials[mesh.material as usize];
-                let point = triangle.point(b1, b2);
-                let mut ng = triangle.normal().normalize();
-                let sign = if ng.dot(view) < 0.0 { -1.0 } else { 1.0 };
-                ng *= sign;
-                let weights = [1.0 - b1 - b2, b1, b2];
-                let [v0, v1, v2] = triangle.vertices;
-                let magnitude = v0.abs().max(v1.abs()).max(v2.abs()).max_element();
-                let shading = mesh.effective_shading();
-                if shading == Shading::Flat {
-                    return shade(
-                        point,
-                        ng,
-                        view,
-                        material,
-                        scene.ambient,
-                        &scene.lights,
-                        |_, l, d| visible(point, ng, magnitude, l, d),
-                    );
-                }
-                let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
-                let origin = if self.terminator_fix {
-                    shadow_terminator_origin(point, triangle.vertices, normals, weights)
-                } else {
-                    point
-                };
-                if shading == Shading::Gouraud {
-                    let vertices = [0, 1, 2].map(|k| ShadingVertex {
-                        position: triangle.vertices[k],
-                        normal: normals[k],
-                        view: self.camera.view_from(triangle.vertices[k]),
-                    });
-                    return shade_gouraud(
-                        point,
-                        &vertices,
-                        weights,
-                        material,
-                        scene.ambient,
-                        &scene.lights,
-                        |_, l, d| visible(origin, ng, magnitude, l, d),
-                    );
-                }
-                let interpolated =
-                    weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2];
-                let mut n = interpolated.normalize_or(ng);
-                if n.dot(view) < 0.0 {
-                    n = -n;
-                }
-                shade(
-                    point,
-                    n,
-                    view,
-                    material,
-                    scene.ambient,
-                    &scene.lights,
-                    |_, l, d| visible(origin, ng, magnitude, l, d),
-                )
-            }
+        let surface = match hit.kind {
+            HitKind::Sphere(index) => self.sphere_surface(ray, hit.t, index),
+            HitKind::Triangle { index, b1, b2 } => self.triangle_surface(view, index, b1, b2),
+        };
+        let visibility = ShadowRays {
+            integrator: self,
+            surface: &surface,
+            counts,
+        };
+        match &surface.gouraud {
+            Some((vertices, weights)) => shade_gouraud(
+                surface.point,
+                vertices,
+                *weights,
+                surface.material,
+                scene.ambient,
+                &scene.lights,
+                visibility,
+            ),
+            None => shade(
+                surface.point,
+                surface.normal,
+                view,
+                surface.material,
+                scene.ambient,
+                &scene.lights,
+                visibility,
+            ),
+        }
+    }
+
+    /// The surface of sphere `index` where `ray` hit it at distance `t`.
+    #[inline(always)]
+    fn sphere_surface(&self, ray: &Ray, t: f32, index: u32) -> Surface<'_> {
+        let sphere = self.geometry.sphere(index);
+        // Re-projected onto the surface: more accurate than o + t·d.
+        let (point, mut normal) = sphere.surface_point(ray.at(t));
+        if normal.dot(ray.direction) > 0.0 {
+            normal = -normal;
+        }
+        Surface {
+            point,
+            normal,
+            geometric_normal: normal,
+            shadow_origin: point,
+            // The f64 re-projection leaves an error of about an ulp of the point itself.
+            magnitude: 0.0,
+            material: &self.scene.materials[sphere.material as usize],
+            gouraud: None,
+        }
+    }
+
+    /// The surface of triangle `index` at barycentric weights `b1`, `b2`, seen from `view`.
+    #[inline(always)]
+    fn triangle_surface(&self, view: Vec3, index: u32, b1: f32, b2: f32) -> Surface<'_> {
+        let (triangle, info) = self.geometry.triangle(index);
+        let mesh = &self.scene.meshes[info.mesh as usize];
+        let point = triangle.point(b1, b2);
+        let ng = triangle.normal().normalize();
+        let sign = if ng.dot(view) < 0.0 { -1.0 } else { 1.0 };
+        let geometric_normal = sign * ng;
+        let [v0, v1, v2] = triangle.vertices;
+        let mut surface = Surface {
+            point,
+            normal: geometric_normal,
+            geometric_normal,
+            shadow_origin: point,
+            magnitude: v0.abs().max(v1.abs()).max(v2.abs()).max_element(),
+            material: &self.scene.materials[mesh.material as usize],
+            gouraud: None,
+        };
+        if mesh.shading == Shading::Flat {
+            return surface;
+        }
+        let weights = [1.0 - b1 - b2, b1, b2];
+        let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
+        if self.terminator_fix {
+            surface.shadow_origin =
+                shadow_terminator_origin(point, triangle.vertices, normals, weights);
+        }
+        if mesh.shading == Shading::Gouraud {
+            let vertices = [0, 1, 2].map(|k| ShadingVertex {
+                position: triangle.vertices[k],
+                normal: normals[k],
+                view: self.camera.view_from(triangle.vertices[k]),
+            });
+            surface.gouraud = Some((vertices, weights));
+            return surface;
+        }
+        let interpolated =
+            weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2];
+        let normal = interpolated.normalize_or(geometric_normal);
+        surface.normal = if normal.dot(view) < 0.0 {
+            -normal
+        } else {
+            normal
+        };
+        surface
+    }
+
+    /// Whether the light along unit `direction`, `distance` away (infinite for directional
+    /// lights), reaches `surface`: 1 or 0, by a shadow ray from its offset origin.
+    #[inline(always)]
+    fn visibility(
+        &self,
+        surface: &Surface,
+        direction: Vec3,
+        distance: f32,
+        counts: &mut RayCounts,
+    ) -> f32 {
+        if !self.scene.shadows || self.trace != Trace::Full {
+            return 1.0;
+        }
+        counts.shadow += 1;
+        let ng = surface.geometric_normal;
+        let side = if ng.dot(direction) >= 0.0 { ng } else { -ng };
+        let start = offset_ray_origin(surface.shadow_origin, side, surface.magnitude);
+        let tmax = if distance.is_finite() {
+            distance * (1.0 - SHADOW_RAY_SHORTENING)
+        } else {
+            f32::INFINITY
+        };
+        let shadow_ray = Ray::new(start, direction, tmax);
+        if self.geometry.occluded_with(self.kernels, &shadow_ray) {
+            0.0
+        } else {
+            1.0
         }
     }
 }

@@ -4,7 +4,7 @@
 //! centre.
 
 /// The position of sample `index` of `count` inside pixel (`x`, `y`), as offsets in [0, 1)².
-#[inline]
+#[inline(always)]
 pub fn sample_offset(x: u32, y: u32, index: u32, count: u32) -> (f32, f32) {
     if count <= 1 {
         return (0.5, 0.5);
@@ -16,13 +16,13 @@ pub fn sample_offset(x: u32, y: u32, index: u32, count: u32) -> (f32, f32) {
 }
 
 /// Maps 32 bits to [0, 1), exactly representable, never 1.
-#[inline]
+#[inline(always)]
 fn to_unit(bits: u32) -> f32 {
     (bits >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
 /// The second Sobol dimension (the first is the bit-reversed index).
-#[inline]
+#[inline(always)]
 fn sobol_dimension_2(mut index: u32) -> u32 {
     let mut v = 1u32 << 31;
     let mut result = 0;
@@ -37,7 +37,7 @@ fn sobol_dimension_2(mut index: u32) -> u32 {
 }
 
 /// Nested uniform (Owen) scrambling of a [0, 1) fixed-point value via Laine and Karras's hash.
-#[inline]
+#[inline(always)]
 fn owen_scramble(value: u32, seed: u32) -> u32 {
     let mut x = value.reverse_bits();
     x ^= x.wrapping_mul(0x3d20_adea);
@@ -49,7 +49,7 @@ fn owen_scramble(value: u32, seed: u32) -> u32 {
 }
 
 /// A 32-bit integer hash (lowbias32).
-#[inline]
+#[inline(always)]
 fn hash(mut x: u32) -> u32 {
     x ^= x >> 16;
     x = x.wrapping_mul(0x7feb_352d);

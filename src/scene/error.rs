@@ -31,12 +31,10 @@ pub enum InputErrorKind {
     Mesh,
     /// The work asked for exceeds a documented limit.
     Limit,
-    /// An output path cannot be written.
-    Output,
 }
 
-/// A mistake in something the user gave us: a scene file, a mesh file, an image or an output
-/// path. Displays as `FILE:LINE:COLUMN: MESSAGE` (line and column where known).
+/// A mistake in something the user gave us: a scene file, a mesh file or an image to read.
+/// Displays as `FILE:LINE:COLUMN: MESSAGE` (line and column where known).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub struct InputError {
     /// What kind of mistake.
@@ -58,11 +56,6 @@ impl InputError {
             location: None,
             message: message.into(),
         }
-    }
-
-    /// This error as a command's error (exit status 2).
-    pub fn into_app(self) -> crate::cli::AppError {
-        crate::cli::AppError::Input(self)
     }
 
     /// The same error at `location`.

@@ -408,66 +408,6 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
     Ok(mesh)
 }
 
-/// Writes a binary little-endian PLY with float positions, float normals (when `normals` is not
-/// empty) and `vertex_indices` faces: the layout Mitsuba's `ply` shape reads.
-pub fn write_ply(
-    path: &Path,
-    positions: &[Vec3],
-    normals: &[Vec3],
-    faces: &[[u32; 3]],
-) -> std::io::Result<()> {
-    use ply_rs_bw::ply::{Addable, ElementDef, Ply, PropertyDef, PropertyType, ScalarType};
-    let mut ply = Ply::<DefaultElement>::new();
-    ply.header.encoding = Encoding::BinaryLittleEndian;
-    let mut vertex = ElementDef::new("vertex".to_string());
-    let names: &[&str] = if normals.is_empty() {
-        &["x", "y", "z"]
-    } else {
-        &["x", "y", "z", "nx", "ny", "nz"]
-    };
-    for name in names {
-        vertex.properties.add(PropertyDef::new(
-            name.to_string(),
-            PropertyType::Scalar(ScalarType::Float),
-        ));
-    }
-    ply.header.elements.add(vertex);
-    let mut face = ElementDef::new("face".to_string());
-    face.properties.add(PropertyDef::new(
-        "vertex_indices".to_string(),
-        PropertyType::List(ScalarType::UChar, ScalarType::UInt),
-    ));
-    ply.header.elements.add(face);
-    let vertices = positions
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let mut e = DefaultElement::new();
-            let mut values = vec![p.x, p.y, p.z];
-            if let Some(n) = normals.get(i) {
-                values.extend([n.x, n.y, n.z]);
-            }
-            for (name, v) in names.iter().zip(values) {
-                e.insert(name.to_string(), Property::Float(v));
-            }
-            e
-        })
-        .collect();
-    ply.payload.insert("vertex".to_string(), vertices);
-    let face_list = faces
-        .iter()
-        .map(|f| {
-            let mut e = DefaultElement::new();
-            e.insert("vertex_indices".to_string(), Property::ListUInt(f.to_vec()));
-            e
-        })
-        .collect();
-    ply.payload.insert("face".to_string(), face_list);
-    let mut bytes = Vec::new();
-    ply_rs_bw::writer::Writer::new().write_ply(&mut bytes, &mut ply)?;
-    std::fs::write(path, bytes)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -503,7 +443,7 @@ mod tests {
         let path = dir.join("t.ply");
         let positions = [Vec3::ZERO, Vec3::X, Vec3::new(0.1, 0.7, -3.25)];
         let normals = [Vec3::Z, Vec3::Y, Vec3::X];
-        write_ply(&path, &positions, &normals, &[[0, 1, 2]]).unwrap();
+        crate::export::write_ply(&path, &positions, &normals, &[[0, 1, 2]]).unwrap();
         let mesh = load_mesh(&path).unwrap();
         assert_eq!(mesh.positions, positions.map(|p| p.as_dvec3()).to_vec());
         assert_eq!(mesh.normals, normals.to_vec());

@@ -19,6 +19,7 @@
 pub mod description;
 mod error;
 pub mod mesh_file;
+pub mod procedural;
 mod source_map;
 pub mod transform;
 mod validate;

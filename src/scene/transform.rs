@@ -24,7 +24,10 @@ pub fn compose(steps: &[TransformDescription]) -> Result<DMat4, (usize, String)>
                 let Some(axis) = DVec3::new(x, y, z).try_normalize() else {
                     return Err((i, "Rotate has a zero-length axis".to_string()));
                 };
-                DMat4::from_quat(DQuat::from_axis_angle(axis, degrees.to_radians()))
+                // libm rather than the system's sin and cos, whose last bits can depend on the CPU.
+                let (sin, cos) = libm::sincos(0.5 * degrees.to_radians());
+                let v = axis * sin;
+                DMat4::from_quat(DQuat::from_xyzw(v.x, v.y, v.z, cos))
             }
             TransformDescription::Translate((x, y, z)) => {
                 DMat4::from_translation(DVec3::new(x, y, z))

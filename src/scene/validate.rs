@@ -15,7 +15,7 @@ use super::mesh_file::{MeshData, load_mesh};
 use super::source_map::SourceMap;
 use super::transform::{compose, normal_matrix};
 use super::{CameraSpec, Film, Scene};
-use crate::geometry::{Mesh, Sphere};
+use crate::geometry::{Mesh, Shading, Sphere};
 use crate::shade::{Falloff, Light, Material};
 
 /// Largest image edge, in pixels.
@@ -197,7 +197,12 @@ impl<'a> Validator<'a> {
                     let data = load_mesh(&file).map_err(|e| self.mesh_error(&field, e))?;
                     let mut mesh = self.place_mesh(data, &m, &file, &field)?;
                     mesh.material = material;
-                    mesh.shading = *shading;
+                    // Smooth when the file has vertex normals, else flat.
+                    mesh.shading = shading.unwrap_or(if mesh.normals.is_empty() {
+                        Shading::Flat
+                    } else {
+                        Shading::Smooth
+                    });
                     let bad = mesh.repair_normals();
                     if bad > 0 {
                         warnings.push(format!(
@@ -205,9 +210,7 @@ impl<'a> Validator<'a> {
                             file.display()
                         ));
                     }
-                    if mesh.normals.is_empty()
-                        && mesh.effective_shading() != crate::geometry::Shading::Flat
-                    {
+                    if mesh.normals.is_empty() && mesh.shading != Shading::Flat {
                         mesh.compute_vertex_normals();
                     }
                     meshes.push(mesh);
@@ -409,7 +412,7 @@ impl<'a> Validator<'a> {
             normals,
             faces: data.faces,
             material: 0,
-            shading: None,
+            shading: Shading::Flat,
         })
     }
 

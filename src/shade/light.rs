@@ -26,7 +26,7 @@ pub enum Falloff {
 
 impl Falloff {
     /// The attenuation factor at distance `d`.
-    #[inline]
+    #[inline(always)]
     pub fn factor(&self, d: f32) -> f32 {
         match *self {
             Falloff::None => 1.0,
@@ -100,7 +100,7 @@ pub struct LightSample {
 impl Light {
     /// The light arriving at `point`, or `None` where it delivers nothing (outside a spot's cone,
     /// or at the light's own position).
-    #[inline]
+    #[inline(always)]
     pub fn illuminate(&self, point: Vec3) -> Option<LightSample> {
         match *self {
             Light::Point {
@@ -145,7 +145,7 @@ impl Light {
     /// The unit direction from `point` towards the light and the distance to it (infinite for
     /// directional lights), whether or not the light reaches the point; `None` at the light's
     /// own position. This is what a front end aims a shadow ray along.
-    #[inline]
+    #[inline(always)]
     pub fn direction_from(&self, point: Vec3) -> Option<(Vec3, f32)> {
         match *self {
             Light::Point { position, .. } | Light::Spot { position, .. } => {
@@ -157,7 +157,7 @@ impl Light {
 }
 
 /// Unit direction and distance from `from` to `to`, `None` when they coincide.
-#[inline]
+#[inline(always)]
 fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f32)> {
     let offset = to - from;
     let distance = offset.length();
@@ -170,9 +170,9 @@ fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f32)> {
 
 /// The spot factor for a direction at cosine `cos_theta` from the axis: 1 inside `beam`,
 /// 0 outside `cutoff` and `(cutoff − θ)/(cutoff − beam)` between (angles in radians).
-#[inline]
+#[inline(always)]
 pub fn spot_factor(cos_theta: f32, cutoff: f32, beam: f32) -> f32 {
-    let theta = cos_theta.clamp(-1.0, 1.0).acos();
+    let theta = libm::acosf(cos_theta.clamp(-1.0, 1.0));
     if theta <= beam {
         1.0
     } else if theta >= cutoff {

@@ -34,13 +34,13 @@ impl Material {
     }
 
     /// Whether the specular lobe contributes at all; when it does not, the shader skips it.
-    #[inline]
+    #[inline(always)]
     pub fn has_specular(&self) -> bool {
         self.ks != Vec3::ZERO
     }
 
     /// Whether the diffuse lobe contributes at all.
-    #[inline]
+    #[inline(always)]
     pub fn has_diffuse(&self) -> bool {
         self.kd != Vec3::ZERO
     }

@@ -3,8 +3,8 @@
 //! This module knows nothing about rays, BVHs, tiles or images. It takes a surface point, its unit
 //! normal, the unit view vector, a [`Material`] and a list of [`Light`]s and returns a linear RGB
 //! radiance, so any front end (the ray tracer in [`crate::render`], the pixel-by-pixel sphere in
-//! [`crate::sphere_demo`]) can reuse it. Shadows enter through a visibility callback supplied by
-//! the caller, which is the only place a front end plugs its own geometry into the formula:
+//! [`crate::sphere_demo`]) can reuse it. Shadows enter through a [`Visibility`] supplied by the
+//! caller, which is the only place a front end plugs its own geometry into the formula:
 //!
 //! ```text
 //! L = ka ⊙ ambient + Σ_j V_j · s_j · att_j(d_j) · C_j ⊙ ( kd · max(n·l_j, 0) + ks · max(r_j·v, 0)^exponent )
@@ -24,4 +24,4 @@ mod phong;
 
 pub use light::{Falloff, Light, LightSample};
 pub use material::Material;
-pub use phong::{ShadingVertex, shade, shade_gouraud, shade_light};
+pub use phong::{ShadingVertex, Visibility, shade, shade_gouraud, shade_light};

@@ -7,7 +7,7 @@ use super::{Light, LightSample, Material};
 /// The light reflected towards `view` from one light sample, before visibility:
 /// `C ⊙ (kd · max(n·l, 0) + ks · max(r·v, 0)^exponent)` with `r = 2(n·l)n − l`, and zero where
 /// `n·l ≤ 0`. `normal`, `view` and `sample.direction` are unit vectors.
-#[inline]
+#[inline(always)]
 pub fn shade_light(material: &Material, normal: Vec3, view: Vec3, sample: &LightSample) -> Vec3 {
     let l = sample.direction;
     let n_dot_l = normal.dot(l);
@@ -24,22 +24,38 @@ pub fn shade_light(material: &Material, normal: Vec3, view: Vec3, sample: &Light
 }
 
 /// `x^p` for `x` in [0, 1]: by repeated squaring when `p` is a whole number up to 1024 (the
-/// usual case, several times faster than `powf`), else `powf`. Both give 1 for `p` = 0.
-#[inline]
+/// usual case, several times faster than `powf`), else `powf`. Both give 1 for `p` = 0. (libm's
+/// `powf` rather than the system's, whose result can depend on the CPU.)
+#[inline(always)]
 fn specular_power(x: f32, p: f32) -> f32 {
-    if p.fract() == 0.0 && (0.0..=1024.0).contains(&p) {
+    // The whole-number test by conversion, which every CPU does in one instruction.
+    if (0.0..=1024.0).contains(&p) && (p as i32) as f32 == p {
         x.powi(p as i32)
     } else {
-        x.powf(p)
+        libm::powf(x, p)
+    }
+}
+
+/// What a front end answers for the shader: how much of a light reaches the point being shaded
+/// (1 = unoccluded, 0 = in shadow). Closures `|light_index, direction, distance| -> f32` are
+/// visibilities.
+pub trait Visibility {
+    /// The visibility of light `light` (its index in the list) along the unit `direction`
+    /// towards it, `distance` away (infinite for directional lights).
+    fn visibility(&mut self, light: usize, direction: Vec3, distance: f32) -> f32;
+}
+
+impl<F: FnMut(usize, Vec3, f32) -> f32> Visibility for F {
+    #[inline(always)]
+    fn visibility(&mut self, light: usize, direction: Vec3, distance: f32) -> f32 {
+        self(light, direction, distance)
     }
 }
 
 /// The full Phong formula at `point`: ambient plus every light's contribution, each multiplied by
-/// `visibility(light_index, direction, distance)`, which the front end answers (1 = unoccluded,
-/// 0 = in shadow) for the unit direction towards the light and the distance to it.
-/// `visibility` is only asked about lights that would contribute, so a front end pays for no
-/// shadow ray that cannot change the result.
-#[inline]
+/// its `visibility`. `visibility` is only asked about lights that would contribute, so a front
+/// end pays for no shadow ray that cannot change the result.
+#[inline(always)]
 pub fn shade(
     point: Vec3,
     normal: Vec3,
@@ -47,31 +63,18 @@ pub fn shade(
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
-    visibility: impl FnMut(usize, Vec3, f32) -> f32,
-) -> Vec3 {
-    sum_lights(material, ambient, lights, visibility, |light| {
-        let sample = light.illuminate(point)?;
-        let contribution = shade_light(material, normal, view, &sample);
-        (contribution != Vec3::ZERO).then_some((contribution, sample.direction, sample.distance))
-    })
-}
-
-/// `ka ⊙ ambient` plus, for every light that `per_light` says contributes (its colour, and the
-/// direction and distance to test visibility along), that contribution times its visibility.
-#[inline]
-fn sum_lights(
-    material: &Material,
-    ambient: Vec3,
-    lights: &[Light],
-    mut visibility: impl FnMut(usize, Vec3, f32) -> f32,
-    mut per_light: impl FnMut(&Light) -> Option<(Vec3, Vec3, f32)>,
+    mut visibility: impl Visibility,
 ) -> Vec3 {
     let mut color = material.ka * ambient;
     for (index, light) in lights.iter().enumerate() {
-        let Some((contribution, direction, distance)) = per_light(light) else {
+        let Some(sample) = light.illuminate(point) else {
             continue;
         };
-        let v = visibility(index, direction, distance);
+        let contribution = shade_light(material, normal, view, &sample);
+        if contribution == Vec3::ZERO {
+            continue;
+        }
+        let v = visibility.visibility(index, sample.direction, sample.distance);
         if v > 0.0 {
             color += v * contribution;
         }
@@ -95,7 +98,7 @@ pub struct ShadingVertex {
 /// interpolated with `weights` at `point`, then multiplied by the visibility of that light from
 /// `point` (so shadows stay sharp per pixel rather than being interpolated from the vertices).
 /// Ambient is constant over the triangle.
-#[inline]
+#[inline(always)]
 pub fn shade_gouraud(
     point: Vec3,
     vertices: &[ShadingVertex; 3],
@@ -103,9 +106,10 @@ pub fn shade_gouraud(
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
-    visibility: impl FnMut(usize, Vec3, f32) -> f32,
+    mut visibility: impl Visibility,
 ) -> Vec3 {
-    sum_lights(material, ambient, lights, visibility, |light| {
+    let mut color = material.ka * ambient;
+    for (index, light) in lights.iter().enumerate() {
         let mut contribution = Vec3::ZERO;
         for (vertex, weight) in vertices.iter().zip(weights) {
             if let Some(sample) = light.illuminate(vertex.position) {
@@ -113,11 +117,17 @@ pub fn shade_gouraud(
             }
         }
         if contribution.cmple(Vec3::ZERO).all() {
-            return None;
+            continue;
         }
-        let (direction, distance) = light.direction_from(point)?;
-        Some((contribution.max(Vec3::ZERO), direction, distance))
-    })
+        let Some((direction, distance)) = light.direction_from(point) else {
+            continue;
+        };
+        let v = visibility.visibility(index, direction, distance);
+        if v > 0.0 {
+            color += v * contribution.max(Vec3::ZERO);
+        }
+    }
+    color
 }
 
 #[cfg(test)]

@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
-use phongrt::geometry::Geometry;
+use phongrt::PreparedScene;
 use phongrt::image::Image;
-use phongrt::render::{RenderOptions, render};
+use phongrt::render::RenderOptions;
 use phongrt::scene::Scene;
 
 /// The repository root.
@@ -39,9 +39,10 @@ pub fn render_scene(scene: &Scene) -> Image {
 
 /// Renders a scene with the given options.
 pub fn render_scene_with(scene: &Scene, options: &RenderOptions) -> Image {
-    let mut scene = scene.clone();
-    let geometry = Geometry::build(&scene.spheres, std::mem::take(&mut scene.meshes));
-    render(&scene, &geometry, options).expect("render").0
+    PreparedScene::new(scene.clone())
+        .render(options)
+        .expect("render")
+        .image
 }
 
 /// Renders scene text (see [`scene_from`]).

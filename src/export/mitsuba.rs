@@ -11,7 +11,7 @@
 //! `twosided`. The world is exported as phongrt holds it, moved so the camera is at the origin.
 //!
 //! What Mitsuba cannot express is refused with a message naming it: lights with no falloff or
-//! `Attenuation` falloff, ambient light, a background colour (in Mitsuba it would light the
+//! `Attenuation` falloff, ambient light, a background color (in Mitsuba it would light the
 //! scene), and `Gouraud` meshes.
 
 use std::fmt::Write as _;
@@ -19,9 +19,9 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
-use crate::geometry::Shading;
-use crate::scene::{InputError, InputErrorKind, Scene};
-use crate::shade::{Falloff, Light};
+use crate::geometry::{Mesh, Shading, Sphere};
+use crate::scene::Scene;
+use crate::shade::{Falloff, Light, Material};
 
 /// Why a scene cannot be exported, or the export could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -42,21 +42,6 @@ pub enum ExportError {
         /// Why.
         message: String,
     },
-}
-
-impl From<ExportError> for InputError {
-    fn from(e: ExportError) -> Self {
-        match e {
-            ExportError::Unsupported { file, what } => InputError::new(
-                InputErrorKind::Invalid,
-                &file,
-                format!("cannot export to Mitsuba: {what}"),
-            ),
-            ExportError::Write { path, message } => {
-                InputError::new(InputErrorKind::Output, &path, message)
-            }
-        }
-    }
 }
 
 fn v3(v: Vec3) -> String {
@@ -109,7 +94,7 @@ pub fn check_exportable(scene: &Scene) -> Result<(), ExportError> {
         )));
     }
     for (i, mesh) in scene.meshes.iter().enumerate() {
-        if mesh.effective_shading() == Shading::Gouraud {
+        if mesh.shading == Shading::Gouraud {
             return Err(unsupported(format!(
                 "objects: mesh {i} uses Gouraud shading, which Mitsuba cannot express"
             )));
@@ -119,7 +104,7 @@ pub fn check_exportable(scene: &Scene) -> Result<(), ExportError> {
 }
 
 /// Writes `scene` as `dir/scene.xml` plus `dir/meshes/mesh_N.ply`; returns the XML's path.
-pub fn export(scene: &Scene, dir: &Path) -> Result<PathBuf, ExportError> {
+pub fn export_mitsuba(scene: &Scene, dir: &Path) -> Result<PathBuf, ExportError> {
     check_exportable(scene)?;
     let write_error = |path: &Path, e: std::io::Error| ExportError::Write {
         path: path.to_path_buf(),
@@ -127,111 +112,30 @@ pub fn export(scene: &Scene, dir: &Path) -> Result<PathBuf, ExportError> {
     };
     let meshes_dir = dir.join("meshes");
     std::fs::create_dir_all(&meshes_dir).map_err(|e| write_error(&meshes_dir, e))?;
-    let mut xml = String::new();
-    let film = scene.film;
-    let cam = scene.camera;
-    let target = cam.position + cam.forward;
-    let _ = writeln!(
-        xml,
-        "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<!-- Exported by phongrt from {} -->\n<scene version=\"3.0.0\">",
+    let mut xml = format!(
+        "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<!-- Exported by phongrt from {} -->\n<scene version=\"3.0.0\">\n",
         scene.path.display()
     );
-    let _ = writeln!(
-        xml,
-        "  <integrator type=\"direct\">\n    <integer name=\"emitter_samples\" value=\"1\"/>\n    <integer name=\"bsdf_samples\" value=\"0\"/>\n  </integrator>"
-    );
-    let _ = writeln!(
-        xml,
-        "  <sensor type=\"perspective\">\n    <string name=\"fov_axis\" value=\"x\"/>\n    <float name=\"fov\" value=\"{:?}\"/>\n    <transform name=\"to_world\">\n      <lookat origin=\"{}\" target=\"{}\" up=\"{}\"/>\n    </transform>\n    <sampler type=\"independent\">\n      <integer name=\"sample_count\" value=\"{}\"/>\n    </sampler>\n    <film type=\"hdrfilm\">\n      <integer name=\"width\" value=\"{}\"/>\n      <integer name=\"height\" value=\"{}\"/>\n      <string name=\"pixel_format\" value=\"rgb\"/>\n      <string name=\"component_format\" value=\"float32\"/>\n      <rfilter type=\"box\"/>\n    </film>\n  </sensor>",
-        cam.fov_degrees,
-        v3(cam.position),
-        v3(target),
-        v3(cam.up),
-        film.samples,
-        film.width,
-        film.height
-    );
+    xml.push_str(&integrator_and_sensor(scene));
     for (i, m) in scene.materials.iter().enumerate() {
-        let inner = if m.has_specular() {
-            format!(
-                "<bsdf type=\"phongrt\">\n      {}\n      {}\n      <float name=\"exponent\" value=\"{:?}\"/>\n    </bsdf>",
-                rgb("kd", m.kd),
-                rgb("ks", m.ks),
-                m.exponent
-            )
-        } else {
-            format!(
-                "<bsdf type=\"diffuse\">\n      {}\n    </bsdf>",
-                rgb("reflectance", m.kd)
-            )
-        };
-        let _ = writeln!(
-            xml,
-            "  <!-- material \"{}\" -->\n  <bsdf type=\"twosided\" id=\"material_{i}\">\n    {inner}\n  </bsdf>",
-            scene.material_names[i].replace("--", "- -")
-        );
+        xml.push_str(&material(i, &scene.material_names[i], m));
     }
     for s in &scene.spheres {
-        let _ = writeln!(
-            xml,
-            "  <shape type=\"sphere\">\n    <point name=\"center\" value=\"{}\"/>\n    <float name=\"radius\" value=\"{:?}\"/>\n    <ref id=\"material_{}\"/>\n  </shape>",
-            v3(s.center),
-            s.radius,
-            s.material
-        );
+        xml.push_str(&sphere(s));
     }
     for (i, mesh) in scene.meshes.iter().enumerate() {
         let file = meshes_dir.join(format!("mesh_{i}.ply"));
-        let flat = mesh.effective_shading() == Shading::Flat;
-        let normals: &[Vec3] = if flat { &[] } else { &mesh.normals };
-        crate::scene::mesh_file::write_ply(&file, &mesh.positions, normals, &mesh.faces)
-            .map_err(|e| write_error(&file, e))?;
-        let _ = writeln!(
-            xml,
-            "  <shape type=\"ply\">\n    <string name=\"filename\" value=\"meshes/mesh_{i}.ply\"/>\n    <boolean name=\"face_normals\" value=\"{flat}\"/>\n    <ref id=\"material_{}\"/>\n  </shape>",
-            mesh.material
-        );
-    }
-    let pi = std::f32::consts::PI;
-    for (i, light) in scene.lights.iter().enumerate() {
-        let body = match *light {
-            Light::Point {
-                position, color, ..
-            } => format!(
-                "<emitter type=\"point\" id=\"light_{i}\">\n    <point name=\"position\" value=\"{}\"/>\n    {}\n  </emitter>",
-                v3(position),
-                rgb("intensity", pi * color)
-            ),
-            Light::Directional { direction, color } => format!(
-                "<emitter type=\"directional\" id=\"light_{i}\">\n    <vector name=\"direction\" value=\"{}\"/>\n    {}\n  </emitter>",
-                v3(direction),
-                rgb("irradiance", pi * color)
-            ),
-            Light::Spot {
-                position,
-                direction,
-                color,
-                cutoff,
-                beam,
-                ..
-            } => {
-                let up = if direction.x.abs() < 0.9 {
-                    Vec3::X
-                } else {
-                    Vec3::Y
-                };
-                format!(
-                    "<emitter type=\"spot\" id=\"light_{i}\">\n    <transform name=\"to_world\">\n      <lookat origin=\"{}\" target=\"{}\" up=\"{}\"/>\n    </transform>\n    {}\n    <float name=\"cutoff_angle\" value=\"{:?}\"/>\n    <float name=\"beam_width\" value=\"{:?}\"/>\n  </emitter>",
-                    v3(position),
-                    v3(position + direction),
-                    v3(up),
-                    rgb("intensity", pi * color),
-                    cutoff.to_degrees(),
-                    beam.to_degrees()
-                )
-            }
+        let normals: &[Vec3] = if mesh.shading == Shading::Flat {
+            &[]
+        } else {
+            &mesh.normals
         };
-        let _ = writeln!(xml, "  {body}");
+        super::write_ply(&file, &mesh.positions, normals, &mesh.faces)
+            .map_err(|e| write_error(&file, e))?;
+        xml.push_str(&ply_shape(i, mesh));
+    }
+    for (i, light) in scene.lights.iter().enumerate() {
+        let _ = writeln!(xml, "  {}", emitter(i, light));
     }
     xml.push_str("</scene>\n");
     let path = dir.join("scene.xml");
@@ -239,11 +143,109 @@ pub fn export(scene: &Scene, dir: &Path) -> Result<PathBuf, ExportError> {
     Ok(path)
 }
 
+/// The `direct` integrator (one emitter sample, no BSDF sample) and the perspective sensor.
+fn integrator_and_sensor(scene: &Scene) -> String {
+    let (film, cam) = (scene.film, scene.camera);
+    let target = cam.position + cam.forward;
+    format!(
+        "  <integrator type=\"direct\">\n    <integer name=\"emitter_samples\" value=\"1\"/>\n    <integer name=\"bsdf_samples\" value=\"0\"/>\n  </integrator>\n  <sensor type=\"perspective\">\n    <string name=\"fov_axis\" value=\"x\"/>\n    <float name=\"fov\" value=\"{:?}\"/>\n    <transform name=\"to_world\">\n      <lookat origin=\"{}\" target=\"{}\" up=\"{}\"/>\n    </transform>\n    <sampler type=\"independent\">\n      <integer name=\"sample_count\" value=\"{}\"/>\n    </sampler>\n    <film type=\"hdrfilm\">\n      <integer name=\"width\" value=\"{}\"/>\n      <integer name=\"height\" value=\"{}\"/>\n      <string name=\"pixel_format\" value=\"rgb\"/>\n      <string name=\"component_format\" value=\"float32\"/>\n      <rfilter type=\"box\"/>\n    </film>\n  </sensor>\n",
+        cam.fov_degrees,
+        v3(cam.position),
+        v3(target),
+        v3(cam.up),
+        film.samples,
+        film.width,
+        film.height
+    )
+}
+
+/// Material `index` (named `name`): `diffuse` without a specular lobe, else the `phongrt` BSDF;
+/// two-sided either way.
+fn material(index: usize, name: &str, m: &Material) -> String {
+    let inner = if m.has_specular() {
+        format!(
+            "<bsdf type=\"phongrt\">\n      {}\n      {}\n      <float name=\"exponent\" value=\"{:?}\"/>\n    </bsdf>",
+            rgb("kd", m.kd),
+            rgb("ks", m.ks),
+            m.exponent
+        )
+    } else {
+        format!(
+            "<bsdf type=\"diffuse\">\n      {}\n    </bsdf>",
+            rgb("reflectance", m.kd)
+        )
+    };
+    format!(
+        "  <!-- material \"{}\" -->\n  <bsdf type=\"twosided\" id=\"material_{index}\">\n    {inner}\n  </bsdf>\n",
+        name.replace("--", "- -")
+    )
+}
+
+fn sphere(s: &Sphere) -> String {
+    format!(
+        "  <shape type=\"sphere\">\n    <point name=\"center\" value=\"{}\"/>\n    <float name=\"radius\" value=\"{:?}\"/>\n    <ref id=\"material_{}\"/>\n  </shape>\n",
+        v3(s.center),
+        s.radius,
+        s.material
+    )
+}
+
+/// Mesh `index`, whose PLY file is `meshes/mesh_{index}.ply`.
+fn ply_shape(index: usize, mesh: &Mesh) -> String {
+    format!(
+        "  <shape type=\"ply\">\n    <string name=\"filename\" value=\"meshes/mesh_{index}.ply\"/>\n    <boolean name=\"face_normals\" value=\"{}\"/>\n    <ref id=\"material_{}\"/>\n  </shape>\n",
+        mesh.shading == Shading::Flat,
+        mesh.material
+    )
+}
+
+/// Light `index` as an emitter, its intensity scaled by π.
+fn emitter(index: usize, light: &Light) -> String {
+    let pi = std::f32::consts::PI;
+    match *light {
+        Light::Point {
+            position, color, ..
+        } => format!(
+            "<emitter type=\"point\" id=\"light_{index}\">\n    <point name=\"position\" value=\"{}\"/>\n    {}\n  </emitter>",
+            v3(position),
+            rgb("intensity", pi * color)
+        ),
+        Light::Directional { direction, color } => format!(
+            "<emitter type=\"directional\" id=\"light_{index}\">\n    <vector name=\"direction\" value=\"{}\"/>\n    {}\n  </emitter>",
+            v3(direction),
+            rgb("irradiance", pi * color)
+        ),
+        Light::Spot {
+            position,
+            direction,
+            color,
+            cutoff,
+            beam,
+            ..
+        } => {
+            let up = if direction.x.abs() < 0.9 {
+                Vec3::X
+            } else {
+                Vec3::Y
+            };
+            format!(
+                "<emitter type=\"spot\" id=\"light_{index}\">\n    <transform name=\"to_world\">\n      <lookat origin=\"{}\" target=\"{}\" up=\"{}\"/>\n    </transform>\n    {}\n    <float name=\"cutoff_angle\" value=\"{:?}\"/>\n    <float name=\"beam_width\" value=\"{:?}\"/>\n  </emitter>",
+                v3(position),
+                v3(position + direction),
+                v3(up),
+                rgb("intensity", pi * color),
+                cutoff.to_degrees(),
+                beam.to_degrees()
+            )
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn scene(lights: &str, extra: &str) -> Result<Scene, InputError> {
+    fn scene(lights: &str, extra: &str) -> Result<Scene, crate::scene::InputError> {
         Scene::from_ron(
             &format!(
                 "Scene(camera: (position: (0.0, 0.0, 5.0), look_at: (0.0, 0.0, 0.0), fov: 30.0),
@@ -298,7 +300,7 @@ mod tests {
         )
         .unwrap();
         let dir = std::env::temp_dir().join(format!("phongrt-mitsuba-{}", std::process::id()));
-        let xml = std::fs::read_to_string(export(&s, &dir).unwrap()).unwrap();
+        let xml = std::fs::read_to_string(export_mitsuba(&s, &dir).unwrap()).unwrap();
         let pi = std::f32::consts::PI;
         let expected = format!("value=\"{:?}, {:?}, {:?}\"", pi, 2.0 * pi, 0.5 * pi);
         assert!(xml.contains(&expected), "{xml}");

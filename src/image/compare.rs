@@ -11,12 +11,9 @@
 //!
 //! The heatmap is the ꟻLIP error map through the magma colour map.
 
-use std::path::Path;
-
 use serde::Serialize;
 
-use crate::image::{Image, linear_to_srgb, read_exr};
-use crate::scene::{InputError, InputErrorKind};
+use super::{Image, linear_to_srgb, srgb_to_linear};
 
 /// How far one image is from a reference.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -113,48 +110,6 @@ pub fn side_by_side(ours: &Image, reference: &Image) -> Image {
         }
     }
     out
-}
-
-/// Reads an image for comparison: linear EXR, or PNG decoded from sRGB to linear.
-pub fn read_image(path: &Path) -> Result<Image, InputError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("exr") => read_exr(path),
-        Some("png") => {
-            let png = image::open(path)
-                .map_err(|e| {
-                    InputError::new(
-                        InputErrorKind::Unreadable,
-                        path,
-                        format!("cannot read PNG image: {e}"),
-                    )
-                })?
-                .to_rgb8();
-            let mut out = Image::new(png.width(), png.height());
-            for (x, y, p) in png.enumerate_pixels() {
-                let c = p.0.map(|v| srgb_to_linear(v as f32 / 255.0));
-                out.set(x, y, glam::Vec3::from_array(c));
-            }
-            Ok(out)
-        }
-        _ => Err(InputError::new(
-            InputErrorKind::Unreadable,
-            path,
-            "unknown image extension: expected .exr or .png",
-        )),
-    }
-}
-
-/// The inverse of the sRGB transfer curve.
-pub fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,369 @@
+//! All of a scene's geometry and the queries the renderer asks of it: the closest hit of a camera
+//! ray and whether a shadow ray is blocked.
+//!
+//! Each kind of primitive has its own BVHs ([`Accel`]), so a scene without meshes never enters
+//! the triangle path and one without spheres never the sphere path. The queries run through
+//! [`Simd::dispatch`] at the level chosen when the geometry was built.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::{Accel, Mesh, MeshStats, PackedTriangle, Ray, Sphere, Triangle, TriangleInfo};
+use crate::simd::{Kernels, Simd, SimdWork};
+
+/// What a closest-hit query found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HitKind {
+    /// The sphere at this BVH position.
+    Sphere(u32),
+    /// The triangle at this BVH position, with the barycentric weights of its vertices 1 and 2.
+    Triangle {
+        /// BVH position of the triangle.
+        index: u32,
+        /// Weight of vertex 1.
+        b1: f32,
+        /// Weight of vertex 2.
+        b2: f32,
+    },
+}
+
+/// A closest hit: distance and primitive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the ray.
+    pub t: f32,
+    /// What was hit.
+    pub kind: HitKind,
+}
+
+/// All of a scene's geometry: one set of BVHs per primitive kind, either absent when the scene
+/// has none.
+#[derive(Clone, Debug)]
+pub struct Geometry {
+    pub(super) spheres: Option<Accel<Sphere>>,
+    pub(super) triangles: Option<Accel<Triangle>>,
+    /// The triangles in BVH order again, laid out for the ray test.
+    pub(super) packed: Vec<PackedTriangle>,
+    /// For each triangle in BVH order, its mesh and face.
+    triangle_info: Vec<TriangleInfo>,
+    /// The instruction set the queries run on.
+    simd: Simd,
+    /// What building found in the meshes.
+    pub mesh_stats: MeshStats,
+    /// Seconds spent building the BVHs.
+    pub build_seconds: f64,
+}
+
+impl Geometry {
+    /// Builds the BVHs over `spheres` and the faces of `meshes`, for the instruction set
+    /// [`Simd::detect`] chooses. Degenerate (zero-area or non-finite) triangles are left out and
+    /// counted in [`Geometry::mesh_stats`].
+    pub fn build(spheres: &[Sphere], meshes: &[Mesh]) -> Self {
+        let start = Instant::now();
+        let mut stats = MeshStats::default();
+        let mut triangles = Vec::new();
+        let mut info = Vec::new();
+        for (m, mesh) in meshes.iter().enumerate() {
+            // In parallel (in order): the f64 degeneracy test is a tenth of a large build.
+            let faces: Vec<Option<Triangle>> = (0..mesh.faces.len())
+                .into_par_iter()
+                .map(|f| {
+                    let triangle = Triangle {
+                        vertices: mesh.face_positions(f),
+                    };
+                    (!triangle.is_degenerate()).then_some(triangle)
+                })
+                .collect();
+            for (f, triangle) in faces.into_iter().enumerate() {
+                let Some(triangle) = triangle else {
+                    stats.degenerate_triangles += 1;
+                    continue;
+                };
+                triangles.push(triangle);
+                info.push(TriangleInfo {
+                    mesh: m as u32,
+                    face: f as u32,
+                });
+            }
+        }
+        let spheres = Accel::build(spheres);
+        let triangles = Accel::build(&triangles);
+        let triangle_info = match &triangles {
+            Some(t) => (0..t.len() as u32)
+                .map(|i| info[t.original_index(i) as usize])
+                .collect(),
+            None => Vec::new(),
+        };
+        let packed = triangles.as_ref().map_or_else(Vec::new, |t| {
+            t.primitives.iter().map(PackedTriangle::from).collect()
+        });
+        Self {
+            spheres,
+            triangles,
+            packed,
+            triangle_info,
+            simd: Simd::detect(),
+            mesh_stats: stats,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The same geometry, queried at `simd`'s level.
+    pub fn with_simd(mut self, simd: Simd) -> Self {
+        self.simd = simd;
+        self
+    }
+
+    /// The instruction set the queries run on.
+    pub fn simd(&self) -> Simd {
+        self.simd
+    }
+
+    /// Whether there are any triangles.
+    pub fn has_triangles(&self) -> bool {
+        self.triangles.is_some()
+    }
+
+    /// Number of spheres and of (non-degenerate) triangles.
+    pub fn counts(&self) -> (usize, usize) {
+        (
+            self.spheres.as_ref().map_or(0, Accel::len),
+            self.triangles.as_ref().map_or(0, Accel::len),
+        )
+    }
+
+    /// The sphere at a BVH position from a [`Hit`].
+    #[inline(always)]
+    pub fn sphere(&self, index: u32) -> &Sphere {
+        self.spheres
+            .as_ref()
+            .expect("a sphere hit implies spheres")
+            .get(index)
+    }
+
+    /// The triangle at a BVH position from a [`Hit`], with its mesh and face.
+    #[inline(always)]
+    pub fn triangle(&self, index: u32) -> (&Triangle, TriangleInfo) {
+        let t = self
+            .triangles
+            .as_ref()
+            .expect("a triangle hit implies triangles")
+            .get(index);
+        (t, self.triangle_info[index as usize])
+    }
+
+    /// The nearest hit along `ray` in `(tmin, tmax)`, by traversing the BVHs.
+    pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        struct Work<'a>(&'a Geometry, &'a Ray);
+        impl SimdWork for Work<'_> {
+            type Output = Option<Hit>;
+            #[inline(always)]
+            fn run<K: Kernels>(self, kernels: K) -> Option<Hit> {
+                self.0.closest_hit_with(kernels, self.1)
+            }
+        }
+        self.simd.dispatch(Work(self, ray))
+    }
+
+    /// Whether anything lies along `ray` in `(tmin, tmax)`.
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        struct Work<'a>(&'a Geometry, &'a Ray);
+        impl SimdWork for Work<'_> {
+            type Output = bool;
+            #[inline(always)]
+            fn run<K: Kernels>(self, kernels: K) -> bool {
+                self.0.occluded_with(kernels, self.1)
+            }
+        }
+        self.simd.dispatch(Work(self, ray))
+    }
+
+    /// [`Geometry::closest_hit`] with `kernels`, compiled where it is called.
+    #[inline(always)]
+    pub(crate) fn closest_hit_with<K: Kernels>(&self, kernels: K, ray: &Ray) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut tmax = ray.tmax;
+        if let Some(triangles) = &self.triangles {
+            let shear = ray.shear();
+            triangles.closest(kernels, ray, |r, id| {
+                let query = Ray {
+                    tmax: r.tmax,
+                    ..*ray
+                };
+                match self.packed[id].intersect(&query, &shear) {
+                    Some(h) => {
+                        best = Some(Hit {
+                            t: h.t,
+                            kind: HitKind::Triangle {
+                                index: id as u32,
+                                b1: h.b1,
+                                b2: h.b2,
+                            },
+                        });
+                        h.t
+                    }
+                    None => f32::INFINITY,
+                }
+            });
+            if let Some(h) = best {
+                tmax = h.t;
+            }
+        }
+        if let Some(spheres) = &self.spheres {
+            let query = Ray { tmax, ..*ray };
+            spheres.closest(kernels, &query, |r, id| {
+                let t = spheres.primitives[id].intersect(&Ray {
+                    tmax: r.tmax,
+                    ..*ray
+                });
+                if t < r.tmax {
+                    best = Some(Hit {
+                        t,
+                        kind: HitKind::Sphere(id as u32),
+                    });
+                }
+                t
+            });
+        }
+        best
+    }
+
+    /// [`Geometry::occluded`] with `kernels`, compiled where it is called.
+    #[inline(always)]
+    pub(crate) fn occluded_with<K: Kernels>(&self, kernels: K, ray: &Ray) -> bool {
+        if let Some(spheres) = &self.spheres
+            && spheres.any(kernels, ray, |id| spheres.primitives[id].intersect(ray))
+        {
+            return true;
+        }
+        if let Some(triangles) = &self.triangles {
+            let shear = ray.shear();
+            return triangles.any(kernels, ray, |id| {
+                self.packed[id]
+                    .intersect(ray, &shear)
+                    .map_or(f32::INFINITY, |h| h.t)
+            });
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+
+    fn sphere(x: f32) -> Sphere {
+        Sphere {
+            center: Vec3::new(x, 0.0, 0.0),
+            radius: 0.5,
+            material: 0,
+        }
+    }
+
+    #[test]
+    fn closest_hit_picks_the_nearest_of_many() {
+        let spheres: Vec<Sphere> = (0..50).map(|i| sphere(i as f32 * 2.0)).collect();
+        let g = Geometry::build(&spheres, &[]);
+        let ray = Ray::new(Vec3::new(-10.0, 0.0, 0.0), Vec3::X, f32::INFINITY);
+        let hit = g.closest_hit(&ray).unwrap();
+        assert!((hit.t - 9.5).abs() < 1e-5, "{hit:?}");
+        let HitKind::Sphere(i) = hit.kind else {
+            panic!("expected a sphere")
+        };
+        assert_eq!(g.sphere(i).center.x, 0.0);
+        // A ray starting between spheres 3 and 4 hits sphere 4.
+        let ray = Ray::new(Vec3::new(7.0, 0.0, 0.0), Vec3::X, f32::INFINITY);
+        assert!((g.closest_hit(&ray).unwrap().t - 0.5).abs() < 1e-5);
+        assert!(g.occluded(&ray));
+        let short = Ray::new(Vec3::new(7.0, 0.0, 0.0), Vec3::X, 0.4);
+        assert!(!g.occluded(&short));
+    }
+
+    #[test]
+    fn axis_parallel_rays_with_negative_zero_components_hit() {
+        let spheres: Vec<Sphere> = (0..3).map(|i| sphere(i as f32 * 3.0)).collect();
+        let g = Geometry::build(&spheres, &[]);
+        for (origin, direction) in [
+            (Vec3::new(0.0, 0.0, 5.0), -Vec3::Z),
+            (Vec3::new(0.0, 5.0, 0.0), -Vec3::Y),
+            (Vec3::new(20.0, 0.0, 0.0), -Vec3::X),
+        ] {
+            let ray = Ray::new(origin, direction, f32::INFINITY);
+            assert!(g.closest_hit(&ray).is_some(), "{origin} {direction}");
+            assert!(g.occluded(&ray), "{origin} {direction}");
+        }
+    }
+
+    #[test]
+    fn single_triangle_and_sphere_in_front() {
+        let mesh = Mesh {
+            positions: vec![
+                Vec3::new(-1.0, -1.0, -5.0),
+                Vec3::new(1.0, -1.0, -5.0),
+                Vec3::new(0.0, 1.0, -5.0),
+            ],
+            faces: vec![[0, 1, 2], [0, 0, 1]],
+            ..Default::default()
+        };
+        let g = Geometry::build(&[], std::slice::from_ref(&mesh));
+        assert_eq!(g.mesh_stats.degenerate_triangles, 1);
+        let ray = Ray::new(Vec3::ZERO, -Vec3::Z, f32::INFINITY);
+        let hit = g.closest_hit(&ray).unwrap();
+        assert!((hit.t - 5.0).abs() < 1e-6);
+        let s = Sphere {
+            center: Vec3::new(0.0, 0.0, -2.0),
+            radius: 0.5,
+            material: 0,
+        };
+        let g = Geometry::build(&[s], &[mesh]);
+        assert!((g.closest_hit(&ray).unwrap().t - 1.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn split_bvh_finds_what_testing_every_triangle_finds() {
+        // 40 000 triangles: built as two halves. Oracle: the ray test on every triangle.
+        let data = crate::scene::procedural::torus(1.0, 0.35, 200, 100);
+        let mesh = Mesh {
+            positions: data.positions.iter().map(|p| p.as_vec3()).collect(),
+            faces: data.faces.clone(),
+            ..Default::default()
+        };
+        let triangles: Vec<Triangle> = (0..mesh.faces.len())
+            .map(|f| Triangle {
+                vertices: mesh.face_positions(f),
+            })
+            .collect();
+        assert!(triangles.len() >= super::super::SPLIT_BUILD_MIN);
+        let g = Geometry::build(&[], &[mesh]);
+        let accel = g.triangles.as_ref().unwrap();
+        assert_eq!(accel.parts.len(), 2);
+        let mut random = super::super::test_random(0x2545_f491);
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..3000 {
+            let origin = Vec3::new(random(), random(), random()) * 3.0 + Vec3::new(0.0, 0.0, 2.5);
+            let target = Vec3::new(random(), random(), random()) * 1.4;
+            let ray = Ray::new(origin, (target - origin).normalize(), f32::INFINITY);
+            let shear = ray.shear();
+            let nearest = triangles
+                .iter()
+                .filter_map(|t| t.intersect(&ray, &shear))
+                .map(|h| h.t)
+                .fold(f32::INFINITY, f32::min);
+            let found = g.closest_hit(&ray).map_or(f32::INFINITY, |h| h.t);
+            assert_eq!(found, nearest, "ray from {origin} to {target}");
+            assert_eq!(g.occluded(&ray), nearest.is_finite());
+            if nearest.is_finite() {
+                hits += 1;
+                // A segment that ends before the nearest hit is unoccluded.
+                let short = Ray::new(ray.origin, ray.direction, nearest * 0.999);
+                assert!(!g.occluded(&short));
+            } else {
+                misses += 1;
+            }
+        }
+        assert!(hits > 500 && misses > 500, "{hits} hits, {misses} misses");
+    }
+}

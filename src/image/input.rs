@@ -1,0 +1,61 @@
+//! Reading images: linear EXR (references, our own renders) and 8-bit sRGB PNG.
+
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::{Image, srgb_to_linear};
+use crate::scene::{InputError, InputErrorKind};
+
+/// Reads the first RGB(A) layer of an EXR file as a linear image.
+pub fn read_exr(path: &Path) -> Result<Image, InputError> {
+    let result = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |resolution, _| Image::new(resolution.width() as u32, resolution.height() as u32),
+        |image: &mut Image, position, (r, g, b, _a): (f32, f32, f32, f32)| {
+            image.set(position.x() as u32, position.y() as u32, Vec3::new(r, g, b));
+        },
+    );
+    result
+        .map(|i| i.layer_data.channel_data.pixels)
+        .map_err(|e| {
+            InputError::new(
+                InputErrorKind::Unreadable,
+                path,
+                format!("cannot read EXR image: {e}"),
+            )
+        })
+}
+
+/// Reads an image for comparison: linear EXR, or PNG decoded from sRGB to linear.
+pub fn read_image(path: &Path) -> Result<Image, InputError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("exr") => read_exr(path),
+        Some("png") => {
+            let png = image::open(path)
+                .map_err(|e| {
+                    InputError::new(
+                        InputErrorKind::Unreadable,
+                        path,
+                        format!("cannot read PNG image: {e}"),
+                    )
+                })?
+                .to_rgb8();
+            let mut out = Image::new(png.width(), png.height());
+            for (x, y, p) in png.enumerate_pixels() {
+                let c = p.0.map(|v| srgb_to_linear(v as f32 / 255.0));
+                out.set(x, y, Vec3::from_array(c));
+            }
+            Ok(out)
+        }
+        _ => Err(InputError::new(
+            InputErrorKind::Unreadable,
+            path,
+            "unknown image extension: expected .exr or .png",
+        )),
+    }
+}

@@ -1,0 +1,242 @@
+//! Adaptive sampling: one ray through every pixel center, then more samples only where the
+//! centers show an edge (see [`super::Sampling::Adaptive`]).
+//!
+//! A pixel is refined when one of its 8 neighbors saw a different object, or when its center
+//! is not close to the mean of two opposite neighbors (horizontally, vertically or diagonally):
+//! a second difference, which is what separates a pixel's box-filtered value from its center
+//! value (about (f_xx + f_yy)/24 in pixel units), so linear gradients are never refined and
+//! edges and shadow boundaries always are. Border pixels have no neighbor beyond the image, so
+//! the first pass also traces one probe at the middle of each outer side.
+
+use glam::Vec3;
+
+use super::tiles::{Runner, Tile};
+use super::{Integrator, Pass, RayCounts, RenderError, TileResult, sample};
+use crate::image::Image;
+use crate::simd::Kernels;
+
+use super::blocks::TileBundles;
+
+/// Relative spread of a refined pixel's first half of samples above which it gets the second
+/// half: `max − min > 0.5 · (max + 0.1)` in some channel, as where an edge meets a dark
+/// background.
+const HIGH_CONTRAST: f32 = 0.5;
+
+/// Both adaptive passes; writes the first pass's pixels into `image` and its rays into `rays`,
+/// and returns the second pass's tiles.
+pub(super) fn render(
+    integrator: &Integrator,
+    runner: &Runner,
+    tiles: &[Tile],
+    threshold: f32,
+    image: &mut Image,
+    rays: &mut RayCounts,
+) -> Result<Vec<TileResult>, RenderError> {
+    let film = integrator.scene.film;
+    let mut first = runner.run(tiles, |_, tile| {
+        integrator.dispatch(tile, Pass::Centers { threshold })
+    })?;
+    // The second pass reuses the first's bundles, tile by tile.
+    let bundles: Vec<Option<TileBundles>> = first.iter_mut().map(|r| r.bundles.take()).collect();
+    let mut objects = vec![0u32; image.pixels.len()];
+    let mut border_edges = vec![false; image.pixels.len()];
+    for (tile, result) in tiles.iter().zip(first) {
+        *rays += result.rays;
+        for &(x, y) in &result.border_edges {
+            border_edges[(y * film.width + x) as usize] = true;
+        }
+        tile.paste(image, &result.pixels);
+        for ((x, y), &id) in tile.pixels().zip(&result.objects) {
+            objects[(y * film.width + x) as usize] = id;
+        }
+    }
+    let centers = Centers {
+        image,
+        objects: &objects,
+        border_edges: &border_edges,
+    };
+    runner.run(tiles, |index, tile| {
+        let pass = Pass::Refine {
+            threshold,
+            centers: &centers,
+            bundles: bundles[index].as_ref(),
+        };
+        integrator.dispatch(tile, pass)
+    })
+}
+
+/// The first pass over the whole image: pixel-center colors and objects.
+pub(super) struct Centers<'a> {
+    image: &'a Image,
+    objects: &'a [u32],
+    /// Border pixels whose probe beyond the image edge saw another object or color.
+    border_edges: &'a [bool],
+}
+
+impl Centers<'_> {
+    /// Whether pixel (`x`, `y`) needs more than its center sample (see the module docs).
+    #[inline(always)]
+    fn need_refinement(&self, x: usize, y: usize, threshold: f32) -> bool {
+        let (w, h) = (self.image.width as usize, self.image.height as usize);
+        let here = y * w + x;
+        if self.border_edges[here] {
+            return true;
+        }
+        // The neighbor at (dx, dy); one beyond the image counts as the pixel itself (same
+        // object, same color). Inside the image no bounds need checking.
+        let interior = x > 0 && y > 0 && x + 1 < w && y + 1 < h;
+        let at = |dx: isize, dy: isize| -> usize {
+            if interior {
+                (here as isize + dy * w as isize + dx) as usize
+            } else {
+                let (nx, ny) = (x as isize + dx, y as isize + dy);
+                if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
+                    here
+                } else {
+                    ny as usize * w + nx as usize
+                }
+            }
+        };
+        let object = self.objects[here];
+        const AROUND: [(isize, isize); 8] = [
+            (-1, -1),
+            (0, -1),
+            (1, -1),
+            (-1, 0),
+            (1, 0),
+            (-1, 1),
+            (0, 1),
+            (1, 1),
+        ];
+        // Loops rather than `Iterator::any`, which would not be inlined into the tile's
+        // instruction set level.
+        for (dx, dy) in AROUND {
+            if self.objects[at(dx, dy)] != object {
+                return true;
+            }
+        }
+        let color = self.image.pixels[here];
+        for (dx, dy) in [(1, 0), (0, 1), (1, 1), (1, -1)] {
+            let mean = 0.5 * (self.image.pixels[at(-dx, -dy)] + self.image.pixels[at(dx, dy)]);
+            if colors_differ(color, mean, threshold) {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// Whether two colors disagree by more than `threshold`, relative to `max(a, b) + 0.1` per
+/// channel (the same 0.1 floor as relMSE's `b² + 0.01`).
+#[inline(always)]
+pub fn colors_differ(a: Vec3, b: Vec3, threshold: f32) -> bool {
+    (a - b)
+        .abs()
+        .cmpgt(threshold * (a.max(b) + Vec3::splat(0.1)))
+        .any()
+}
+
+/// Pass 1: one sample at each pixel center and the object it hit, and for border pixels a probe
+/// at the middle of each outer side.
+#[inline(always)]
+pub(super) fn center_tile<K: Kernels>(
+    integrator: &Integrator<K>,
+    tile: &Tile,
+    threshold: f32,
+) -> TileResult {
+    let film = integrator.scene.film;
+    let mut rays = RayCounts::default();
+    let (mut pixels, mut objects) = (
+        Vec::with_capacity(tile.pixel_count()),
+        Vec::with_capacity(tile.pixel_count()),
+    );
+    let mut border_edges = Vec::new();
+    let bundles = TileBundles::new(integrator, tile);
+    for (x, y) in tile.pixels() {
+        let bundle = bundles.at(x, y);
+        let ray = integrator.camera.ray(x as f32 + 0.5, y as f32 + 0.5);
+        let (color, object) = integrator.trace_object(&ray, bundle, &mut rays);
+        pixels.push(color);
+        objects.push(object);
+        let outer_sides = [
+            (x == 0, (0.0, 0.5)),
+            (x + 1 == film.width, (1.0, 0.5)),
+            (y == 0, (0.5, 0.0)),
+            (y + 1 == film.height, (0.5, 1.0)),
+        ];
+        for (outer, (u, v)) in outer_sides {
+            if !outer {
+                continue;
+            }
+            let probe = integrator.camera.ray(x as f32 + u, y as f32 + v);
+            let (probe_color, probe_object) = integrator.trace_object(&probe, bundle, &mut rays);
+            if probe_object != object || colors_differ(probe_color, color, threshold) {
+                border_edges.push((x, y));
+                break;
+            }
+        }
+    }
+    TileResult {
+        pixels,
+        objects,
+        border_edges,
+        bundles: Some(bundles),
+        rays,
+        refined: 0,
+    }
+}
+
+/// Pass 2: refined pixels get stratified samples (see [`refined_pixel`]); the others keep their
+/// center sample.
+#[inline(always)]
+pub(super) fn refine_tile<K: Kernels>(
+    integrator: &Integrator<K>,
+    tile: &Tile,
+    threshold: f32,
+    centers: &Centers,
+    bundles: Option<&TileBundles>,
+) -> TileResult {
+    let mut rays = RayCounts::default();
+    let mut refined = 0;
+    let mut pixels = Vec::with_capacity(tile.pixel_count());
+    for (x, y) in tile.pixels() {
+        if centers.need_refinement(x as usize, y as usize, threshold) {
+            refined += 1;
+            let bundle = bundles.and_then(|b| b.at(x, y));
+            pixels.push(refined_pixel(integrator, x, y, bundle, &mut rays));
+        } else {
+            pixels.push(centers.image.get(x, y));
+        }
+    }
+    TileResult::pixels(pixels, rays, refined)
+}
+
+/// A refined pixel: the first half of its `film.samples` stratified samples (at least 2), and
+/// when they show a high contrast (some channel's spread above [`HIGH_CONTRAST`]` · (max +
+/// 0.1)`) the other half too. The samples are a prefix of the pixel's Sobol sequence either way,
+/// so both counts stay stratified.
+#[inline(always)]
+fn refined_pixel<K: Kernels>(
+    integrator: &Integrator<K>,
+    x: u32,
+    y: u32,
+    bundle: Option<&crate::geometry::Bundle>,
+    rays: &mut RayCounts,
+) -> Vec3 {
+    let samples = integrator.scene.film.samples;
+    let first = (samples / 2).max(2).min(samples);
+    let mut sum = Vec3::ZERO;
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for s in 0..first {
+        let color = sample(integrator, x, y, s, bundle, rays);
+        (lo, hi) = (lo.min(color), hi.max(color));
+        sum += color;
+    }
+    if !colors_differ(lo, hi, HIGH_CONTRAST) {
+        return sum * (1.0 / first as f32);
+    }
+    for s in first..samples {
+        sum += sample(integrator, x, y, s, bundle, rays);
+    }
+    sum * (1.0 / samples as f32)
+}

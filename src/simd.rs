@@ -1,0 +1,252 @@
+//! Which instruction set the ray traversal runs on, chosen once at run time, and the one place
+//! that calls code compiled for instructions the build itself does not assume.
+//!
+//! The default build assumes only its target's baseline (SSE2 on x86-64), so one binary runs on
+//! every CPU of its architecture. [`Simd::detect`] asks the CPU once which of the faster levels
+//! it has ([`Level::Avx2`]: AVX2, FMA, BMI and the x86-64-v3 set; [`Level::Avx512`]: AVX-512
+//! F/VL/BW/DQ/CD on top). Work that should run at the chosen level implements [`SimdWork`]:
+//! [`Simd::dispatch`] runs its one generic body inside a function compiled for that level, with
+//! the [`Kernels`] of that level, so everything the body inlines (traversal loops, ray tests) is
+//! compiled for it too. Every kernel has a portable version, compiled on every platform, and each
+//! level's kernels compute exactly the same bits, so images never depend on the CPU.
+//!
+//! The environment variable `PHONGRT_SIMD` (`portable`, `avx2` or `avx512`) asks for a level, for
+//! tests and measurements; a level the CPU lacks is never used (the best one it has is taken).
+//!
+//! # Why the `unsafe` here is sound
+//!
+//! Calling a function compiled with `#[target_feature]` is undefined behaviour on a CPU without
+//! those features, so Rust makes such calls `unsafe` from code compiled without them. A [`Simd`]
+//! holds a level only after [`Level::is_supported`] asked the CPU for every feature that level's
+//! functions enable, and its field is private, so no other code can make one that claims more. The
+//! kernel tokens ([`Avx2`], [`Avx512`]) have private fields too and are only made by `dispatch`
+//! after that check: holding one proves the CPU has the features its kernels use.
+
+#![allow(unsafe_code)]
+
+use obvhs::cwbvh::node::CwBvhNode;
+
+/// An instruction set level of the traversal kernels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum Level {
+    /// What every CPU of the build target has; obvhs's own node test.
+    Portable,
+    /// x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, POPCNT and SSE4.2.
+    Avx2,
+    /// x86-64-v4: [`Level::Avx2`] plus AVX-512 F, VL, BW, DQ and CD.
+    Avx512,
+}
+
+impl Level {
+    /// Every level, slowest first.
+    pub const ALL: [Level; 3] = [Level::Portable, Level::Avx2, Level::Avx512];
+
+    /// The name `PHONGRT_SIMD` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Level::Portable => "portable",
+            Level::Avx2 => "avx2",
+            Level::Avx512 => "avx512",
+        }
+    }
+
+    /// Whether this CPU has every feature the level's code is compiled with.
+    pub fn is_supported(self) -> bool {
+        match self {
+            Level::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx2 => x86::has_avx2(),
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx512 => x86::has_avx2() && x86::has_avx512(),
+            #[cfg(not(target_arch = "x86_64"))]
+            Level::Avx2 | Level::Avx512 => false,
+        }
+    }
+}
+
+impl std::fmt::Display for Level {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A level this CPU supports (see the module docs for why that matters).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Simd {
+    level: Level,
+}
+
+impl Simd {
+    /// The portable level, which every CPU runs.
+    pub const PORTABLE: Simd = Simd {
+        level: Level::Portable,
+    };
+
+    /// `level`, when this CPU supports it.
+    pub fn new(level: Level) -> Option<Simd> {
+        level.is_supported().then_some(Simd { level })
+    }
+
+    /// The level to use: the one `PHONGRT_SIMD` names when the CPU supports it, else the fastest
+    /// the CPU supports. Decided once per process.
+    pub fn detect() -> Simd {
+        static CHOSEN: std::sync::OnceLock<Simd> = std::sync::OnceLock::new();
+        *CHOSEN.get_or_init(|| {
+            let asked = std::env::var("PHONGRT_SIMD").ok();
+            let asked = Level::ALL
+                .into_iter()
+                .find(|l| asked.as_deref() == Some(l.name()));
+            asked.and_then(Simd::new).unwrap_or_else(Simd::fastest)
+        })
+    }
+
+    /// The fastest level this CPU supports. AVX-512 is left out: the 8-wide node test gains
+    /// nothing from it (docs/performance.md).
+    pub fn fastest() -> Simd {
+        Simd::new(Level::Avx2).unwrap_or(Simd::PORTABLE)
+    }
+
+    /// Every level this CPU supports, slowest first.
+    pub fn supported() -> Vec<Simd> {
+        Level::ALL.into_iter().filter_map(Simd::new).collect()
+    }
+
+    /// The level.
+    pub fn level(self) -> Level {
+        self.level
+    }
+
+    /// Runs `work` compiled for this level, with this level's kernels.
+    #[inline(always)]
+    pub fn dispatch<W: SimdWork>(self, work: W) -> W::Output {
+        match self.level {
+            Level::Portable => work.run(Portable),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a Simd holds Avx2 only when the CPU has every feature run_avx2 enables.
+            Level::Avx2 => unsafe { x86::run_avx2(work) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: likewise for Avx512 and run_avx512.
+            Level::Avx512 => unsafe { x86::run_avx512(work) },
+            #[cfg(not(target_arch = "x86_64"))]
+            Level::Avx2 | Level::Avx512 => work.run(Portable),
+        }
+    }
+}
+
+impl Default for Simd {
+    fn default() -> Self {
+        Simd::detect()
+    }
+}
+
+/// Work with one generic body for every level. `run` should be `#[inline(always)]`, so that it
+/// is compiled into the level's own function rather than once at the portable level.
+pub trait SimdWork {
+    /// What the work gives.
+    type Output;
+    /// Does the work with `kernels`.
+    fn run<K: Kernels>(self, kernels: K) -> Self::Output;
+}
+
+/// The operations that have a faster version at some level.
+pub trait Kernels: Copy {
+    /// The children of a CWBVH node that `ray` hits, as obvhs's `CwBvhNode::intersect_ray` gives
+    /// them, bit for bit.
+    fn cwbvh_node_hits(self, node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32;
+}
+
+/// The portable kernels.
+#[derive(Clone, Copy, Debug)]
+pub struct Portable;
+
+impl Kernels for Portable {
+    #[inline(always)]
+    fn cwbvh_node_hits(self, node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
+        node.intersect_ray(ray, oct_inv4)
+    }
+}
+
+/// The AVX2 kernels; a value exists only on a CPU with [`Level::Avx2`].
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx2 {
+    _proof: (),
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Kernels for Avx2 {
+    #[inline(always)]
+    fn cwbvh_node_hits(self, node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
+        // SAFETY: an Avx2 exists only on a CPU with AVX2 (see the type).
+        unsafe { crate::geometry::cwbvh_node_hits_avx2(node, ray, oct_inv4) }
+    }
+}
+
+/// The AVX-512 kernels; a value exists only on a CPU with [`Level::Avx512`].
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx512 {
+    _proof: (),
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Kernels for Avx512 {
+    #[inline(always)]
+    fn cwbvh_node_hits(self, node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
+        // SAFETY: an Avx512 exists only on a CPU with AVX-512 and AVX2 (see the type).
+        unsafe { crate::geometry::cwbvh_node_hits_avx2(node, ray, oct_inv4) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{Avx2, Avx512, SimdWork};
+
+    pub fn has_avx2() -> bool {
+        std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("avx")
+            && std::arch::is_x86_feature_detected!("fma")
+            && std::arch::is_x86_feature_detected!("bmi1")
+            && std::arch::is_x86_feature_detected!("bmi2")
+            && std::arch::is_x86_feature_detected!("lzcnt")
+            && std::arch::is_x86_feature_detected!("popcnt")
+            && std::arch::is_x86_feature_detected!("sse4.2")
+    }
+
+    pub fn has_avx512() -> bool {
+        std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512cd")
+    }
+
+    /// `work` compiled for x86-64-v3. Caller: the CPU has what [`has_avx2`] checks.
+    #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2")]
+    pub unsafe fn run_avx2<W: SimdWork>(work: W) -> W::Output {
+        work.run(Avx2 { _proof: () })
+    }
+
+    /// `work` compiled for x86-64-v4. Caller: the CPU has what [`has_avx2`] and [`has_avx512`]
+    /// check.
+    #[target_feature(
+        enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2,avx512f,avx512vl,avx512bw,avx512dq,avx512cd"
+    )]
+    pub unsafe fn run_avx512<W: SimdWork>(work: W) -> W::Output {
+        work.run(Avx512 { _proof: () })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn portable_is_always_supported_and_forced_levels_are_checked() {
+        assert!(Simd::supported().contains(&Simd::PORTABLE));
+        for level in Level::ALL {
+            assert_eq!(Simd::new(level).is_some(), level.is_supported());
+        }
+        assert!(Simd::fastest().level().is_supported());
+    }
+}
