@@ -4,7 +4,7 @@
 //! meshes) → [`geometry`] (primitives and obvhs BVHs) → [`shade`] (the stand-alone Phong shader)
 //! → [`render`] (camera, tiles, sampling) → [`image`] (PNG and EXR output, comparison).
 //! [`PreparedScene`] runs the whole pipeline from a scene file to an image; [`export`] writes
-//! scenes for Mitsuba 3 and meshes as PLY; [`bench`] and [`report`] measure speed and error;
+//! scenes for Mitsuba 3 and meshes as PLY; [`mod@bench`] and [`report`] measure speed and error;
 //! [`sphere_demo`] is a second front end that reuses the shader without any ray tracing;
 //! [`simd`] chooses the traversal's instruction set at run time; [`cli`] is the command line.
 //!

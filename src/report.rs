@@ -164,64 +164,70 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, Error> {
     std::fs::create_dir_all(&work).map_err(internal)?;
     let mut points = Vec::new();
     for name in &scenes {
-        let scene_path = root.join("scenes").join(format!("{name}.ron"));
-        let reference = read_exr(&root.join("renders/reference").join(format!("{name}.exr")))?;
-        let image = work.join(format!("{name}.exr"));
-        let mitsuba = if options.mitsuba {
-            let scene = Scene::load(&scene_path)?;
-            let dir = work.join(format!("mitsuba_{name}"));
-            let xml = export_mitsuba(&scene, &dir)?;
-            Some((xml, work.join(format!("{name}_mitsuba.exr"))))
-        } else {
-            None
-        };
-        // Both renderers at one sample count, then the next: a burst of load on this shared
-        // machine then falls on both rather than on one renderer's whole curve.
-        let mut scene_points = Vec::new();
-        for &spp in &options.samples {
-            for (mode, flag) in [("adaptive", "--max-samples"), ("uniform", "--samples")] {
-                let seconds = time_phongrt(&scene_path, flag, spp, &image, options.repeat)?;
-                let m = metrics(&image, &reference)?;
-                eprintln!(
-                    "{name} phongrt {mode} {spp} spp: {seconds:.4} s, relMSE {:.2e}",
-                    m.rel_mse
-                );
-                scene_points.push(Point {
-                    scene: name.clone(),
-                    renderer: "phongrt".into(),
-                    mode: mode.into(),
-                    spp,
-                    seconds,
-                    rel_mse: m.rel_mse,
-                    bad_pixel_share: m.bad_pixel_share,
-                });
-            }
-            if let Some((xml, image)) = &mitsuba {
-                let seconds = time_mitsuba(xml, spp, image, options.repeat)?;
-                let m = metrics(image, &reference)?;
-                eprintln!(
-                    "{name} mitsuba {spp} spp: {seconds:.4} s, relMSE {:.2e}",
-                    m.rel_mse
-                );
-                scene_points.push(Point {
-                    scene: name.clone(),
-                    renderer: "mitsuba".into(),
-                    mode: "independent".into(),
-                    spp,
-                    seconds,
-                    rel_mse: m.rel_mse,
-                    bad_pixel_share: m.bad_pixel_share,
-                });
-            }
-        }
-        // Listed by renderer and mode, each by sample count.
-        scene_points.sort_by_key(|p| match (p.renderer.as_str(), p.mode.as_str()) {
-            ("phongrt", "adaptive") => 0,
-            ("phongrt", _) => 1,
-            _ => 2,
-        });
-        points.extend(scene_points);
+        points.extend(measure_scene(name, &root, &work, options)?);
     }
+    Ok(points)
+}
+
+/// The points of scene `name` (`root/scenes/NAME.ron`, its reference in
+/// `root/renders/reference/`), rendering into `work`.
+fn measure_scene(
+    name: &str,
+    root: &Path,
+    work: &Path,
+    options: &ReportOptions,
+) -> Result<Vec<Point>, Error> {
+    let scene_path = root.join("scenes").join(format!("{name}.ron"));
+    let reference = read_exr(&root.join("renders/reference").join(format!("{name}.exr")))?;
+    let image = work.join(format!("{name}.exr"));
+    let mitsuba = if options.mitsuba {
+        let scene = Scene::load(&scene_path)?;
+        let xml = export_mitsuba(&scene, &work.join(format!("mitsuba_{name}")))?;
+        Some((xml, work.join(format!("{name}_mitsuba.exr"))))
+    } else {
+        None
+    };
+    let point = |renderer: &str, mode: &str, spp: u32, seconds: f64, m: Metrics| {
+        eprintln!(
+            "{name} {renderer} {mode} {spp} spp: {seconds:.4} s, relMSE {:.2e}",
+            m.rel_mse
+        );
+        Point {
+            scene: name.to_string(),
+            renderer: renderer.into(),
+            mode: mode.into(),
+            spp,
+            seconds,
+            rel_mse: m.rel_mse,
+            bad_pixel_share: m.bad_pixel_share,
+        }
+    };
+    // Both renderers at one sample count, then the next: a burst of load on this shared
+    // machine then falls on both rather than on one renderer's whole curve.
+    let mut points = Vec::new();
+    for &spp in &options.samples {
+        for (mode, flag) in [("adaptive", "--max-samples"), ("uniform", "--samples")] {
+            let seconds = time_phongrt(&scene_path, flag, spp, &image, options.repeat)?;
+            points.push(point(
+                "phongrt",
+                mode,
+                spp,
+                seconds,
+                metrics(&image, &reference)?,
+            ));
+        }
+        if let Some((xml, image)) = &mitsuba {
+            let seconds = time_mitsuba(xml, spp, image, options.repeat)?;
+            let m = metrics(image, &reference)?;
+            points.push(point("mitsuba", "independent", spp, seconds, m));
+        }
+    }
+    // Listed by renderer and mode, each by sample count.
+    points.sort_by_key(|p| match (p.renderer.as_str(), p.mode.as_str()) {
+        ("phongrt", "adaptive") => 0,
+        ("phongrt", _) => 1,
+        _ => 2,
+    });
     Ok(points)
 }
 
@@ -339,98 +345,147 @@ pub fn plot(points: &[Point], path: &Path) -> Result<(), Error> {
     let root =
         BitMapBackend::new(path, (420 * columns as u32, 320 * rows as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(internal)?;
-    let panels = root.split_evenly((rows, columns));
-    let series = [
-        (
-            "phongrt",
-            "adaptive",
-            RGBColor(200, 60, 30),
-            "phongrt adaptive",
-        ),
-        (
-            "phongrt",
-            "uniform",
-            RGBColor(230, 150, 40),
-            "phongrt uniform",
-        ),
-        ("mitsuba", "independent", RGBColor(40, 90, 200), "Mitsuba 3"),
-    ];
-    for (scene, panel) in scenes.iter().zip(panels.iter()) {
+    for (scene, panel) in scenes.iter().zip(root.split_evenly((rows, columns)).iter()) {
         let mine: Vec<&Point> = points.iter().filter(|p| p.scene == *scene).collect();
-        let (tmin, tmax) = mine.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
-            (a.min(p.seconds), b.max(p.seconds))
-        });
-        let (emin, emax) = mine
-            .iter()
-            .fold((REL_MSE_BOUND, REL_MSE_BOUND), |(a, b), p| {
-                (a.min(p.rel_mse), b.max(p.rel_mse))
-            });
-        let mut builder = ChartBuilder::on(panel);
-        builder
-            .margin(12)
-            .x_label_area_size(if has_font { 32 } else { 0 })
-            .y_label_area_size(if has_font { 56 } else { 0 });
-        if has_font {
-            builder.caption(*scene, ("sans-serif", 18));
-        }
-        let mut chart = builder
-            .build_cartesian_2d(
-                (tmin * 0.7..tmax * 1.4).log_scale(),
-                (emin * 0.5..emax * 2.0).log_scale(),
-            )
-            .map_err(internal)?;
-        if has_font {
-            chart
-                .configure_mesh()
-                .x_desc("seconds")
-                .y_desc("relMSE")
-                .x_labels(6)
-                .y_labels(6)
-                .x_label_formatter(&|v| format!("{v:.2}"))
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .draw()
-                .map_err(internal)?;
-        }
-        chart
-            .draw_series(LineSeries::new(
-                [(tmin * 0.7, REL_MSE_BOUND), (tmax * 1.4, REL_MSE_BOUND)],
-                BLACK.mix(0.4),
-            ))
-            .map_err(internal)?;
-        for (renderer, mode, color, label) in series {
-            // Joined in order of sample count.
-            let mut ordered: Vec<&&Point> = mine
-                .iter()
-                .filter(|p| p.renderer == renderer && p.mode == mode)
-                .collect();
-            if ordered.is_empty() {
-                continue;
-            }
-            ordered.sort_by_key(|p| p.spp);
-            let pts: Vec<(f64, f64)> = ordered.iter().map(|p| (p.seconds, p.rel_mse)).collect();
-            let drawn = chart
-                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                .map_err(internal)?;
-            if has_font {
-                drawn.label(label).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-            }
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                .map_err(internal)?;
-        }
-        if has_font {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK.mix(0.3))
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(internal)?;
-        }
+        plot_panel(panel, scene, &mine, has_font)?;
     }
     root.present().map_err(internal)?;
+    Ok(())
+}
+
+/// A plotted curve: the points of one renderer and mode.
+struct Curve {
+    renderer: &'static str,
+    mode: &'static str,
+    rgb: (u8, u8, u8),
+    label: &'static str,
+}
+
+const CURVES: [Curve; 3] = [
+    Curve {
+        renderer: "phongrt",
+        mode: "adaptive",
+        rgb: (200, 60, 30),
+        label: "phongrt adaptive",
+    },
+    Curve {
+        renderer: "phongrt",
+        mode: "uniform",
+        rgb: (230, 150, 40),
+        label: "phongrt uniform",
+    },
+    Curve {
+        renderer: "mitsuba",
+        mode: "independent",
+        rgb: (40, 90, 200),
+        label: "Mitsuba 3",
+    },
+];
+
+/// The smallest and largest of `values`.
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    })
+}
+
+/// One scene's panel: seconds against relMSE for each renderer and mode, and the bound.
+fn plot_panel(
+    panel: &plotters::drawing::DrawingArea<
+        plotters::prelude::BitMapBackend,
+        plotters::coord::Shift,
+    >,
+    scene: &str,
+    points: &[&Point],
+    has_font: bool,
+) -> Result<(), Error> {
+    use plotters::prelude::*;
+    let (tmin, tmax) = range(points.iter().map(|p| p.seconds));
+    let (emin, emax) = range(points.iter().map(|p| p.rel_mse).chain([REL_MSE_BOUND]));
+    let mut builder = ChartBuilder::on(panel);
+    builder
+        .margin(12)
+        .x_label_area_size(if has_font { 32 } else { 0 })
+        .y_label_area_size(if has_font { 56 } else { 0 });
+    if has_font {
+        builder.caption(scene, ("sans-serif", 18));
+    }
+    let mut chart = builder
+        .build_cartesian_2d(
+            (tmin * 0.7..tmax * 1.4).log_scale(),
+            (emin * 0.5..emax * 2.0).log_scale(),
+        )
+        .map_err(internal)?;
+    if has_font {
+        chart
+            .configure_mesh()
+            .x_desc("seconds")
+            .y_desc("relMSE")
+            .x_labels(6)
+            .y_labels(6)
+            .x_label_formatter(&|v| format!("{v:.2}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()
+            .map_err(internal)?;
+    }
+    chart
+        .draw_series(LineSeries::new(
+            [(tmin * 0.7, REL_MSE_BOUND), (tmax * 1.4, REL_MSE_BOUND)],
+            BLACK.mix(0.4),
+        ))
+        .map_err(internal)?;
+    for curve in CURVES {
+        let (r, g, b) = curve.rgb;
+        let mut ordered: Vec<&&Point> = points
+            .iter()
+            .filter(|p| p.renderer == curve.renderer && p.mode == curve.mode)
+            .collect();
+        ordered.sort_by_key(|p| p.spp);
+        let label = has_font.then_some(curve.label);
+        plot_curve(&mut chart, &ordered, RGBColor(r, g, b), label)?;
+    }
+    if has_font {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK.mix(0.3))
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(internal)?;
+    }
+    Ok(())
+}
+
+/// One renderer's points, joined in the order given, labelled with `label` in the legend.
+fn plot_curve(
+    chart: &mut plotters::chart::ChartContext<
+        '_,
+        plotters::prelude::BitMapBackend<'_>,
+        plotters::coord::cartesian::Cartesian2d<
+            plotters::coord::combinators::LogCoord<f64>,
+            plotters::coord::combinators::LogCoord<f64>,
+        >,
+    >,
+    points: &[&&Point],
+    color: plotters::style::RGBColor,
+    label: Option<&str>,
+) -> Result<(), Error> {
+    use plotters::prelude::*;
+    if points.is_empty() {
+        return Ok(());
+    }
+    let pts: Vec<(f64, f64)> = points.iter().map(|p| (p.seconds, p.rel_mse)).collect();
+    let drawn = chart
+        .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+        .map_err(internal)?;
+    if let Some(label) = label {
+        drawn.label(label).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+        });
+    }
+    chart
+        .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+        .map_err(internal)?;
     Ok(())
 }
 

@@ -15,7 +15,7 @@
 //!
 //! # Why the `unsafe` here is sound
 //!
-//! Calling a function compiled with `#[target_feature]` is undefined behaviour on a CPU without
+//! Calling a function compiled with `#[target_feature]` is undefined behavior on a CPU without
 //! those features, so Rust makes such calls `unsafe` from code compiled without them. A [`Simd`]
 //! holds a level only after [`Level::is_supported`] asked the CPU for every feature that level's
 //! functions enable, and its field is private, so no other code can make one that claims more. The
@@ -28,6 +28,7 @@ use obvhs::cwbvh::node::CwBvhNode;
 
 /// An instruction set level of the traversal kernels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Level {
     /// What every CPU of the build target has; obvhs's own node test.
     Portable,

@@ -1,7 +1,7 @@
 //! A second front end for the shader: the seed assignment's shaded sphere, drawn pixel by pixel
 //! from the sphere's equation, with no rays and no BVH.
 //!
-//! `phongrt sphere -o renders/sphere.png` draws it. For each pixel centre (x, y) on an
+//! `phongrt sphere -o renders/sphere.png` draws it. For each pixel center (x, y) on an
 //! orthographic film looking down −z, the point on the unit sphere is (x, y, √(1 − x² − y²)), its
 //! normal is the point itself and the view vector is +z; [`crate::shade::shade`] does the rest.
 //! [`SphereDemo::scene`] describes the same picture for the ray tracer, so a test can check that
@@ -31,7 +31,7 @@ pub struct SphereDemo {
     pub lights: Vec<Light>,
     /// Ambient light.
     pub ambient: Vec3,
-    /// Colour outside the sphere.
+    /// Color outside the sphere.
     pub background: Vec3,
 }
 
@@ -63,7 +63,7 @@ impl SphereDemo {
         }
     }
 
-    /// The world position of pixel (`px`, `py`)'s centre on the film plane.
+    /// The world position of pixel (`px`, `py`)'s center on the film plane.
     fn film_point(&self, px: u32, py: u32) -> (f32, f32) {
         let s = self.size as f32;
         let x = (2.0 * (px as f32 + 0.5) / s - 1.0) * HALF_WIDTH;

@@ -21,8 +21,8 @@ fn head_on(light: &str, ambient: &str) -> phongrt::image::Image {
 }
 
 #[test]
-fn head_on_sphere_centre_pixel_for_each_falloff() {
-    // At the centre pixel: n = v = l = +z, r·v = 1, d = 4 from a light at the eye.
+fn head_on_sphere_center_pixel_for_each_falloff() {
+    // At the center pixel: n = v = l = +z, r·v = 1, d = 4 from a light at the eye.
     let cases: [(&str, f64); 3] = [
         (
             "Point(position: (0.0, 0.0, 5.0), color: (2.0, 3.0, 4.0))",
@@ -72,7 +72,7 @@ fn ambient_only() {
 }
 
 #[test]
-fn off_centre_pixels_follow_the_formula() {
+fn off_center_pixels_follow_the_formula() {
     // Every sphere pixel of the head-on view, with a point light off to the side.
     let (w, h) = (65, 65);
     let light = DVec3::new(2.0, 3.0, 4.0);
@@ -115,7 +115,7 @@ fn off_centre_pixels_follow_the_formula() {
     assert!(checked > 500, "{checked}");
 }
 
-/// The expected colour of the plane y = 0 (kd 0.5, ks 0) lit by a spot at `s` pointing down.
+/// The expected color of the plane y = 0 (kd 0.5, ks 0) lit by a spot at `s` pointing down.
 fn spot_expected(p: DVec3, s: DVec3, cutoff: f64, beam: f64) -> (DVec3, f64) {
     let to_light = s - p;
     let d = to_light.length();
@@ -176,7 +176,7 @@ fn spot_inside_ramp_and_outside() {
 
 #[test]
 fn sphere_shadows_a_plane_where_geometry_says() {
-    // A directional light straight down; the shadow of the sphere (centre (0, 1, 0), radius 0.5)
+    // A directional light straight down; the shadow of the sphere (center (0, 1, 0), radius 0.5)
     // on y = 0 is the disc x² + z² < 0.25.
     let (w, h) = (96, 72);
     let image = render_text(

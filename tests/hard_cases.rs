@@ -183,7 +183,7 @@ fn convex_objects_never_shadow_themselves_at_any_scale_offset_or_light_angle() {
     eprintln!("{checked} convex renders: shadows on = shadows off, bit for bit");
 }
 
-/// Pixels (1 sample, the centre) where the shadowed image is darker than the unshadowed one by
+/// Pixels (1 sample, the center) where the shadowed image is darker than the unshadowed one by
 /// more than 0.1 in sRGB, away from silhouettes: the jagged steps of the shadow terminator.
 fn terminator_steps(fix: bool) -> usize {
     let mut d = description("terminator");
@@ -229,7 +229,7 @@ fn shadow_terminator_has_no_jagged_steps_on_coarse_smooth_meshes() {
     eprintln!("terminator step pixels: {before} without Hanika's offset, {after} with it");
     assert!(
         before > 100,
-        "the test must see the artefact when the fix is off ({before})"
+        "the test must see the artifact when the fix is off ({before})"
     );
     assert!(
         after <= before / 50,
@@ -293,7 +293,7 @@ fn closed_meshes_are_watertight_from_inside() {
         };
         let geometry = Geometry::build(&[], std::slice::from_ref(&mesh));
         let mut targets: Vec<Vec3> = vec![Vec3::X, -Vec3::Y, Vec3::new(1.0, 1.0, 0.0), Vec3::ONE];
-        // Every vertex and edge midpoint as a view direction: the centre pixel aims at it.
+        // Every vertex and edge midpoint as a view direction: the center pixel aims at it.
         for f in &mesh.faces {
             let p = f.map(|i| mesh.positions[i as usize]);
             targets.extend(p);
@@ -318,7 +318,7 @@ fn closed_meshes_are_watertight_from_inside() {
             total += leaked_rays(&geometry, eye, *t, size, samples);
             rays += (size * size * samples) as usize;
         }
-        // Rays from the centre straight through every vertex and edge midpoint.
+        // Rays from the center straight through every vertex and edge midpoint.
         for f in &mesh.faces {
             let p = f.map(|i| mesh.positions[i as usize]);
             for q in [p[0], p[1], p[2], (p[0] + p[1]) * 0.5, (p[1] + p[2]) * 0.5] {
@@ -559,15 +559,15 @@ fn degenerate_input_never_gives_nan_and_is_counted() {
             .iter()
             .all(|p| p.is_finite() && p.min_element() >= 0.0)
     );
-    // The centre ray is (0, 0, −1) exactly (zero x and y components); it meets the quad at
+    // The center ray is (0, 0, −1) exactly (zero x and y components); it meets the quad at
     // (0, 0, −1) head-on under the light at the eye: (1e6 / 6²)·(kd + ks·1^10000).
     let mut one = sc.clone();
     one.film.samples = 1;
-    let centre = render_scene(&one).get(40, 30);
+    let center = render_scene(&one).get(40, 30);
     let expected = 1e6 / 36.0 * 1.5;
     assert!(
-        ((centre.x as f64) - expected).abs() / expected < 1e-2,
-        "{centre} vs {expected}"
+        ((center.x as f64) - expected).abs() / expected < 1e-2,
+        "{center} vs {expected}"
     );
     // Exponent 0: the left sphere's specular term is ks wherever n·l > 0.
     assert!(image.get(20, 30).x > 1e4);

@@ -102,8 +102,8 @@ fn ray_traced_sphere_matches_the_equation_drawn_one() {
 fn edges_in_the_outer_half_of_border_pixels_are_antialiased() {
     // A wall whose edge lies a fifth of the way into the left column (camera: 90° fov, 20 px
     // wide, wall 10 units away, so column 0 spans x ∈ [−10, −9] there and the edge is at
-    // x = −9.8). The box-filtered value of column 0 is 0.2 × the wall's 0.5; its centre, and
-    // every neighbour's, sees the black background, so only the border probe can notice.
+    // x = −9.8). The box-filtered value of column 0 is 0.2 × the wall's 0.5; its center, and
+    // every neighbor's, sees the black background, so only the border probe can notice.
     let image = common::render_text(&wall_scene(-29.8));
     for y in 0..20 {
         let edge = image.get(0, y);
@@ -119,13 +119,13 @@ fn edges_in_the_outer_half_of_border_pixels_are_antialiased() {
 fn refined_pixels_get_the_second_half_of_their_samples_only_at_high_contrast() {
     // A wall (ambient 0.5) whose edge lies 0.3 of the way into column 10 of a 20-pixel-wide
     // view (90° fov, wall 10 units away: column c spans x ∈ [c − 10, c − 9]). Columns 9 and 10
-    // see different objects at their centres, so both are refined; column 9's samples all see
+    // see different objects at their centers, so both are refined; column 9's samples all see
     // the wall (no contrast: 32 of 64 samples), column 10's see wall and background (64).
     let scene = PreparedScene::new(common::scene_from(&wall_scene(-19.7)));
     let rendered = scene.render(&RenderOptions::default()).expect("render");
     let (image, stats) = (rendered.image, rendered.stats);
     assert_eq!(stats.refined_pixels, 40);
-    // First pass: every centre plus one probe per outer side of the border pixels.
+    // First pass: every center plus one probe per outer side of the border pixels.
     let first_pass = 20 * 20 + 2 * (20 + 20);
     assert_eq!(stats.rays.camera, first_pass + 40 * 32 + 20 * 32);
     for y in 0..20 {

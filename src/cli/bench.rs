@@ -40,9 +40,9 @@ pub fn run(args: &BenchArgs) -> Result<(), AppError> {
     }
     let report = crate::bench::run(&args.scene, args.frames, args.threads, &options)?;
     if args.json {
-        println!("{}", super::json(&report)?);
+        super::print(format_args!("{}", super::json(&report)?))?;
     } else {
-        println!("{}", crate::bench::format(&report));
+        super::print(format_args!("{}", crate::bench::format(&report)))?;
     }
     Ok(())
 }

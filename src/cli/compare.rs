@@ -56,12 +56,12 @@ pub fn run(args: &CompareArgs) -> Result<(), AppError> {
         }
     }
     if args.json {
-        println!(
+        super::print(format_args!(
             "{}",
             serde_json::to_string(&metrics).map_err(|e| AppError::Internal(e.to_string()))?
-        );
+        ))?;
     } else {
-        println!(
+        super::print(format_args!(
             "relMSE {:.3e}  RMSE {:.3e}  PSNR {:.2} dB  bad pixels {:.4}%  mean FLIP {:.4}  ({} pixels)",
             metrics.rel_mse,
             metrics.rmse,
@@ -69,7 +69,7 @@ pub fn run(args: &CompareArgs) -> Result<(), AppError> {
             metrics.bad_pixel_share * 100.0,
             metrics.mean_flip,
             metrics.pixels
-        );
+        ))?;
     }
     Ok(())
 }

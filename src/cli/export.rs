@@ -20,6 +20,6 @@ pub struct ExportArgs {
 pub fn run(args: &ExportArgs) -> Result<(), AppError> {
     let scene = Scene::load(&args.scene)?;
     let xml = export_mitsuba(&scene, &args.output)?;
-    println!("{}", xml.display());
+    super::print(format_args!("{}", xml.display()))?;
     Ok(())
 }

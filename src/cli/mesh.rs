@@ -73,11 +73,11 @@ pub fn run(args: &MeshArgs) -> Result<(), AppError> {
     let output = &args.output;
     write_ply(output, &positions, &mesh.normals, &mesh.faces)
         .map_err(|e| AppError::Internal(format!("{}: cannot write mesh: {e}", output.display())))?;
-    println!(
+    super::print(format_args!(
         "{}: {} vertices, {} triangles",
         output.display(),
         positions.len(),
         mesh.faces.len()
-    );
+    ))?;
     Ok(())
 }

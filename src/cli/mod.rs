@@ -144,6 +144,18 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
     }
 }
 
+/// Prints `text` and a newline on stdout. A reader that has gone (`phongrt bench | head`) ends
+/// the output quietly; any other failure to write is an error.
+fn print(text: impl std::fmt::Display) -> Result<(), AppError> {
+    use std::io::Write;
+    match writeln!(std::io::stdout(), "{text}") {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(AppError::Internal(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// `value` as pretty JSON.
 fn json(value: &impl serde::Serialize) -> Result<String, AppError> {
     serde_json::to_string_pretty(value).map_err(|e| AppError::Internal(e.to_string()))

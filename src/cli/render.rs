@@ -41,7 +41,7 @@ pub struct RenderArgs {
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
     /// Start shadow rays on smooth meshes from the flat triangle (shows the shadow-terminator
-    /// artefact that the default, Hanika's offset, removes).
+    /// artifact that the default, Hanika's offset, removes).
     #[arg(long)]
     pub no_terminator_fix: bool,
 }
@@ -168,7 +168,7 @@ fn render_scene(mut scene: Scene, args: &RenderArgs) -> Result<(), AppError> {
         .iter()
         .map(|o| o.display().to_string())
         .collect();
-    println!(
+    super::print(format_args!(
         "{}: {}",
         names.join(", "),
         summary(
@@ -176,7 +176,7 @@ fn render_scene(mut scene: Scene, args: &RenderArgs) -> Result<(), AppError> {
             &output.stats,
             start.elapsed().as_secs_f64()
         )
-    );
+    ))?;
     Ok(())
 }
 

@@ -28,10 +28,10 @@ pub fn run(args: &SphereArgs) -> Result<(), AppError> {
     }
     let image = SphereDemo::new(args.size).draw();
     write_image(&image, &args.output, format)?;
-    println!(
+    super::print(format_args!(
         "{}: {size}x{size} sphere drawn from its equation",
         args.output.display(),
         size = args.size
-    );
+    ))?;
     Ok(())
 }

@@ -115,12 +115,12 @@ fn build_large<P: Boundable>(primitives: &[P]) -> CwBvh {
 /// The primitives (by input position) on either side of the median of their centroids along the
 /// longest axis of the centroids' bounds.
 fn split_at_median<P: Boundable + Sync>(primitives: &[P]) -> (Vec<u32>, Vec<u32>) {
-    let centres: Vec<_> = primitives.par_iter().map(|p| p.aabb().center()).collect();
-    let bounds = centres
+    let centers: Vec<_> = primitives.par_iter().map(|p| p.aabb().center()).collect();
+    let bounds = centers
         .iter()
         .fold(obvhs::aabb::Aabb::empty(), |mut b, &c| *b.extend(c));
     let axis = bounds.largest_axis();
-    let key: Vec<f32> = centres.iter().map(|c| c[axis]).collect();
+    let key: Vec<f32> = centers.iter().map(|c| c[axis]).collect();
     let mut indices: Vec<u32> = (0..primitives.len() as u32).collect();
     let middle = indices.len() / 2;
     indices.select_nth_unstable_by(middle, |&a, &b| {

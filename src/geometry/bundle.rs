@@ -44,7 +44,7 @@ impl Positions {
 
 impl<P: Boundable> Accel<P> {
     /// Adds to `out` the positions of the primitives in leaves whose boxes `frustum` may touch
-    /// and whose own (unquantised) boxes it may touch too; false when there are more than
+    /// and whose own (unquantized) boxes it may touch too; false when there are more than
     /// `out` holds or the search visits more than [`BUNDLE_NODES`] nodes.
     fn frustum_candidates(&self, frustum: &Frustum, out: &mut Positions, room: usize) -> bool {
         let mut visited = 0;
@@ -75,7 +75,7 @@ impl<P: Boundable> Accel<P> {
                         let (start, count) = node.child_primitives(child);
                         for k in start..start + count {
                             let position = part.offset + k as usize;
-                            // Child boxes are quantised to a grid of a 255th of the node's
+                            // Child boxes are quantized to a grid of a 255th of the node's
                             // extent: next to a huge primitive (a ground sphere), a small one's
                             // box can be many times its size.
                             let own = self.primitives[position].aabb();
@@ -202,7 +202,7 @@ mod tests {
 
     /// The 8×8 blocks of a 64×64 film whose film position (`x`, `y`) looks along
     /// `direction(x, y)` from the origin: each block's frustum and rays through its pixels'
-    /// corners and centres (its own edges included).
+    /// corners and centers (its own edges included).
     fn blocks(direction: impl Fn(f32, f32) -> Vec3) -> Vec<(Frustum, Vec<Ray>)> {
         let mut out = Vec::new();
         for by in 0..8 {
@@ -281,7 +281,7 @@ mod tests {
 
     #[test]
     fn bundles_inside_a_closed_cube_never_leak() {
-        // A camera at the centre of the 12-triangle cube, looking at a corner so that the rays
+        // A camera at the center of the 12-triangle cube, looking at a corner so that the rays
         // of the middle blocks run exactly through edges and the vertex: every bundled ray
         // hits, at the traversal's distance (which face of an edge wins may differ).
         let cube = crate::scene::procedural::cube();

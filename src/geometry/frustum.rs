@@ -25,12 +25,12 @@ impl Frustum {
     /// The pyramid from `origin` through `edges`, four directions in cyclic order (either way
     /// round); `None` when they do not span a proper pyramid (parallel or degenerate edges).
     pub fn new(origin: Vec3, edges: [Vec3; 4]) -> Option<Self> {
-        let centre = edges.iter().map(|e| e.normalize_or_zero()).sum::<Vec3>();
+        let center = edges.iter().map(|e| e.normalize_or_zero()).sum::<Vec3>();
         let mut normals = [Vec3::ZERO; 4];
         for (i, normal) in normals.iter_mut().enumerate() {
             let n = edges[i].cross(edges[(i + 1) % 4]).normalize_or_zero();
             // Inward: the pyramid's central direction lies on the positive side.
-            let n = if n.dot(centre) < 0.0 { -n } else { n };
+            let n = if n.dot(center) < 0.0 { -n } else { n };
             // Every edge must lie on the inner side too, or the corners were not cyclic.
             if n == Vec3::ZERO
                 || !n.is_finite()
@@ -47,12 +47,12 @@ impl Frustum {
     /// outside one side plane (by more than the slack): then no ray of the bundle can reach it.
     #[inline(always)]
     pub fn may_touch(&self, min: Vec3, max: Vec3) -> bool {
-        let centre = 0.5 * (min + max) - self.origin;
+        let center = 0.5 * (min + max) - self.origin;
         let half = 0.5 * (max - min);
-        let reach = centre.length() + half.length();
+        let reach = center.length() + half.length();
         self.normals.iter().all(|n| {
             // The box corner farthest along `n`.
-            let farthest = n.dot(centre) + n.abs().dot(half);
+            let farthest = n.dot(center) + n.abs().dot(half);
             farthest >= -SLACK * reach
         })
     }

@@ -8,7 +8,7 @@
 //! ```
 //!
 //! `shading` is `Flat` (face normal), `Smooth` (Phong shading: interpolated vertex normals) or
-//! `Gouraud` (the shader evaluated at the vertices, colours interpolated). When the file has no
+//! `Gouraud` (the shader evaluated at the vertices, colors interpolated). When the file has no
 //! vertex normals, [`Mesh::compute_vertex_normals`] makes angle-weighted ones.
 
 use glam::{DVec3, Vec3};
@@ -21,7 +21,7 @@ pub enum Shading {
     Flat,
     /// Phong shading: vertex normals interpolated, the shader evaluated per hit.
     Smooth,
-    /// Gouraud shading: the shader evaluated at the vertices and the colours interpolated.
+    /// Gouraud shading: the shader evaluated at the vertices and the colors interpolated.
     Gouraud,
 }
 
@@ -94,7 +94,7 @@ impl Mesh {
             .collect();
     }
 
-    /// Replaces zero-length or non-finite vertex normals by computed ones and normalises the
+    /// Replaces zero-length or non-finite vertex normals by computed ones and normalizes the
     /// rest; returns how many were replaced.
     pub fn repair_normals(&mut self) -> usize {
         if self.normals.is_empty() {

@@ -4,7 +4,7 @@
 //! floating-point error, in the spirit of Wächter and Binder ("A Fast and Robust Method for
 //! Avoiding Self-Intersection", Ray Tracing Gems, 2019): the error of a computed hit point is a
 //! few ulps of the largest magnitude that went into computing it (the point itself, and for a
-//! sphere its centre and radius, for a triangle its vertices), so the point is moved along the
+//! sphere its center and radius, for a triangle its vertices), so the point is moved along the
 //! geometric normal by 64 ulps of that magnitude. The offset is relative, so it is the same at
 //! every scale and every distance from the origin, and it does not grow with the size of the
 //! scene (a 1000-unit ground sphere does not make small shadows shift).
@@ -80,7 +80,7 @@ mod tests {
         let point = Vec3::new(1.0 / 3.0, 1.0 / 3.0, 0.0);
         let flat = shadow_terminator_origin(point, vertices, [Vec3::Z; 3], weights);
         assert!((flat - point).length() < 1e-6, "{flat}");
-        // Normals tilted away from the centre, as on a sphere: the surface bulges out.
+        // Normals tilted away from the center, as on a sphere: the surface bulges out.
         let c = Vec3::new(1.0 / 3.0, 1.0 / 3.0, -1.0);
         let normals = vertices.map(|v| (v - c).normalize());
         let lifted = shadow_terminator_origin(point, vertices, normals, weights);

@@ -3,11 +3,11 @@
 //! In RON: `Sphere(center: (-1.6, 1.0, 0.0), radius: 1.0, material: "red")`.
 //!
 //! The test follows Haines et al., "Precision Improvements for Ray/Sphere Intersection" (Ray
-//! Tracing Gems, 2019): the discriminant is computed from the distance between the centre and the
+//! Tracing Gems, 2019): the discriminant is computed from the distance between the center and the
 //! ray's closest point rather than as `b² − c`, and the second root from `c / q`, so that spheres
 //! far from the ray origin, tiny and huge spheres, and tangent rays keep their precision. It is
 //! evaluated in f64 (the inputs are f32), which removes the remaining cancellation in
-//! `c = |o − centre|² − r²` for large spheres: a 1000-unit ground sphere gives hit points accurate
+//! `c = |o − center|² − r²` for large spheres: a 1000-unit ground sphere gives hit points accurate
 //! to an ulp of the point itself, so shadow rays need only a tiny offset.
 
 use glam::Vec3;
@@ -18,7 +18,7 @@ use super::Ray;
 /// A sphere with a material index.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sphere {
-    /// Centre in world space.
+    /// Center in world space.
     pub center: Vec3,
     /// Radius, positive.
     pub radius: f32,
@@ -38,10 +38,10 @@ impl Sphere {
         let r2 = r * r;
         let c = f.length_squared() - r2;
         if c > 0.0 && b < 0.0 {
-            // Starting outside and moving away from the centre: both roots are behind.
+            // Starting outside and moving away from the center: both roots are behind.
             return f32::INFINITY;
         }
-        // Vector from the centre to the ray's closest approach.
+        // Vector from the center to the ray's closest approach.
         let closest = f + b * d;
         let discriminant = r2 - closest.length_squared();
         if discriminant < 0.0 {
@@ -129,14 +129,14 @@ mod tests {
         let ray = Ray::new(Vec3::ZERO, -Vec3::Z, f32::INFINITY);
         let t = s.intersect(&ray);
         assert!((t - (1e5 - 1.0)).abs() < 0.02, "{t}");
-        // A ray passing 0.9 off-centre still hits.
+        // A ray passing 0.9 off-center still hits.
         let off = Ray::new(Vec3::new(0.9, 0.0, 0.0), -Vec3::Z, f32::INFINITY);
         assert!(s.intersect(&off).is_finite());
     }
 
     #[test]
     fn tangent_and_near_tangent_rays_are_consistent() {
-        // Rays along −z passing at distance h from the centre of spheres of several sizes: a
+        // Rays along −z passing at distance h from the center of spheres of several sizes: a
         // hit exactly when h < r (up to rounding at h = r), never NaN, and the hit depth
         // matches sqrt(r² − h²).
         for &r in &[1e-4f32, 1.0, 1e3, 1e6] {

@@ -147,6 +147,24 @@ mod tests {
     use glam::Vec3A;
     use obvhs::{BvhBuildParams, cwbvh::builder::build_cwbvh_from_tris, triangle::Triangle};
 
+    /// Every node against every ray, with one level's kernel.
+    struct AllNodes<'a>(&'a CwBvh, &'a [obvhs::ray::Ray]);
+    impl crate::simd::SimdWork for AllNodes<'_> {
+        type Output = Vec<u32>;
+        #[inline(always)]
+        fn run<K: Kernels>(self, kernels: K) -> Vec<u32> {
+            let AllNodes(bvh, rays) = self;
+            rays.iter()
+                .flat_map(|ray| {
+                    let oct_inv4 = bvh.new_traversal(ray.direction).oct_inv4;
+                    bvh.nodes
+                        .iter()
+                        .map(move |node| kernels.cwbvh_node_hits(node, ray, oct_inv4))
+                })
+                .collect()
+        }
+    }
+
     #[test]
     fn every_level_s_node_test_matches_obvhs_on_every_node() {
         // Oracle: obvhs's scalar node test, on every node of a BVH over random triangles, for
@@ -182,23 +200,6 @@ mod tests {
                 obvhs::ray::Ray::new(origin, direction, 0.0, tmax)
             })
             .collect();
-        // Every node against every ray, with one level's kernel.
-        struct AllNodes<'a>(&'a CwBvh, &'a [obvhs::ray::Ray]);
-        impl crate::simd::SimdWork for AllNodes<'_> {
-            type Output = Vec<u32>;
-            #[inline(always)]
-            fn run<K: Kernels>(self, kernels: K) -> Vec<u32> {
-                let AllNodes(bvh, rays) = self;
-                rays.iter()
-                    .flat_map(|ray| {
-                        let oct_inv4 = bvh.new_traversal(ray.direction).oct_inv4;
-                        bvh.nodes
-                            .iter()
-                            .map(move |node| kernels.cwbvh_node_hits(node, ray, oct_inv4))
-                    })
-                    .collect()
-            }
-        }
         let expected: Vec<u32> = rays
             .iter()
             .flat_map(|ray| {

@@ -150,7 +150,7 @@ impl Triangle {
         PackedTriangle::from(self).intersect(ray, shear)
     }
 
-    /// The unnormalised geometric normal `(v1 − v0) × (v2 − v0)`, computed in f64 so that thin
+    /// The unnormalized geometric normal `(v1 − v0) × (v2 − v0)`, computed in f64 so that thin
     /// triangles keep a reliable direction.
     #[inline(always)]
     pub fn normal(&self) -> Vec3 {
@@ -159,7 +159,7 @@ impl Triangle {
     }
 
     /// Whether the triangle has no usable area: its f64 normal is zero or not finite, or rounds
-    /// to zero in f32 (then [`Triangle::normal`] could not be normalised).
+    /// to zero in f32 (then [`Triangle::normal`] could not be normalized).
     pub fn is_degenerate(&self) -> bool {
         let [a, b, c] = self.vertices.map(|p| p.as_dvec3());
         let n = (b - a).cross(c - a);

@@ -9,7 +9,7 @@
 //! | bad pixels | share of pixels where some sRGB channel differs by more than 0.1 |
 //! | mean FLIP | NVIDIA ꟻLIP (LDR, on the sRGB images, 67 pixels per degree), averaged |
 //!
-//! The heatmap is the ꟻLIP error map through the magma colour map.
+//! The heatmap is the ꟻLIP error map through the magma color map.
 
 use serde::Serialize;
 
@@ -83,8 +83,8 @@ fn flip_pool(ours: &Image, reference: &Image) -> nv_flip::FlipPool {
     nv_flip::FlipPool::from_image(&flip_error_map(ours, reference))
 }
 
-/// The ꟻLIP error map through the magma colour map, as a linear image (so that writing it as
-/// PNG gives back the colour map's bytes).
+/// The ꟻLIP error map through the magma color map, as a linear image (so that writing it as
+/// PNG gives back the color map's bytes).
 pub fn heatmap(ours: &Image, reference: &Image) -> Image {
     let bytes = flip_error_map(ours, reference)
         .apply_color_lut(&nv_flip::magma_lut())

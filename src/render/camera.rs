@@ -27,7 +27,7 @@ pub enum Projection {
 /// A camera with an orthonormal frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
-    /// Eye (perspective) or film centre (orthographic).
+    /// Eye (perspective) or film center (orthographic).
     pub position: Vec3,
     /// Unit viewing direction.
     pub forward: Vec3,
@@ -95,7 +95,7 @@ impl Camera {
         }
     }
 
-    /// The offset from the film centre of film position (`x`, `y`), with the film's width
+    /// The offset from the film center of film position (`x`, `y`), with the film's width
     /// running from −1 to 1 (and its height scaled by the aspect ratio), along `right` and `up`.
     #[inline(always)]
     fn film_offset(&self, x: f32, y: f32) -> Vec3 {
@@ -142,10 +142,10 @@ mod tests {
     }
 
     #[test]
-    fn centre_and_edges_follow_the_horizontal_fov() {
+    fn center_and_edges_follow_the_horizontal_fov() {
         let c = camera();
-        let centre = c.ray(100.0, 50.0);
-        assert!((centre.direction - -Vec3::Z).length() < 1e-6);
+        let center = c.ray(100.0, 50.0);
+        assert!((center.direction - -Vec3::Z).length() < 1e-6);
         // The right edge of the film is at 45° for a 90° horizontal fov.
         let right = c.ray(200.0, 50.0).direction;
         assert!(

@@ -56,7 +56,7 @@ pub struct RenderOptions<'a> {
     /// Set to stop the render early.
     pub cancel: Option<&'a AtomicBool>,
     /// Start shadow rays on smooth meshes from Hanika's lifted point (on by default; off only
-    /// to show the shadow-terminator artefact it removes).
+    /// to show the shadow-terminator artifact it removes).
     pub terminator_fix: bool,
     /// How samples are spent.
     pub sampling: Sampling,

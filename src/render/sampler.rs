@@ -1,7 +1,7 @@
 //! Where in a pixel each sample goes: a 2D Sobol (0,2)-sequence with per-pixel Owen scrambling
 //! (Burley, "Practical Hash-based Owen Scrambling", JCGT 2020), seeded by the pixel alone, so an
 //! image never depends on thread scheduling or tile order. One sample per pixel is the pixel's
-//! centre.
+//! center.
 
 /// The position of sample `index` of `count` inside pixel (`x`, `y`), as offsets in [0, 1)².
 #[inline(always)]
@@ -82,7 +82,7 @@ mod tests {
     }
 
     #[test]
-    fn pixels_get_different_patterns_and_one_sample_is_the_centre() {
+    fn pixels_get_different_patterns_and_one_sample_is_the_center() {
         assert_ne!(sample_offset(0, 0, 0, 4), sample_offset(1, 0, 0, 4));
         assert_eq!(sample_offset(5, 5, 0, 1), (0.5, 0.5));
     }

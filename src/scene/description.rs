@@ -31,7 +31,7 @@
 //! | `camera.fov` | horizontal field of view, degrees, in (0, 180) | required |
 //! | `camera.up` | up direction | `(0, 1, 0)` |
 //! | `film.samples` | samples per pixel | 1 |
-//! | `background`, `ambient` | colour of rays that miss; ambient light | black |
+//! | `background`, `ambient` | color of rays that miss; ambient light | black |
 //! | `shadows` | trace shadow rays | `true` |
 //! | `ka`, `ks`, `exponent` | material ambient, specular, specular exponent | black, black, 1 |
 //! | `falloff` | `InverseSquare` or `Attenuation(constant, linear, quadratic)` | none |
@@ -45,7 +45,7 @@ use serde::Deserialize;
 
 use crate::geometry::Shading;
 
-/// Three numbers: a point, direction or colour.
+/// Three numbers: a point, direction or color.
 pub type Triple = (f64, f64, f64);
 
 /// The whole scene file.
@@ -56,10 +56,10 @@ pub struct SceneDescription {
     pub camera: CameraDescription,
     /// Image size and sampling.
     pub film: FilmDescription,
-    /// Colour of rays that hit nothing.
+    /// Color of rays that hit nothing.
     #[serde(default)]
     pub background: Option<Triple>,
-    /// Ambient light colour.
+    /// Ambient light color.
     #[serde(default)]
     pub ambient: Option<Triple>,
     /// Whether shadow rays are traced.
@@ -131,7 +131,7 @@ pub struct MaterialDescription {
 pub enum ObjectDescription {
     /// `Sphere(center: .., radius: .., material: "..")`.
     Sphere {
-        /// Centre.
+        /// Center.
         center: Triple,
         /// Radius, positive.
         radius: f64,
@@ -195,7 +195,7 @@ pub enum LightDescription {
     Point {
         /// Position.
         position: Triple,
-        /// Colour.
+        /// Color.
         color: Triple,
         /// Falloff, none when left out.
         #[serde(default)]
@@ -205,7 +205,7 @@ pub enum LightDescription {
     Directional {
         /// Direction of travel.
         direction: Triple,
-        /// Colour.
+        /// Color.
         color: Triple,
     },
     /// `Spot(position: .., direction: .., color: .., cutoff: .., beam: .., falloff: ..)`.
@@ -214,7 +214,7 @@ pub enum LightDescription {
         position: Triple,
         /// Axis of the cone.
         direction: Triple,
-        /// Colour.
+        /// Color.
         color: Triple,
         /// Half-angle in degrees outside which the spot is dark, in (0, 90].
         cutoff: f64,

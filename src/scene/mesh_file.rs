@@ -73,16 +73,7 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         mesh_error(path, "OBJ file is not text (invalid UTF-8)")
             .at(Some(Location { line, column: 1 }))
     })?;
-    let (mut vertex_lines, mut face_lines) = (0u64, 0u64);
-    for line in text.lines() {
-        let line = line.trim_start();
-        if line.starts_with("v ") {
-            vertex_lines += 1;
-        } else if line.starts_with("f ") {
-            // A polygon line may hold several triangles; assume quads.
-            face_lines += 2;
-        }
-    }
+    let (vertex_lines, face_lines) = obj_counts(text);
     check_memory(path, vertex_lines, face_lines)?;
     let options = tobj::LoadOptions {
         single_index: true,
@@ -97,9 +88,30 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         let location = locate_obj_error(text, &e);
         mesh_error(path, format!("malformed OBJ: {e}")).at(location)
     })?;
+    obj_models_to_mesh(path, &models)
+}
+
+/// The number of vertices and (an upper estimate of) triangles in OBJ text, from its `v` and
+/// `f` lines, for the memory check before tobj reads it.
+fn obj_counts(text: &str) -> (u64, u64) {
+    let (mut vertex_lines, mut face_lines) = (0u64, 0u64);
+    for line in text.lines() {
+        let line = line.trim_start();
+        if line.starts_with("v ") {
+            vertex_lines += 1;
+        } else if line.starts_with("f ") {
+            // A polygon line may hold several triangles; assume quads.
+            face_lines += 2;
+        }
+    }
+    (vertex_lines, face_lines)
+}
+
+/// tobj's models as one mesh; normals only when every model has them.
+fn obj_models_to_mesh(path: &Path, models: &[tobj::Model]) -> Result<MeshData, InputError> {
     let mut mesh = MeshData::default();
     let mut all_have_normals = true;
-    for model in &models {
+    for model in models {
         let m = &model.mesh;
         let base = mesh.positions.len() as u64;
         let count = m.positions.len() / 3;
@@ -121,7 +133,7 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         }
     }
     if all_have_normals && !mesh.positions.is_empty() {
-        for model in &models {
+        for model in models {
             mesh.normals.extend(
                 model
                     .mesh
@@ -299,93 +311,44 @@ fn check_memory(path: &Path, vertices: u64, faces: u64) -> Result<(), InputError
 /// Parses a PLY file (ASCII or binary). Polygons are split into triangle fans. The header's
 /// element counts are checked against free memory before the payload is read.
 pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
-    let located = |e: ply_rs_bw::parser::ParseError| {
-        let location = e.line().map(|line| Location { line, column: 1 });
-        mesh_error(path, format!("malformed PLY: {e}")).at(location)
-    };
     let mut reader = Reader::new(Cursor::new(bytes));
-    let vertex_parser = Parser::<PlyVertex>::new();
-    let face_parser = Parser::<PlyFace>::new();
-    let other_parser = Parser::<DefaultElement>::new();
-    let header = vertex_parser.read_header(&mut reader).map_err(located)?;
+    let header = Parser::<PlyVertex>::new()
+        .read_header(&mut reader)
+        .map_err(|e| ply_error(path, e))?;
+    let has_normals = check_ply_header(path, &header)?;
     let count = |name: &str| header.elements.get(name).map_or(0, |e| e.count as u64);
-    let vertex_def = header
-        .elements
-        .get("vertex")
-        .ok_or_else(|| mesh_error(path, "PLY file has no `vertex` element"))?;
-    if header.elements.get("face").is_none() {
-        return Err(mesh_error(path, "PLY file has no `face` element"));
-    }
-    for axis in ["x", "y", "z"] {
-        if vertex_def.properties.get(axis).is_none() {
-            return Err(mesh_error(
-                path,
-                format!("PLY vertex element has no `{axis}` property"),
-            ));
-        }
-    }
-    let has_normals = ["nx", "ny", "nz"]
-        .iter()
-        .all(|n| vertex_def.properties.get(*n).is_some());
     check_memory(path, count("vertex"), count("face"))?;
+    let payload = read_ply_payload(path, &mut reader, &header)?;
     let header_lines = bytes
         .split(|&b| b == b'\n')
         .position(|l| l.starts_with(b"end_header"))
         .map_or(0, |i| i + 1);
     let ascii = header.encoding == Encoding::Ascii;
-    let element_location = |element: u64| {
+    // The line of the record with this index among all elements' records (ASCII only).
+    let record_location = |record: u64| {
         ascii.then_some(Location {
-            line: header_lines + element as usize + 1,
+            line: header_lines + record as usize + 1,
             column: 1,
         })
     };
-    let mut vertices = Vec::new();
-    let mut faces = Vec::new();
-    // Index of the first record of each element, counting records of all elements in order.
-    let (mut first_vertex, mut first_face, mut records) = (0u64, 0u64, 0u64);
-    for element in header.elements.values() {
-        match element.name.as_str() {
-            "vertex" => first_vertex = records,
-            "face" => first_face = records,
-            _ => {}
-        }
-        records += element.count as u64;
-        match element.name.as_str() {
-            "vertex" => {
-                vertices = vertex_parser
-                    .read_payload_for_element(&mut reader, element, &header)
-                    .map_err(located)?;
-            }
-            "face" => {
-                faces = face_parser
-                    .read_payload_for_element(&mut reader, element, &header)
-                    .map_err(located)?;
-            }
-            _ => {
-                other_parser
-                    .read_payload_for_element(&mut reader, element, &header)
-                    .map_err(located)?;
-            }
-        }
-    }
     let mut mesh = MeshData::default();
-    for (i, v) in vertices.iter().enumerate() {
+    for (i, v) in payload.vertices.iter().enumerate() {
         let [x, y, z, nx, ny, nz] = v.0;
         if x.is_nan() && y.is_nan() && z.is_nan() {
             return Err(
                 mesh_error(path, format!("PLY vertex {i} has no numeric x, y and z"))
-                    .at(element_location(first_vertex + i as u64)),
+                    .at(record_location(payload.first_vertex + i as u64)),
             );
         }
-        mesh.positions.push(glam::DVec3::new(x, y, z));
+        mesh.positions.push(DVec3::new(x, y, z));
         if has_normals {
             mesh.normals
                 .push(Vec3::new(nx as f32, ny as f32, nz as f32));
         }
     }
     let count = mesh.positions.len() as i64;
-    for (i, f) in faces.iter().enumerate() {
-        let location = element_location(first_face + i as u64);
+    for (i, f) in payload.faces.iter().enumerate() {
+        let location = record_location(payload.first_face + i as u64);
         let list = f.0.as_ref().ok_or_else(|| {
             mesh_error(
                 path,
@@ -406,6 +369,82 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         }
     }
     Ok(mesh)
+}
+
+fn ply_error(path: &Path, e: ply_rs_bw::parser::ParseError) -> InputError {
+    let location = e.line().map(|line| Location { line, column: 1 });
+    mesh_error(path, format!("malformed PLY: {e}")).at(location)
+}
+
+/// Checks that the header has `vertex` elements with x, y and z and a `face` element; returns
+/// whether the vertices have normals.
+fn check_ply_header(path: &Path, header: &ply_rs_bw::ply::Header) -> Result<bool, InputError> {
+    let vertex = header
+        .elements
+        .get("vertex")
+        .ok_or_else(|| mesh_error(path, "PLY file has no `vertex` element"))?;
+    if header.elements.get("face").is_none() {
+        return Err(mesh_error(path, "PLY file has no `face` element"));
+    }
+    for axis in ["x", "y", "z"] {
+        if vertex.properties.get(axis).is_none() {
+            return Err(mesh_error(
+                path,
+                format!("PLY vertex element has no `{axis}` property"),
+            ));
+        }
+    }
+    Ok(["nx", "ny", "nz"]
+        .iter()
+        .all(|n| vertex.properties.get(*n).is_some()))
+}
+
+/// A PLY file's vertex and face records, and the index of each element's first record among
+/// the records of all elements in order.
+struct PlyPayload {
+    vertices: Vec<PlyVertex>,
+    faces: Vec<PlyFace>,
+    first_vertex: u64,
+    first_face: u64,
+}
+
+/// Reads every element's records after the header; other elements are read and dropped.
+fn read_ply_payload(
+    path: &Path,
+    reader: &mut Reader<Cursor<&[u8]>>,
+    header: &ply_rs_bw::ply::Header,
+) -> Result<PlyPayload, InputError> {
+    let located = |e| ply_error(path, e);
+    let mut payload = PlyPayload {
+        vertices: Vec::new(),
+        faces: Vec::new(),
+        first_vertex: 0,
+        first_face: 0,
+    };
+    let mut records = 0u64;
+    for element in header.elements.values() {
+        match element.name.as_str() {
+            "vertex" => {
+                payload.first_vertex = records;
+                payload.vertices = Parser::<PlyVertex>::new()
+                    .read_payload_for_element(reader, element, header)
+                    .map_err(located)?;
+            }
+            "face" => {
+                payload.first_face = records;
+                payload.faces = Parser::<PlyFace>::new()
+                    .read_payload_for_element(reader, element, header)
+                    .map_err(located)?;
+            }
+            _ => {
+                Parser::<DefaultElement>::new()
+                    .read_payload_for_element(reader, element, header)
+                    .map_err(located)?;
+            }
+        }
+        records += element.count as u64;
+    }
+    Ok(payload)
 }
 
 #[cfg(test)]

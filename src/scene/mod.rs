@@ -77,7 +77,7 @@ pub struct Scene {
     pub camera: CameraSpec,
     /// Image size and sampling.
     pub film: Film,
-    /// Colour of rays that hit nothing.
+    /// Color of rays that hit nothing.
     pub background: Vec3,
     /// Ambient light.
     pub ambient: Vec3,

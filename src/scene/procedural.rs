@@ -13,6 +13,16 @@ use glam::DVec3;
 
 use crate::scene::mesh_file::MeshData;
 
+/// The faces of the icosahedron whose vertices [`icosphere`] lists, counter-clockwise seen
+/// from outside.
+#[rustfmt::skip]
+const ICOSAHEDRON_FACES: [[u32; 3]; 20] = [
+    [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+    [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+    [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+    [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+];
+
 /// The unit icosphere: an icosahedron with each face split into 4, `subdivisions` times
 /// (20·4ⁿ faces), vertices on the unit sphere, normals radial.
 pub fn icosphere(subdivisions: u32) -> MeshData {
@@ -34,28 +44,7 @@ pub fn icosphere(subdivisions: u32) -> MeshData {
     .iter()
     .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
     .collect();
-    let mut faces: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
+    let mut faces = ICOSAHEDRON_FACES.to_vec();
     for _ in 0..subdivisions {
         let mut midpoints = std::collections::HashMap::new();
         let mut midpoint = |a: u32, b: u32, positions: &mut Vec<DVec3>| -> u32 {
@@ -90,10 +79,10 @@ pub fn torus(major: f64, minor: f64, segments: u32, rings: u32) -> MeshData {
     let mut normals = Vec::new();
     for i in 0..segments {
         let u = i as f64 / segments as f64 * std::f64::consts::TAU;
-        let (su, cu) = u.sin_cos();
+        let (su, cu) = libm::sincos(u);
         for j in 0..rings {
             let v = j as f64 / rings as f64 * std::f64::consts::TAU;
-            let (sv, cv) = v.sin_cos();
+            let (sv, cv) = libm::sincos(v);
             let n = DVec3::new(cu * cv, sv, su * cv);
             positions.push(DVec3::new(cu * major, 0.0, su * major) + minor * n);
             normals.push(n.as_vec3());
@@ -175,7 +164,7 @@ mod tests {
                 let p = f.map(|i| m.positions[i as usize]);
                 let n = (p[1] - p[0]).cross(p[2] - p[0]);
                 let c = (p[0] + p[1] + p[2]) / 3.0;
-                // For the torus, "outward" is away from the tube's centre line.
+                // For the torus, "outward" is away from the tube's center line.
                 let core = DVec3::new(c.x, 0.0, c.z).normalize() * 2.0;
                 let reference = if m.faces.len() == 96 { c - core } else { c };
                 n.dot(reference) > 0.0

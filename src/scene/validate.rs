@@ -8,7 +8,7 @@ use glam::{DMat3, DVec3, Vec3};
 
 use super::description::{
     FalloffDescription, LightDescription, MaterialDescription, ObjectDescription, SceneDescription,
-    Triple,
+    TransformDescription, Triple,
 };
 use super::error::{InputError, InputErrorKind, Location, suggestion};
 use super::mesh_file::{MeshData, load_mesh};
@@ -54,6 +54,13 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, InputError> {
                 },
             ))
         })
+}
+
+/// The validated `objects` list and the warnings it gave.
+struct Objects {
+    spheres: Vec<Sphere>,
+    meshes: Vec<Mesh>,
+    warnings: Vec<String>,
 }
 
 /// Checks scene records and builds the [`Scene`].
@@ -138,7 +145,7 @@ impl<'a> Validator<'a> {
         })
     }
 
-    /// A point of the original world in the shifted, camera-centred one.
+    /// A point of the original world in the shifted, camera-centered one.
     fn point(&mut self, field: &str, name: &str, t: Triple) -> Result<Vec3, InputError> {
         Ok((self.triple(field, name, t)? - self.origin).as_vec3())
     }
@@ -156,67 +163,11 @@ impl<'a> Validator<'a> {
             None => Vec3::ZERO,
         };
         let (materials, material_names) = self.materials(&d.materials)?;
-        let mut spheres = Vec::new();
-        let mut meshes = Vec::new();
-        let mut warnings = Vec::new();
-        for (i, object) in d.objects.iter().enumerate() {
-            let field = format!(".objects[{i}]");
-            match object {
-                ObjectDescription::Sphere {
-                    center,
-                    radius,
-                    material,
-                } => {
-                    let center =
-                        self.point(&format!("{field}.center"), "sphere center", *center)?;
-                    let r = self.finite(&format!("{field}.radius"), "radius", *radius)?;
-                    if r <= 0.0 || (r as f32) <= 0.0 || !(r as f32).is_finite() {
-                        return Err(self.error(
-                            &format!("{field}.radius"),
-                            format!("sphere radius must be positive, got {radius}"),
-                        ));
-                    }
-                    let material = self.material_index(&field, material, &material_names)?;
-                    spheres.push(Sphere {
-                        center,
-                        radius: r as f32,
-                        material,
-                    });
-                }
-                ObjectDescription::Mesh {
-                    path,
-                    material,
-                    shading,
-                    transform,
-                } => {
-                    let material = self.material_index(&field, material, &material_names)?;
-                    let m = compose(transform).map_err(|(k, message)| {
-                        self.error(&format!("{field}.transform[{k}]"), message)
-                    })?;
-                    let file = self.base.join(path);
-                    let data = load_mesh(&file).map_err(|e| self.mesh_error(&field, e))?;
-                    let mut mesh = self.place_mesh(data, &m, &file, &field)?;
-                    mesh.material = material;
-                    // Smooth when the file has vertex normals, else flat.
-                    mesh.shading = shading.unwrap_or(if mesh.normals.is_empty() {
-                        Shading::Flat
-                    } else {
-                        Shading::Smooth
-                    });
-                    let bad = mesh.repair_normals();
-                    if bad > 0 {
-                        warnings.push(format!(
-                            "{}: {bad} vertex normals were zero-length or not finite and were recomputed",
-                            file.display()
-                        ));
-                    }
-                    if mesh.normals.is_empty() && mesh.shading != Shading::Flat {
-                        mesh.compute_vertex_normals();
-                    }
-                    meshes.push(mesh);
-                }
-            }
-        }
+        let Objects {
+            spheres,
+            meshes,
+            mut warnings,
+        } = self.objects(&d.objects, &material_names)?;
         let mut lights = Vec::new();
         for (i, light) in d.lights.iter().enumerate() {
             lights.push(self.light(i, light)?);
@@ -237,6 +188,106 @@ impl<'a> Validator<'a> {
             origin: self.origin,
             warnings,
         })
+    }
+
+    /// The spheres and meshes of the `objects` list, and warnings about them.
+    fn objects(
+        &mut self,
+        objects: &[ObjectDescription],
+        material_names: &[String],
+    ) -> Result<Objects, InputError> {
+        let mut spheres = Vec::new();
+        let mut meshes = Vec::new();
+        let mut warnings = Vec::new();
+        for (i, object) in objects.iter().enumerate() {
+            let field = format!(".objects[{i}]");
+            match object {
+                ObjectDescription::Sphere {
+                    center,
+                    radius,
+                    material,
+                } => {
+                    let material = self.material_index(&field, material, material_names)?;
+                    spheres.push(self.sphere(&field, *center, *radius, material)?);
+                }
+                ObjectDescription::Mesh {
+                    path,
+                    material,
+                    shading,
+                    transform,
+                } => {
+                    let material = self.material_index(&field, material, material_names)?;
+                    let mesh = self.mesh(&field, path, transform, &mut warnings)?;
+                    meshes.push(Mesh {
+                        material,
+                        // Smooth when the file has vertex normals, else flat.
+                        shading: shading.unwrap_or(if mesh.normals.is_empty() {
+                            Shading::Flat
+                        } else {
+                            Shading::Smooth
+                        }),
+                        ..mesh
+                    });
+                }
+            }
+        }
+        for mesh in &mut meshes {
+            if mesh.normals.is_empty() && mesh.shading != Shading::Flat {
+                mesh.compute_vertex_normals();
+            }
+        }
+        Ok(Objects {
+            spheres,
+            meshes,
+            warnings,
+        })
+    }
+
+    /// The sphere at `field`, with material index `material`.
+    fn sphere(
+        &mut self,
+        field: &str,
+        center: Triple,
+        radius: f64,
+        material: u32,
+    ) -> Result<Sphere, InputError> {
+        let center = self.point(&format!("{field}.center"), "sphere center", center)?;
+        let r = self.finite(&format!("{field}.radius"), "radius", radius)?;
+        if r <= 0.0 || (r as f32) <= 0.0 || !(r as f32).is_finite() {
+            return Err(self.error(
+                &format!("{field}.radius"),
+                format!("sphere radius must be positive, got {radius}"),
+            ));
+        }
+        Ok(Sphere {
+            center,
+            radius: r as f32,
+            material,
+        })
+    }
+
+    /// The mesh at `field`: its file loaded, transformed into the shifted world, its bad
+    /// normals repaired (with a warning in `warnings`).
+    fn mesh(
+        &mut self,
+        field: &str,
+        path: &str,
+        transform: &[TransformDescription],
+        warnings: &mut Vec<String>,
+    ) -> Result<Mesh, InputError> {
+        let m = compose(transform)
+            .map_err(|(k, message)| self.error(&format!("{field}.transform[{k}]"), message))?;
+        let file = self.base.join(path);
+        let data = load_mesh(&file).map_err(|e| self.mesh_error(field, e))?;
+        let mut mesh = self.place_mesh(data, &m, &file, field)?;
+        let bad = mesh.repair_normals();
+        if bad > 0 {
+            warnings.push(format!(
+                "{}: {bad} vertex normals were zero-length or not finite and were recomputed",
+                file.display()
+            ));
+        }
+        Ok(mesh)
     }
 
     /// A mesh file's error, pointed at from the scene's `path:` field too.
@@ -457,6 +508,37 @@ impl<'a> Validator<'a> {
         })
     }
 
+    /// A spot light's `cutoff` and `beam` (`cutoff` when left out), checked, in radians.
+    fn spot_angles(
+        &mut self,
+        field: &str,
+        cutoff: f64,
+        beam: Option<f64>,
+    ) -> Result<(f32, f32), InputError> {
+        let f = |name: &str| format!("{field}.{name}");
+        let cutoff = self.finite(&f("cutoff"), "cutoff", cutoff)?;
+        if !(cutoff > 0.0 && cutoff <= 90.0) {
+            return Err(self.error(
+                &f("cutoff"),
+                format!("spot cutoff must be in (0, 90] degrees, got {cutoff}"),
+            ));
+        }
+        let beam = self.finite(&f("beam"), "beam", beam.unwrap_or(cutoff))?;
+        if beam > cutoff {
+            return Err(self.error(
+                &f("beam"),
+                format!("spot beam ({beam}) must not be greater than cutoff ({cutoff})"),
+            ));
+        }
+        if beam < 0.0 {
+            return Err(self.error(
+                &f("beam"),
+                format!("spot beam must not be negative, got {beam}"),
+            ));
+        }
+        Ok((cutoff.to_radians() as f32, beam.to_radians() as f32))
+    }
+
     fn light(&mut self, i: usize, light: &LightDescription) -> Result<Light, InputError> {
         let field = format!(".lights[{i}]");
         let f = |name: &str| format!("{field}.{name}");
@@ -484,36 +566,15 @@ impl<'a> Validator<'a> {
                 beam,
                 falloff,
             } => {
-                let cutoff_deg = self.finite(&f("cutoff"), "cutoff", *cutoff)?;
-                if !(cutoff_deg > 0.0 && cutoff_deg <= 90.0) {
-                    return Err(self.error(
-                        &f("cutoff"),
-                        format!("spot cutoff must be in (0, 90] degrees, got {cutoff_deg}"),
-                    ));
-                }
-                let beam_deg = self.finite(&f("beam"), "beam", beam.unwrap_or(cutoff_deg))?;
-                if beam_deg > cutoff_deg {
-                    return Err(self.error(
-                        &f("beam"),
-                        format!(
-                            "spot beam ({beam_deg}) must not be greater than cutoff ({cutoff_deg})"
-                        ),
-                    ));
-                }
-                if beam_deg < 0.0 {
-                    return Err(self.error(
-                        &f("beam"),
-                        format!("spot beam must not be negative, got {beam_deg}"),
-                    ));
-                }
+                let (cutoff, beam) = self.spot_angles(&field, *cutoff, *beam)?;
                 Light::Spot {
                     position: self.point(&f("position"), "light position", *position)?,
                     direction: self
                         .direction(&f("direction"), "spot direction", *direction)?
                         .as_vec3(),
                     color: self.color(&f("color"), "light color", *color)?,
-                    cutoff: cutoff_deg.to_radians() as f32,
-                    beam: beam_deg.to_radians() as f32,
+                    cutoff,
+                    beam,
                     falloff: self.falloff(&field, falloff)?,
                 }
             }

@@ -56,7 +56,7 @@ pub enum Light {
     Point {
         /// Where the light is.
         position: Vec3,
-        /// Its colour `C`.
+        /// Its color `C`.
         color: Vec3,
         /// Its distance falloff.
         falloff: Falloff,
@@ -65,7 +65,7 @@ pub enum Light {
     Directional {
         /// Unit direction of travel.
         direction: Vec3,
-        /// Its colour `C`.
+        /// Its color `C`.
         color: Vec3,
     },
     /// A point light restricted to a cone around `direction`.
@@ -74,7 +74,7 @@ pub enum Light {
         position: Vec3,
         /// Unit axis of the cone.
         direction: Vec3,
-        /// Its colour `C`.
+        /// Its color `C`.
         color: Vec3,
         /// Half-angle of the cone in radians: zero intensity outside.
         cutoff: f32,
@@ -86,14 +86,14 @@ pub enum Light {
 }
 
 /// What one light delivers at a point: the unit direction towards it, the distance to it
-/// (infinite for directional lights) and the colour arriving, `s · att(d) · C`.
+/// (infinite for directional lights) and the color arriving, `s · att(d) · C`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightSample {
     /// Unit vector from the point towards the light, `l`.
     pub direction: Vec3,
     /// Distance to the light; `f32::INFINITY` for directional lights.
     pub distance: f32,
-    /// The light's colour scaled by spot factor and falloff.
+    /// The light's color scaled by spot factor and falloff.
     pub color: Vec3,
 }
 

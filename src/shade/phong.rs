@@ -280,7 +280,7 @@ mod tests {
             |_, _, _| 1.0,
         );
         assert!((g - phong).abs().max_element() < 1e-6, "{g} {phong}");
-        // Interpolation is linear in the vertex colours: a dark vertex halves the colour.
+        // Interpolation is linear in the vertex colors: a dark vertex halves the color.
         let dark = ShadingVertex {
             normal: -Vec3::Z,
             ..v

@@ -85,7 +85,7 @@ impl TestCamera {
         }
     }
 
-    /// Unit direction through the centre of pixel (`x`, `y`).
+    /// Unit direction through the center of pixel (`x`, `y`).
     pub fn direction(&self, x: u32, y: u32) -> DVec3 {
         let sx = (2.0 * (x as f64 + 0.5) / self.width - 1.0) * self.tan;
         let sy = (1.0 - 2.0 * (y as f64 + 0.5) / self.height) * self.tan * self.height / self.width;
@@ -93,7 +93,7 @@ impl TestCamera {
     }
 }
 
-/// The largest absolute channel difference between a pixel and an expected colour.
+/// The largest absolute channel difference between a pixel and an expected color.
 pub fn diff(a: Vec3, b: DVec3) -> f64 {
     (a.as_dvec3() - b).abs().max_element()
 }
