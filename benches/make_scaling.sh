@@ -7,8 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
-# The newest release binary (.cargo/config.toml builds into target/<triple>/release).
-phongrt=$( (ls -t target/*/release/phongrt target/release/phongrt 2>/dev/null || true) | head -1)
+phongrt=target/release/phongrt
 mkdir -p scenes/scaling/meshes
 declare -A grid=([1k]="32 16" [10k]="100 50" [100k]="320 160" [1m]="1000 500")
 echo "| triangles | BVH build (s) | frame, 2 threads (s) | Mrays/s |"

@@ -11,8 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 spp="${1:-4096}"
 cargo build --release --quiet
-# The newest release binary (.cargo/config.toml builds into target/<triple>/release).
-phongrt=$( (ls -t target/*/release/phongrt target/release/phongrt 2>/dev/null || true) | head -1)
+phongrt=target/release/phongrt
 out=renders/reference
 work=target/mitsuba
 mkdir -p "$out" "$work"

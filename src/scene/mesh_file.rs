@@ -284,12 +284,21 @@ pub fn estimated_mesh_bytes(vertices: u64, faces: u64) -> u64 {
         .saturating_add(faces.saturating_mul(400))
 }
 
-/// The memory this machine has free, from /proc/meminfo (None where that is not available).
+/// The memory this machine has free, from /proc/meminfo on Linux; `None` where that is not
+/// available (then only the file size limit bounds a mesh).
+#[cfg(target_os = "linux")]
 pub fn available_memory() -> Option<u64> {
     let info = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib * 1024)
+}
+
+/// The memory this machine has free: not known on this platform, so only the file size limit
+/// bounds a mesh.
+#[cfg(not(target_os = "linux"))]
+pub fn available_memory() -> Option<u64> {
+    None
 }
 
 fn check_memory(path: &Path, vertices: u64, faces: u64) -> Result<(), InputError> {
