@@ -174,52 +174,51 @@ pub struct Avx2 {
     _proof: (),
 }
 
-#[cfg(target_arch = "x86_64")]
-impl Kernels for Avx2 {
-    #[inline(always)]
-    fn cwbvh_node_hits(self, node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
-        // SAFETY: an Avx2 exists only on a CPU with AVX2 (see the type).
-        unsafe { crate::geometry::cwbvh_node_hits_avx2(node, ray, oct_inv4) }
-    }
-}
-
-/// The AVX-512 kernels; a value exists only on a CPU with [`Level::Avx512`].
+/// The AVX-512 kernels; a value exists only on a CPU with [`Level::Avx512`], which includes
+/// everything [`Level::Avx2`] has.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512 {
     _proof: (),
 }
 
-#[cfg(target_arch = "x86_64")]
-impl Kernels for Avx512 {
-    #[inline(always)]
-    fn cwbvh_node_hits(self, node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
-        // SAFETY: an Avx512 exists only on a CPU with AVX-512 and AVX2 (see the type).
-        unsafe { crate::geometry::cwbvh_node_hits_avx2(node, ray, oct_inv4) }
-    }
+/// Both x86 levels use the AVX2 node test: AVX-512 has nothing to add to an 8-wide test.
+macro_rules! avx2_kernels {
+    ($($level:ty),*) => {$(
+        #[cfg(target_arch = "x86_64")]
+        impl Kernels for $level {
+            #[inline(always)]
+            fn cwbvh_node_hits(
+                self,
+                node: &CwBvhNode,
+                ray: &obvhs::ray::Ray,
+                oct_inv4: u32,
+            ) -> u32 {
+                // SAFETY: a value of this type exists only on a CPU with AVX2 (see the type).
+                unsafe { crate::geometry::cwbvh_node_hits_avx2(node, ray, oct_inv4) }
+            }
+        }
+    )*};
 }
+avx2_kernels!(Avx2, Avx512);
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::{Avx2, Avx512, SimdWork};
 
+    /// Whether the CPU reports every one of the features.
+    macro_rules! detected {
+        ($($feature:tt),*) => { true $(&& std::arch::is_x86_feature_detected!($feature))* };
+    }
+
     pub fn has_avx2() -> bool {
-        std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("avx")
-            && std::arch::is_x86_feature_detected!("fma")
-            && std::arch::is_x86_feature_detected!("bmi1")
-            && std::arch::is_x86_feature_detected!("bmi2")
-            && std::arch::is_x86_feature_detected!("lzcnt")
-            && std::arch::is_x86_feature_detected!("popcnt")
-            && std::arch::is_x86_feature_detected!("sse4.2")
+        detected!(
+            "avx2", "avx", "fma", "bmi1", "bmi2", "lzcnt", "popcnt", "sse4.2"
+        )
     }
 
     pub fn has_avx512() -> bool {
-        std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-            && std::arch::is_x86_feature_detected!("avx512bw")
-            && std::arch::is_x86_feature_detected!("avx512dq")
-            && std::arch::is_x86_feature_detected!("avx512cd")
+        detected!("avx512f", "avx512vl", "avx512bw", "avx512dq", "avx512cd")
     }
 
     /// `work` compiled for x86-64-v3. Caller: the CPU has what [`has_avx2`] checks.

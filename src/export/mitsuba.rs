@@ -261,22 +261,18 @@ mod tests {
 
     #[test]
     fn refuses_what_mitsuba_cannot_express_naming_it() {
-        let none = scene(
-            "Point(position: (0.0, 2.0, 0.0), color: (1.0, 1.0, 1.0))",
-            "",
-        )
-        .unwrap();
-        let e = check_exportable(&none).unwrap_err().to_string();
+        let refusal = |lights: &str| {
+            let scene = scene(lights, "").unwrap();
+            check_exportable(&scene).unwrap_err().to_string()
+        };
+        let e = refusal("Point(position: (0.0, 2.0, 0.0), color: (1.0, 1.0, 1.0))");
         assert!(
             e.contains("lights[0] (Point)") && e.contains("no falloff"),
             "{e}"
         );
-        let att = scene(
+        let e = refusal(
             "Spot(position: (0.0, 2.0, 0.0), direction: (0.0, -1.0, 0.0), color: (1.0, 1.0, 1.0), cutoff: 20.0, falloff: Attenuation(constant: 1.0, linear: 0.0, quadratic: 1.0))",
-            "",
-        )
-        .unwrap();
-        let e = check_exportable(&att).unwrap_err().to_string();
+        );
         assert!(
             e.contains("lights[0] (Spot)") && e.contains("Attenuation"),
             "{e}"
