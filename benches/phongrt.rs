@@ -8,9 +8,10 @@ use std::path::PathBuf;
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
 use phongrt::PreparedScene;
-use phongrt::geometry::Ray;
+use phongrt::geometry::{Geometry, Ray};
 use phongrt::render::{Camera, RenderOptions};
-use phongrt::shade::{Falloff, Light, Material, shade};
+use phongrt::scene::Scene;
+use phongrt::shade::{Falloff, Light, Material, SpotCone, shade};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -35,20 +36,21 @@ fn frames(c: &mut Criterion) {
     group.finish();
 }
 
-/// The 102 400-triangle torus and a camera ray through every pixel center.
-fn big_mesh() -> (PreparedScene, Vec<Ray>) {
-    let scene = PreparedScene::load(&root().join("scenes/big_mesh.ron")).unwrap();
-    let camera = Camera::perspective(&scene.scene().camera, 320, 240);
+/// The 102 400-triangle torus of `big_mesh` alone (without its sphere) and a camera ray
+/// through every pixel center.
+fn big_mesh() -> (Geometry, Vec<Ray>) {
+    let scene = Scene::load(&root().join("scenes/big_mesh.ron")).unwrap();
+    let geometry = Geometry::build(&[], &scene.meshes);
+    let camera = Camera::perspective(&scene.camera, 320, 240);
     let rays = (0..240)
         .flat_map(|y| (0..320).map(move |x| (x, y)))
         .map(|(x, y)| camera.ray(x as f32 + 0.5, y as f32 + 0.5))
         .collect();
-    (scene, rays)
+    (geometry, rays)
 }
 
 fn traversal(c: &mut Criterion) {
-    let (scene, rays) = big_mesh();
-    let geometry = scene.geometry();
+    let (geometry, rays) = big_mesh();
     // Shadow rays: from each camera hit towards a light above.
     let light = Vec3::new(2.5, 4.0, -3.5);
     let shadow_rays: Vec<Ray> = rays
@@ -91,8 +93,7 @@ fn shader(c: &mut Criterion) {
             position: Vec3::new(0.0, 5.0, 0.0),
             direction: -Vec3::Y,
             color: Vec3::splat(20.0),
-            cutoff: 0.5,
-            beam: 0.3,
+            cone: SpotCone::new(0.5, 0.3),
             falloff: Falloff::InverseSquare,
         },
         Light::Directional {

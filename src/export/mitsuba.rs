@@ -219,8 +219,7 @@ fn emitter(index: usize, light: &Light) -> String {
             position,
             direction,
             color,
-            cutoff,
-            beam,
+            cone,
             ..
         } => {
             let up = if direction.x.abs() < 0.9 {
@@ -234,8 +233,8 @@ fn emitter(index: usize, light: &Light) -> String {
                 v3(position + direction),
                 v3(up),
                 rgb("intensity", pi * color),
-                cutoff.to_degrees(),
-                beam.to_degrees()
+                cone.cutoff().to_degrees(),
+                cone.beam().to_degrees()
             )
         }
     }

@@ -160,27 +160,21 @@ impl<P> Accel<P> {
         (b.min.into(), b.max.into())
     }
 
-    /// Closest-hit traversal: `hit` is called with the current ray and a BVH position and
-    /// returns the distance of its hit (infinity for none); the ray's `tmax` shrinks to each hit.
-    /// Parts are visited nearest first and skipped once their bounds lie beyond the nearest hit.
+    /// Closest-hit traversal: `test` is asked for the distance of each primitive the ray may
+    /// meet (infinity for a miss), with the ray's `tmax` at the nearest hit so far. Parts are
+    /// visited nearest first and skipped once their bounds lie beyond the nearest hit.
     #[inline(always)]
-    pub(super) fn closest<K: Kernels>(
-        &self,
-        kernels: K,
-        ray: &Ray,
-        mut hit: impl FnMut(&obvhs::ray::Ray, usize) -> f32,
-    ) {
+    pub(super) fn closest<K: Kernels>(&self, kernels: K, ray: &Ray, test: &mut impl PrimitiveTest) {
         let mut query = ray.to_obvhs();
         let mut visit = |part: &Part, query: &mut obvhs::ray::Ray| {
-            if let Some(t) =
-                traverse::closest(kernels, &part.bvh, query, |r, id| hit(r, part.offset + id))
-            {
+            if let Some(t) = traverse::closest(kernels, &part.bvh, query, part.offset, test) {
                 query.tmax = t;
             }
         };
         match self.parts.as_slice() {
             [only] => visit(only, &mut query),
             [first, second] => {
+                // The nearer half first; the other only when its box starts before the hit.
                 let (a, b) = (
                     first.bvh.total_aabb.intersect_ray(&query),
                     second.bvh.total_aabb.intersect_ray(&query),
@@ -195,22 +189,18 @@ impl<P> Accel<P> {
                     visit(far, &mut query);
                 }
             }
-            parts => {
-                for part in parts {
-                    visit(part, &mut query);
-                }
-            }
+            _ => unreachable!("an Accel has one part or two halves"),
         }
     }
 
-    /// Any-hit traversal: whether `hit` reports a distance below the ray's `tmax` for some
+    /// Any-hit traversal: whether `test` reports a distance below the ray's `tmax` for some
     /// primitive.
     #[inline(always)]
     pub(super) fn any<K: Kernels>(
         &self,
         kernels: K,
         ray: &Ray,
-        mut hit: impl FnMut(usize) -> f32,
+        test: &mut impl PrimitiveTest,
     ) -> bool {
         let query = ray.to_obvhs();
         // A loop rather than `Iterator::any`, which would not be inlined into the caller's
@@ -218,10 +208,19 @@ impl<P> Accel<P> {
         for part in &self.parts {
             let reached =
                 self.parts.len() == 1 || part.bvh.total_aabb.intersect_ray(&query) < query.tmax;
-            if reached && traverse::any(kernels, &part.bvh, &query, |id| hit(part.offset + id)) {
+            if reached && traverse::any(kernels, &part.bvh, &query, part.offset, test) {
                 return true;
             }
         }
         false
     }
+}
+
+/// What a traversal asks of the primitives it reaches: the distance along the ray (with the
+/// traversal's current `tmax`) at which it meets the primitive at `position` among the accel's
+/// primitives, or infinity. A trait with an always-inlined method rather than a closure, so
+/// that the test is compiled into the traversal loop at its instruction set level.
+pub(super) trait PrimitiveTest {
+    /// The distance to the primitive at `position`, or infinity.
+    fn distance(&mut self, ray: &obvhs::ray::Ray, position: usize) -> f32;
 }

@@ -46,6 +46,7 @@ impl<P: Boundable> Accel<P> {
     /// Adds to `out` the positions of the primitives in leaves whose boxes `frustum` may touch
     /// and whose own (unquantized) boxes it may touch too; false when there are more than
     /// `out` holds or the search visits more than [`BUNDLE_NODES`] nodes.
+    #[inline(always)]
     fn frustum_candidates(&self, frustum: &Frustum, out: &mut Positions, room: usize) -> bool {
         let mut visited = 0;
         let mut stack = [0u32; BUNDLE_NODES];
@@ -105,6 +106,7 @@ impl<P: Boundable> Accel<P> {
 impl Geometry {
     /// The primitives that rays from the frustum's apex inside it may hit, when there are at
     /// most [`BUNDLE_PRIMITIVES`]; `None` when the rays should traverse the BVHs instead.
+    #[inline(always)]
     pub fn bundle(&self, frustum: &Frustum) -> Option<Bundle> {
         let mut bundle = Bundle::default();
         if let Some(spheres) = &self.spheres

@@ -9,7 +9,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::{Accel, Mesh, MeshStats, PackedTriangle, Ray, Sphere, Triangle, TriangleInfo};
+use super::accel::PrimitiveTest;
+use super::{
+    Accel, Mesh, MeshStats, PackedTriangle, Ray, RayShear, Sphere, Triangle, TriangleInfo,
+};
 use crate::simd::{Kernels, Simd, SimdWork};
 
 /// What a closest-hit query found.
@@ -185,46 +188,27 @@ impl Geometry {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         if let Some(triangles) = &self.triangles {
-            let shear = ray.shear();
-            triangles.closest(kernels, ray, |r, id| {
-                let query = Ray {
-                    tmax: r.tmax,
-                    ..*ray
-                };
-                match self.packed[id].intersect(&query, &shear) {
-                    Some(h) => {
-                        best = Some(Hit {
-                            t: h.t,
-                            kind: HitKind::Triangle {
-                                index: id as u32,
-                                b1: h.b1,
-                                b2: h.b2,
-                            },
-                        });
-                        h.t
-                    }
-                    None => f32::INFINITY,
-                }
-            });
+            let mut test = NearestTriangle {
+                packed: &self.packed,
+                ray,
+                shear: ray.shear(),
+                best: None,
+            };
+            triangles.closest(kernels, ray, &mut test);
+            best = test.best;
             if let Some(h) = best {
                 tmax = h.t;
             }
         }
         if let Some(spheres) = &self.spheres {
             let query = Ray { tmax, ..*ray };
-            spheres.closest(kernels, &query, |r, id| {
-                let t = spheres.primitives[id].intersect(&Ray {
-                    tmax: r.tmax,
-                    ..*ray
-                });
-                if t < r.tmax {
-                    best = Some(Hit {
-                        t,
-                        kind: HitKind::Sphere(id as u32),
-                    });
-                }
-                t
-            });
+            let mut test = NearestSphere {
+                spheres: &spheres.primitives,
+                ray,
+                best,
+            };
+            spheres.closest(kernels, &query, &mut test);
+            best = test.best;
         }
         best
     }
@@ -232,20 +216,109 @@ impl Geometry {
     /// [`Geometry::occluded`] with `kernels`, compiled where it is called.
     #[inline(always)]
     pub(crate) fn occluded_with<K: Kernels>(&self, kernels: K, ray: &Ray) -> bool {
-        if let Some(spheres) = &self.spheres
-            && spheres.any(kernels, ray, |id| spheres.primitives[id].intersect(ray))
-        {
-            return true;
+        if let Some(spheres) = &self.spheres {
+            let mut test = AnySphere {
+                spheres: &spheres.primitives,
+                ray,
+            };
+            if spheres.any(kernels, ray, &mut test) {
+                return true;
+            }
         }
         if let Some(triangles) = &self.triangles {
-            let shear = ray.shear();
-            return triangles.any(kernels, ray, |id| {
-                self.packed[id]
-                    .intersect(ray, &shear)
-                    .map_or(f32::INFINITY, |h| h.t)
-            });
+            let mut test = AnyTriangle {
+                packed: &self.packed,
+                ray,
+                shear: ray.shear(),
+            };
+            return triangles.any(kernels, ray, &mut test);
         }
         false
+    }
+}
+
+/// The nearest triangle hit so far along `ray`.
+struct NearestTriangle<'a> {
+    packed: &'a [PackedTriangle],
+    ray: &'a Ray,
+    shear: RayShear,
+    best: Option<Hit>,
+}
+
+impl PrimitiveTest for NearestTriangle<'_> {
+    #[inline(always)]
+    fn distance(&mut self, ray: &obvhs::ray::Ray, position: usize) -> f32 {
+        let query = Ray {
+            tmax: ray.tmax,
+            ..*self.ray
+        };
+        match self.packed[position].intersect(&query, &self.shear) {
+            Some(h) => {
+                self.best = Some(Hit {
+                    t: h.t,
+                    kind: HitKind::Triangle {
+                        index: position as u32,
+                        b1: h.b1,
+                        b2: h.b2,
+                    },
+                });
+                h.t
+            }
+            None => f32::INFINITY,
+        }
+    }
+}
+
+/// The nearest hit so far along `ray`, among spheres after the triangles.
+struct NearestSphere<'a> {
+    spheres: &'a [Sphere],
+    ray: &'a Ray,
+    best: Option<Hit>,
+}
+
+impl PrimitiveTest for NearestSphere<'_> {
+    #[inline(always)]
+    fn distance(&mut self, ray: &obvhs::ray::Ray, position: usize) -> f32 {
+        let t = self.spheres[position].intersect(&Ray {
+            tmax: ray.tmax,
+            ..*self.ray
+        });
+        if t < ray.tmax {
+            self.best = Some(Hit {
+                t,
+                kind: HitKind::Sphere(position as u32),
+            });
+        }
+        t
+    }
+}
+
+/// Any triangle along the shadow ray `ray`.
+struct AnyTriangle<'a> {
+    packed: &'a [PackedTriangle],
+    ray: &'a Ray,
+    shear: RayShear,
+}
+
+impl PrimitiveTest for AnyTriangle<'_> {
+    #[inline(always)]
+    fn distance(&mut self, _: &obvhs::ray::Ray, position: usize) -> f32 {
+        self.packed[position]
+            .intersect(self.ray, &self.shear)
+            .map_or(f32::INFINITY, |h| h.t)
+    }
+}
+
+/// Any sphere along the shadow ray `ray`.
+struct AnySphere<'a> {
+    spheres: &'a [Sphere],
+    ray: &'a Ray,
+}
+
+impl PrimitiveTest for AnySphere<'_> {
+    #[inline(always)]
+    fn distance(&mut self, _: &obvhs::ray::Ray, position: usize) -> f32 {
+        self.spheres[position].intersect(self.ray)
     }
 }
 

@@ -11,17 +11,19 @@
 use glam::UVec2;
 use obvhs::cwbvh::{CwBvh, node::CwBvhNode};
 
+use super::accel::PrimitiveTest;
 use crate::simd::Kernels;
 
-/// The closest hit along `ray`: `hit` gets the ray (its `tmax` at the nearest hit so far) and a
-/// primitive position in `bvh`'s leaf order and returns the hit distance (infinity for none).
-/// Returns the nearest distance below the initial `tmax`, if any.
+/// The closest hit along `ray`: `test` gets the ray (its `tmax` at the nearest hit so far) and
+/// a primitive position (`offset` plus the position in `bvh`'s leaf order) and returns the hit
+/// distance (infinity for none). Returns the nearest distance below the initial `tmax`, if any.
 #[inline(always)]
 pub fn closest<K: Kernels>(
     kernels: K,
     bvh: &CwBvh,
     ray: &obvhs::ray::Ray,
-    mut hit: impl FnMut(&obvhs::ray::Ray, usize) -> f32,
+    offset: usize,
+    test: &mut impl PrimitiveTest,
 ) -> Option<f32> {
     let mut query = *ray;
     let mut state = bvh.new_traversal(ray.direction);
@@ -33,7 +35,7 @@ pub fn closest<K: Kernels>(
         state,
         kernels.cwbvh_node_hits(node, &query, state.oct_inv4),
         {
-            let t = hit(&query, state.primitive_id as usize);
+            let t = test.distance(&query, offset + state.primitive_id as usize);
             if t < query.tmax {
                 query.tmax = t;
                 found = true;
@@ -43,14 +45,15 @@ pub fn closest<K: Kernels>(
     found.then_some(query.tmax)
 }
 
-/// Whether `hit` reports a distance below `ray.tmax` for some primitive (by position in `bvh`'s
-/// leaf order); stops at the first.
+/// Whether `test` reports a distance below `ray.tmax` for some primitive (at `offset` plus its
+/// position in `bvh`'s leaf order); stops at the first.
 #[inline(always)]
 pub fn any<K: Kernels>(
     kernels: K,
     bvh: &CwBvh,
     ray: &obvhs::ray::Ray,
-    mut hit: impl FnMut(usize) -> f32,
+    offset: usize,
+    test: &mut impl PrimitiveTest,
 ) -> bool {
     let mut state = bvh.new_traversal(ray.direction);
     let mut node: &CwBvhNode;
@@ -62,7 +65,7 @@ pub fn any<K: Kernels>(
             state,
             kernels.cwbvh_node_hits(node, ray, state.oct_inv4),
             {
-                if hit(state.primitive_id as usize) < ray.tmax {
+                if test.distance(ray, offset + state.primitive_id as usize) < ray.tmax {
                     occluded = true;
                     break 'traversal;
                 }
@@ -84,8 +87,20 @@ const ENTRY_EPSILON: f32 = 0.0001;
 pub fn cwbvh_node_hits_avx2(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
     use std::arch::x86_64::*;
 
-    let scale = node.compute_extent() * ray.inv_direction;
-    let shift = (glam::Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
+    // obvhs's `compute_extent() * inv_direction` and `(p - origin) * inv_direction`, one axis
+    // at a time: as scalars the node's corner is not loaded as one vector with the `imask` byte
+    // beside it, which the traversal would then have to extract on its critical path.
+    let extent = |e: u8| f32::from_bits((e as u32) << 23);
+    let scale = glam::Vec3A::new(
+        extent(node.e[0]) * ray.inv_direction.x,
+        extent(node.e[1]) * ray.inv_direction.y,
+        extent(node.e[2]) * ray.inv_direction.z,
+    );
+    let shift = glam::Vec3A::new(
+        (node.p.x - ray.origin.x) * ray.inv_direction.x,
+        (node.p.y - ray.origin.y) * ray.inv_direction.y,
+        (node.p.z - ray.origin.z) * ray.inv_direction.z,
+    );
     let widen = |bytes: u64| _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(bytes as i64));
     // The distances to one axis's near and far planes of all children: the ray's sign picks
     // which quantized plane comes first.

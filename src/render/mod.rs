@@ -271,9 +271,12 @@ fn uniform_tile<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> TileResu
     let bundles = TileBundles::new(integrator, tile);
     for (x, y) in tile.pixels() {
         let bundle = bundles.at(x, y);
-        let sum: Vec3 = (0..samples)
-            .map(|s| sample(integrator, x, y, s, bundle, &mut rays))
-            .sum();
+        // A loop rather than `Iterator::sum` over a closure, which would not be inlined into
+        // the tile's instruction set level.
+        let mut sum = Vec3::ZERO;
+        for s in 0..samples {
+            sum += sample(integrator, x, y, s, bundle, &mut rays);
+        }
         pixels.push(sum * (1.0 / samples as f32));
     }
     TileResult::pixels(pixels, rays, 0)

@@ -16,7 +16,7 @@ use super::source_map::SourceMap;
 use super::transform::{compose, normal_matrix};
 use super::{CameraSpec, Film, Scene};
 use crate::geometry::{Mesh, Shading, Sphere};
-use crate::shade::{Falloff, Light, Material};
+use crate::shade::{Falloff, Light, Material, SpotCone};
 
 /// Largest image edge, in pixels.
 pub const MAX_EDGE: u64 = 16384;
@@ -573,8 +573,7 @@ impl<'a> Validator<'a> {
                         .direction(&f("direction"), "spot direction", *direction)?
                         .as_vec3(),
                     color: self.color(&f("color"), "light color", *color)?,
-                    cutoff,
-                    beam,
+                    cone: SpotCone::new(cutoff, beam),
                     falloff: self.falloff(&field, falloff)?,
                 }
             }

@@ -76,13 +76,59 @@ pub enum Light {
         direction: Vec3,
         /// Its color `C`.
         color: Vec3,
-        /// Half-angle of the cone in radians: zero intensity outside.
-        cutoff: f32,
-        /// Half-angle of full intensity in radians; between `beam` and `cutoff` a linear ramp in angle.
-        beam: f32,
+        /// The cone's half-angles.
+        cone: SpotCone,
         /// Its distance falloff.
         falloff: Falloff,
     },
+}
+
+/// A spot light's cone: full intensity within `beam` of the axis, none beyond `cutoff`, and a
+/// linear ramp in angle between. The cosines of both angles are kept too, so that only
+/// directions on the ramp need an arc cosine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpotCone {
+    cutoff: f32,
+    beam: f32,
+    cos_cutoff: f32,
+    cos_beam: f32,
+}
+
+impl SpotCone {
+    /// The cone with half-angles `cutoff` and `beam` in radians, `beam ≤ cutoff`.
+    pub fn new(cutoff: f32, beam: f32) -> Self {
+        Self {
+            cutoff,
+            beam,
+            cos_cutoff: libm::cosf(cutoff),
+            cos_beam: libm::cosf(beam),
+        }
+    }
+
+    /// Half-angle in radians outside which the spot is dark.
+    pub fn cutoff(&self) -> f32 {
+        self.cutoff
+    }
+
+    /// Half-angle in radians of full intensity.
+    pub fn beam(&self) -> f32 {
+        self.beam
+    }
+
+    /// The spot factor of a direction at cosine `cos_theta` from the axis: 1 inside `beam`, 0
+    /// outside `cutoff` and `(cutoff − θ)/(cutoff − beam)` between.
+    #[inline(always)]
+    pub fn factor(&self, cos_theta: f32) -> f32 {
+        if cos_theta >= self.cos_beam {
+            1.0
+        } else if cos_theta <= self.cos_cutoff {
+            0.0
+        } else {
+            let theta = libm::acosf(cos_theta.clamp(-1.0, 1.0));
+            // Within an ulp of either edge the angle can round past it.
+            ((self.cutoff - theta) / (self.cutoff - self.beam)).clamp(0.0, 1.0)
+        }
+    }
 }
 
 /// What one light delivers at a point: the unit direction towards it, the distance to it
@@ -124,12 +170,11 @@ impl Light {
                 position,
                 direction: axis,
                 color,
-                cutoff,
-                beam,
+                cone,
                 falloff,
             } => {
                 let (direction, distance) = towards(point, position)?;
-                let spot = spot_factor(axis.dot(-direction), cutoff, beam);
+                let spot = cone.factor(axis.dot(-direction));
                 if spot <= 0.0 {
                     return None;
                 }
@@ -168,20 +213,6 @@ fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f32)> {
     }
 }
 
-/// The spot factor for a direction at cosine `cos_theta` from the axis: 1 inside `beam`,
-/// 0 outside `cutoff` and `(cutoff − θ)/(cutoff − beam)` between (angles in radians).
-#[inline(always)]
-pub fn spot_factor(cos_theta: f32, cutoff: f32, beam: f32) -> f32 {
-    let theta = libm::acosf(cos_theta.clamp(-1.0, 1.0));
-    if theta <= beam {
-        1.0
-    } else if theta >= cutoff {
-        0.0
-    } else {
-        (cutoff - theta) / (cutoff - beam)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,13 +231,32 @@ mod tests {
 
     #[test]
     fn spot_ramp_is_linear_in_angle() {
-        let (cutoff, beam) = (30f32.to_radians(), 20f32.to_radians());
-        assert_eq!(spot_factor(10f32.to_radians().cos(), cutoff, beam), 1.0);
-        assert_eq!(spot_factor(31f32.to_radians().cos(), cutoff, beam), 0.0);
-        let mid = spot_factor(25f32.to_radians().cos(), cutoff, beam);
+        let cone = SpotCone::new(30f32.to_radians(), 20f32.to_radians());
+        assert_eq!(cone.factor(10f32.to_radians().cos()), 1.0);
+        assert_eq!(cone.factor(31f32.to_radians().cos()), 0.0);
+        let mid = cone.factor(25f32.to_radians().cos());
         assert!((mid - 0.5).abs() < 1e-4, "{mid}");
-        let quarter = spot_factor(27.5f32.to_radians().cos(), cutoff, beam);
+        let quarter = cone.factor(27.5f32.to_radians().cos());
         assert!((quarter - 0.25).abs() < 1e-4, "{quarter}");
+    }
+
+    #[test]
+    fn spot_factor_falls_monotonically_from_one_to_zero_and_hard_edges_need_no_ramp() {
+        for (cutoff, beam) in [(30.0f32, 20.0f32), (45.0, 45.0), (90.0, 0.0)] {
+            let cone = SpotCone::new(cutoff.to_radians(), beam.to_radians());
+            let mut previous = 1.0;
+            for step in 0..=2000 {
+                let angle = (step as f32 * 0.05).to_radians();
+                let f = cone.factor(angle.cos());
+                assert!(
+                    (0.0..=1.0).contains(&f) && f <= previous,
+                    "{cutoff}/{beam} at {angle}: {f}"
+                );
+                previous = f;
+            }
+            assert_eq!(cone.factor(1.0), 1.0);
+            assert_eq!(cone.factor((cutoff + 0.5).to_radians().cos()), 0.0);
+        }
     }
 
     #[test]

@@ -22,6 +22,6 @@ mod light;
 mod material;
 mod phong;
 
-pub use light::{Falloff, Light, LightSample};
+pub use light::{Falloff, Light, LightSample, SpotCone};
 pub use material::Material;
 pub use phong::{ShadingVertex, Visibility, shade, shade_gouraud, shade_light};
