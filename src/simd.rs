@@ -10,6 +10,12 @@
 //! compiled for it too. Every kernel has a portable version, compiled on every platform, and each
 //! level's kernels compute exactly the same bits, so images never depend on the CPU.
 //!
+//! Code reaches a level's function only by being inlined into it; anything compiled apart (a
+//! closure the optimizer keeps out of line, an iterator adaptor such as `Iterator::any` or
+//! `Iterator::sum`, a function without `#[inline(always)]`) is compiled for the portable level
+//! and calls the kernels as functions. So the hot paths are plain loops, `#[inline(always)]`
+//! functions, and traits with `#[inline(always)]` methods where a callback is needed.
+//!
 //! The environment variable `PHONGRT_SIMD` (`portable`, `avx2` or `avx512`) asks for a level, for
 //! tests and measurements; a level the CPU lacks is never used (the best one it has is taken).
 //!
