@@ -182,3 +182,128 @@ fn ctrl_c_stops_a_render_promptly_and_keeps_the_old_image() {
     assert_eq!(files_in(&dir), vec!["big.png".to_string()]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Runs `phongrt render SCENE -o IMAGE` in the repository root; kills it and fails when it
+/// has not finished within 20 s (a hang, not a slow run).
+fn render_bounded(scene: &Path, image: &Path) -> std::process::Output {
+    let args = [Path::new("render"), scene, Path::new("-o"), image];
+    let mut child = phongrt()
+        .current_dir(root())
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed().as_secs() > 20 {
+            child.kill().unwrap();
+            panic!("phongrt render {} hung", scene.display());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// A scene in `dir` whose second object is the mesh at `mesh` (relative to `dir`).
+fn scene_with_mesh(dir: &Path, mesh: &str) -> PathBuf {
+    let scene = dir.join("scene.ron");
+    let text = std::fs::read_to_string(root().join("tests/bad/mesh_is_device.ron"))
+        .unwrap()
+        .replace("/dev/zero", mesh);
+    std::fs::write(&scene, text).unwrap();
+    scene
+}
+
+#[test]
+fn every_accepted_scene_renders_with_exactly_its_warnings() {
+    // tests/accepted/ holds scenes that must render: the `// warn: ` lines say which warnings
+    // phongrt prints (`none` for none).
+    let cases = common::files_with_extension("tests/accepted", "ron");
+    assert!(cases.len() >= 4, "{cases:?}");
+    let dir = fresh_dir("accepted");
+    for case in &cases {
+        let text = std::fs::read_to_string(case).unwrap();
+        let expected: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.trim_start_matches('\u{feff}').strip_prefix("// warn: "))
+            .filter(|w| *w != "none")
+            .collect();
+        let image = dir.join("out.png");
+        let out = render_bounded(case, &image);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{}: {stderr}", case.display());
+        let warnings: Vec<&str> = stderr
+            .lines()
+            .filter_map(|l| l.strip_prefix("warning: "))
+            .collect();
+        assert_eq!(warnings, expected, "{}", case.display());
+        assert!(image.is_file(), "{}", case.display());
+        std::fs::remove_file(&image).unwrap();
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_byte_order_mark_changes_nothing_in_the_image() {
+    let dir = fresh_dir("bom");
+    let with = root().join("tests/accepted/bom.ron");
+    let without = dir.join("bom.ron");
+    let text = std::fs::read_to_string(&with).unwrap();
+    assert!(text.starts_with('\u{feff}'));
+    std::fs::write(&without, text.trim_start_matches('\u{feff}')).unwrap();
+    let render = |scene: &Path, name: &str| {
+        let image = dir.join(name);
+        let out = render_bounded(scene, &image);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read(image).unwrap()
+    };
+    assert_eq!(render(&with, "with.png"), render(&without, "without.png"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn paths_that_are_not_regular_files_are_refused_before_reading() {
+    // A device and a FIFO, as the scene and as a mesh: each would block or read forever.
+    let dir = fresh_dir("special");
+    let fifo = dir.join("fifo.ply");
+    let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    let scene = scene_with_mesh(&dir, &fifo.display().to_string());
+    let image = dir.join("out.png");
+    for target in [Path::new("/dev/zero"), fifo.as_path(), scene.as_path()] {
+        let out = render_bounded(target, &image);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}: {stderr}", target.display());
+        assert!(stderr.contains("is not a regular file"), "{stderr}");
+        assert!(!image.exists());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_huge_sparse_mesh_is_refused_without_reading_it() {
+    // 3 GiB of holes: within the size limit, so only the NUL bytes of its first block tell.
+    let dir = fresh_dir("sparse");
+    let mesh = dir.join("sparse.obj");
+    std::fs::File::create(&mesh)
+        .unwrap()
+        .set_len(3 << 30)
+        .unwrap();
+    let scene = scene_with_mesh(&dir, "sparse.obj");
+    let image = dir.join("out.png");
+    let out = render_bounded(&scene, &image);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("sparse.obj:1:1: mesh file holds a NUL byte"),
+        "{stderr}"
+    );
+    assert!(!image.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,6 +1,7 @@
 //! Property-based tests: random and mutated scene text and mesh files fed to the loaders must
 //! give a value or a located error, never a panic, and never an allocation the input does not
-//! justify. 10 000 cases each, as CI runs them.
+//! justify (10 000 cases each, as CI runs them); a binary PLY cut short anywhere in its payload
+//! names the element and record where it breaks.
 
 use std::path::{Path, PathBuf};
 
@@ -60,6 +61,8 @@ const SNIPPETS: &[&str] = &[
     "cutoff: 90.0",
     "beam: 95.0",
     "width: 16385",
+    "\u{feff}",
+    "\"red\": (kd: (1.0, 0.0, 0.0)),",
 ];
 
 #[derive(Clone, Debug)]
@@ -155,6 +158,21 @@ proptest! {
         let _ = parse_ply(Path::new("fuzz.ply"), &binary);
         let _ = parse_obj(Path::new("fuzz.obj"), &noise);
         let _ = parse_ply(Path::new("fuzz.ply"), &noise);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2_000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn binary_ply_cut_anywhere_in_its_payload_names_the_record(cut in 0usize..10_000) {
+        let bytes = binary_ply();
+        let payload = bytes.len() - 3 * 12 - 13;
+        let cut = payload + cut % (bytes.len() - payload);
+        let e = parse_ply(Path::new("cut.ply"), &bytes[..cut]).unwrap_err();
+        let named = e.message.contains("vertex ") && e.message.contains(" of 3")
+            || e.message.contains("face 0 of 1");
+        prop_assert!(named, "cut at {}: {}", cut, e);
     }
 }
 

@@ -121,6 +121,82 @@ impl Mesh {
     }
 }
 
+impl Mesh {
+    /// Whether `point` lies inside the mesh: only a closed mesh has an inside (every edge of its
+    /// faces, with vertices at the same position taken as one, shared by exactly two faces).
+    /// Inside means that rays from the point cross the faces an odd number of times, which does
+    /// not depend on how the faces are wound; three rays vote, so that one grazing an edge
+    /// cannot decide.
+    pub fn encloses(&self, point: Vec3) -> bool {
+        let (lo, hi) = self.positions.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        if !(point.cmpge(lo).all() && point.cmple(hi).all()) {
+            return false;
+        }
+        // Directions in no axis plane, so that no ray runs along the faces of axis-aligned
+        // meshes.
+        let directions = [
+            DVec3::new(0.577, 0.578, 0.576),
+            DVec3::new(-0.267, 0.802, -0.534),
+            DVec3::new(0.707, -0.316, 0.632),
+        ];
+        let odd = directions
+            .iter()
+            .filter(|&&d| self.crossings(point.as_dvec3(), d) % 2 == 1)
+            .count();
+        odd >= 2 && self.is_closed()
+    }
+
+    /// How many faces the ray from `origin` along `direction` crosses (Möller and Trumbore's
+    /// test, in f64).
+    fn crossings(&self, origin: DVec3, direction: DVec3) -> usize {
+        self.faces
+            .iter()
+            .filter(|face| {
+                let [a, b, c] = face.map(|i| self.positions[i as usize].as_dvec3());
+                let (e1, e2) = (b - a, c - a);
+                let p = direction.cross(e2);
+                let det = e1.dot(p);
+                if det == 0.0 {
+                    return false;
+                }
+                let s = origin - a;
+                let u = s.dot(p) / det;
+                let q = s.cross(e1);
+                let v = direction.dot(q) / det;
+                let t = e2.dot(q) / det;
+                u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0
+            })
+            .count()
+    }
+
+    /// Whether every edge is shared by exactly two faces, vertices at the same position taken
+    /// as one (files repeat vertices along seams of normals or texture coordinates).
+    pub fn is_closed(&self) -> bool {
+        let mut welded = std::collections::HashMap::new();
+        let ids: Vec<u32> = self
+            .positions
+            .iter()
+            .map(|p| {
+                let next = welded.len() as u32;
+                *welded.entry(p.to_array().map(f32::to_bits)).or_insert(next)
+            })
+            .collect();
+        let mut edges: std::collections::HashMap<(u32, u32), u32> =
+            std::collections::HashMap::new();
+        for face in &self.faces {
+            let f = face.map(|i| ids[i as usize]);
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        !edges.is_empty() && edges.values().all(|&n| n == 2)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -155,6 +231,45 @@ mod tests {
             "{}",
             mesh.normals[0]
         );
+    }
+
+    #[test]
+    fn closed_meshes_enclose_their_inside_and_open_ones_nothing() {
+        let cube = crate::scene::procedural::cube();
+        let mut mesh = Mesh {
+            positions: cube.positions.iter().map(|p| p.as_vec3()).collect(),
+            faces: cube.faces,
+            ..Default::default()
+        };
+        assert!(mesh.is_closed());
+        assert!(mesh.encloses(Vec3::new(0.2, -0.3, 0.5)));
+        assert!(mesh.encloses(Vec3::new(0.9, 0.9, -0.9)));
+        assert!(!mesh.encloses(Vec3::new(1.1, 0.0, 0.0)));
+        // Half the faces flipped: the same inside.
+        for f in mesh.faces.iter_mut().step_by(2) {
+            f.swap(1, 2);
+        }
+        assert!(mesh.encloses(Vec3::ZERO));
+        // One face gone: open, so no inside.
+        mesh.faces.pop();
+        assert!(!mesh.is_closed());
+        assert!(!mesh.encloses(Vec3::ZERO));
+    }
+
+    #[test]
+    fn vertices_repeated_at_one_position_are_one_vertex_for_closedness() {
+        // A tetrahedron whose four faces each have their own three vertices.
+        let corners = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
+        let faces = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        let mut mesh = Mesh::default();
+        for f in faces {
+            let base = mesh.positions.len() as u32;
+            mesh.positions.extend(f.map(|k| corners[k]));
+            mesh.faces.push([base, base + 1, base + 2]);
+        }
+        assert!(mesh.is_closed());
+        assert!(mesh.encloses(Vec3::splat(0.2)));
+        assert!(!mesh.encloses(Vec3::splat(0.4)));
     }
 
     #[test]

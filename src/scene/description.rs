@@ -65,8 +65,8 @@ pub struct SceneDescription {
     /// Whether shadow rays are traced.
     #[serde(default = "yes")]
     pub shadows: bool,
-    /// Materials by name.
-    #[serde(default)]
+    /// Materials by name; a name given twice is an error at its second place.
+    #[serde(default, deserialize_with = "unique_material_names")]
     pub materials: BTreeMap<String, MaterialDescription>,
     /// Spheres and meshes.
     #[serde(default)]
@@ -78,6 +78,50 @@ pub struct SceneDescription {
 
 fn yes() -> bool {
     true
+}
+
+fn unique_material_names<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<BTreeMap<String, MaterialDescription>, D::Error> {
+    unique_names(deserializer, "material")
+}
+
+/// A map of `what`s by name whose names must all differ: serde's own map keeps the last of two
+/// entries with the same key without a word, and a later reference to the name would then be
+/// reported instead of the duplicate.
+fn unique_names<'de, D, V>(
+    deserializer: D,
+    what: &'static str,
+) -> Result<BTreeMap<String, V>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    V: Deserialize<'de>,
+{
+    struct Names<V>(&'static str, std::marker::PhantomData<V>);
+    impl<'de, V: Deserialize<'de>> serde::de::Visitor<'de> for Names<V> {
+        type Value = BTreeMap<String, V>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a map of names")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut map: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out = BTreeMap::new();
+            while let Some(name) = map.next_key::<String>()? {
+                if out.contains_key(&name) {
+                    return Err(serde::de::Error::custom(format!(
+                        "{} `{name}` is defined twice: {} names must be unique",
+                        self.0, self.0
+                    )));
+                }
+                let value = map.next_value()?;
+                out.insert(name, value);
+            }
+            Ok(out)
+        }
+    }
+    deserializer.deserialize_map(Names(what, std::marker::PhantomData))
 }
 
 /// `camera: (position: .., look_at: .., up: .., fov: ..)`.

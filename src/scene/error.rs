@@ -75,33 +75,6 @@ impl fmt::Display for InputError {
     }
 }
 
-/// Reads a whole input file of the given `kind` ("scene", "mesh"), refusing directories and
-/// files over `limit` bytes before reading; failures are errors of `error_kind` (size: `Limit`).
-pub fn read_input_file(
-    path: &Path,
-    kind: &str,
-    limit: u64,
-    error_kind: InputErrorKind,
-) -> Result<Vec<u8>, InputError> {
-    let error = |m: String| InputError::new(error_kind, path, m);
-    let metadata =
-        std::fs::metadata(path).map_err(|e| error(format!("cannot open {kind} file: {e}")))?;
-    if metadata.is_dir() {
-        return Err(error(format!("is a directory, not a {kind} file")));
-    }
-    if metadata.len() > limit {
-        return Err(InputError::new(
-            InputErrorKind::Limit,
-            path,
-            format!(
-                "{kind} file is {} bytes; the limit is {limit}",
-                metadata.len()
-            ),
-        ));
-    }
-    std::fs::read(path).map_err(|e| error(format!("cannot read {kind} file: {e}")))
-}
-
 /// "; did you mean `X`?" for the candidate closest to `found` (fewest edits, transpositions
 /// counting as one, at most a third of the name's length or 2), or nothing when none is close.
 pub fn suggestion<'a>(found: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {

@@ -14,7 +14,8 @@ use ply_rs_bw::{
     ply::{DefaultElement, Encoding, Property, PropertyAccess, PropertyAccessResult},
 };
 
-use super::error::{InputError, InputErrorKind, Location, read_input_file};
+use super::error::{InputError, InputErrorKind, Location};
+use super::input_file::{Content, location_of, read_input_file, without_bom};
 
 /// A mesh as read from a file: positions in f64 (before any transform), optional vertex normals
 /// (one per position, or none) and triangles.
@@ -37,14 +38,25 @@ fn mesh_error(path: &Path, message: impl Into<String>) -> InputError {
 
 /// Reads the mesh at `path`, as OBJ or PLY by its extension (or, failing that, its first bytes).
 pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
-    let bytes = read_input_file(path, "mesh", MAX_MESH_FILE_BYTES, InputErrorKind::Mesh)?;
-    if bytes.is_empty() {
-        return Err(mesh_error(path, "mesh file is empty"));
-    }
     let extension = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
+    // OBJ is text throughout; PLY text up to its binary payload.
+    let content = match extension.as_deref() {
+        Some("obj") => Content::Text,
+        _ => Content::TextHeader,
+    };
+    let bytes = read_input_file(
+        path,
+        "mesh",
+        MAX_MESH_FILE_BYTES,
+        InputErrorKind::Mesh,
+        content,
+    )?;
+    if bytes.is_empty() {
+        return Err(mesh_error(path, "mesh file is empty"));
+    }
     let mesh = match extension.as_deref() {
         Some("obj") => parse_obj(path, &bytes)?,
         Some("ply") => parse_ply(path, &bytes)?,
@@ -65,14 +77,10 @@ pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
 /// Parses OBJ text.
 pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1;
         mesh_error(path, "OBJ file is not text (invalid UTF-8)")
-            .at(Some(Location { line, column: 1 }))
+            .at(Some(location_of(bytes, e.valid_up_to())))
     })?;
+    let text = without_bom(text);
     let (vertex_lines, face_lines) = obj_counts(text);
     check_memory(path, vertex_lines, face_lines)?;
     let options = tobj::LoadOptions {
@@ -327,7 +335,15 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
     let has_normals = check_ply_header(path, &header)?;
     let count = |name: &str| header.elements.get(name).map_or(0, |e| e.count as u64);
     check_memory(path, count("vertex"), count("face"))?;
-    let payload = read_ply_payload(path, &mut reader, &header)?;
+    let payload = read_ply_payload(path, &mut reader, &header).map_err(|e| {
+        if header.encoding == Encoding::Ascii {
+            return e;
+        }
+        match binary_ply_break(&header, bytes) {
+            Some(at) => mesh_error(path, format!("binary PLY payload breaks off: {at}")),
+            None => e,
+        }
+    })?;
     let header_lines = bytes
         .split(|&b| b == b'\n')
         .position(|l| l.starts_with(b"end_header"))
@@ -406,6 +422,59 @@ fn check_ply_header(path: &Path, header: &ply_rs_bw::ply::Header) -> Result<bool
     Ok(["nx", "ny", "nz"]
         .iter()
         .all(|n| vertex.properties.get(*n).is_some()))
+}
+
+/// Where a binary PLY payload that ply-rs-bw refused ends before the header's records do: the
+/// element, the record's index and the count, walked from the declared property types.
+fn binary_ply_break(header: &ply_rs_bw::ply::Header, bytes: &[u8]) -> Option<String> {
+    use ply_rs_bw::ply::{PropertyType, ScalarType};
+    let size = |t: &ScalarType| match t {
+        ScalarType::Char | ScalarType::UChar => 1,
+        ScalarType::Short | ScalarType::UShort => 2,
+        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
+        ScalarType::Double => 8,
+    };
+    let big_endian = header.encoding == Encoding::BinaryBigEndian;
+    let end_header = bytes.windows(10).position(|w| w == b"end_header")?;
+    let mut at = end_header + bytes[end_header..].iter().position(|&b| b == b'\n')? + 1;
+    for element in header.elements.values() {
+        for record in 0..element.count {
+            for property in element.properties.values() {
+                let needed = match &property.data_type {
+                    PropertyType::Scalar(t) => size(t),
+                    PropertyType::List(count_type, item) => {
+                        let n = size(count_type);
+                        let count_bytes = bytes.get(at..at + n);
+                        let count = count_bytes.map(|b| {
+                            let mut word = [0u8; 8];
+                            if big_endian {
+                                word[8 - n..].copy_from_slice(b);
+                                u64::from_be_bytes(word)
+                            } else {
+                                word[..n].copy_from_slice(b);
+                                u64::from_le_bytes(word)
+                            }
+                        });
+                        match count {
+                            Some(c) => n.saturating_add((c as usize).saturating_mul(size(item))),
+                            None => n,
+                        }
+                    }
+                };
+                if bytes.len() - at < needed {
+                    return Some(format!(
+                        "{} {record} of {} (property `{}`) needs {needed} bytes at byte {at}, but the file ends at byte {}",
+                        element.name,
+                        element.count,
+                        property.name,
+                        bytes.len()
+                    ));
+                }
+                at += needed;
+            }
+        }
+    }
+    None
 }
 
 /// A PLY file's vertex and face records, and the index of each element's first record among
@@ -496,6 +565,27 @@ mod tests {
         assert_eq!(mesh.positions, positions.map(|p| p.as_dvec3()).to_vec());
         assert_eq!(mesh.normals, normals.to_vec());
         assert_eq!(mesh.faces, vec![[0, 1, 2]]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn truncated_binary_ply_names_the_element_and_record() {
+        let dir = std::env::temp_dir().join(format!("phongrt-ply-cut-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.ply");
+        let positions = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
+        crate::export::write_ply(&path, &positions, &[], &[[0, 1, 2], [0, 2, 3]]).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        // Each vertex is 12 bytes and each face 13 (a count byte and three u32).
+        let payload = bytes.len() - 4 * 12 - 2 * 13;
+        for (cut, expected) in [
+            (payload + 5, "vertex 0 of 4"),
+            (payload + 3 * 12 + 1, "vertex 3 of 4"),
+            (payload + 4 * 12 + 13 + 2, "face 1 of 2"),
+        ] {
+            let e = parse_ply(&path, &bytes[..cut]).unwrap_err();
+            assert!(e.message.contains(expected), "cut at {cut}: {e}");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -18,6 +18,7 @@
 
 pub mod description;
 mod error;
+mod input_file;
 pub mod mesh_file;
 pub mod procedural;
 mod source_map;
@@ -102,20 +103,17 @@ pub struct Scene {
 impl Scene {
     /// Reads, validates and loads the scene file at `path`, with its meshes.
     pub fn load(path: &Path) -> Result<Scene, InputError> {
-        let bytes = error::read_input_file(
+        let bytes = input_file::read_input_file(
             path,
             "scene",
             MAX_SCENE_FILE_BYTES,
             InputErrorKind::Unreadable,
+            input_file::Content::Text,
         )?;
         let text = String::from_utf8(bytes).map_err(|e| {
-            let line = e.as_bytes()[..e.utf8_error().valid_up_to()]
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count()
-                + 1;
+            let at = input_file::location_of(e.as_bytes(), e.utf8_error().valid_up_to());
             InputError::new(InputErrorKind::Syntax, path, "scene file is not UTF-8 text")
-                .at(Some(Location { line, column: 1 }))
+                .at(Some(at))
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
         Self::from_ron(&text, path, base)
@@ -124,6 +122,7 @@ impl Scene {
     /// Parses and validates scene text; `path` names it in messages and `base` is the folder
     /// that mesh paths are relative to.
     pub fn from_ron(text: &str, path: &Path, base: &Path) -> Result<Scene, InputError> {
+        let text = input_file::without_bom(text);
         let description = validate::parse(text, path)?;
         validate::Validator::new(text, path, base).scene(description)
     }

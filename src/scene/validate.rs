@@ -172,7 +172,9 @@ impl<'a> Validator<'a> {
         for (i, light) in d.lights.iter().enumerate() {
             lights.push(self.light(i, light)?);
         }
-        warnings.extend(lights_inside_spheres(&lights, &spheres, &d.objects));
+        warnings.extend(lights_inside_objects(
+            &lights, &spheres, &meshes, &d.objects,
+        ));
         Ok(Scene {
             path: self.path.to_path_buf(),
             camera,
@@ -581,35 +583,48 @@ impl<'a> Validator<'a> {
     }
 }
 
-/// Warnings for point and spot lights inside a sphere: they light only its inside.
-fn lights_inside_spheres(
+/// Warnings for point and spot lights inside a sphere or a closed mesh: they light only its
+/// inside.
+fn lights_inside_objects(
     lights: &[Light],
     spheres: &[Sphere],
+    meshes: &[Mesh],
     objects: &[ObjectDescription],
 ) -> Vec<String> {
-    let sphere_objects: Vec<usize> = objects
-        .iter()
-        .enumerate()
-        .filter(|(_, o)| matches!(o, ObjectDescription::Sphere { .. }))
-        .map(|(i, _)| i)
-        .collect();
+    // Each sphere and mesh with its place in `objects` and what to call it.
+    let mut sphere_names = Vec::new();
+    let mut mesh_names = Vec::new();
+    for (i, object) in objects.iter().enumerate() {
+        match object {
+            ObjectDescription::Sphere { .. } => {
+                sphere_names.push(format!("objects[{i}] (a sphere)"))
+            }
+            ObjectDescription::Mesh { path, .. } => {
+                mesh_names.push(format!("objects[{i}] (the closed mesh `{path}`)"))
+            }
+        }
+    }
     let mut warnings = Vec::new();
     for (i, light) in lights.iter().enumerate() {
         let (Light::Point { position, .. } | Light::Spot { position, .. }) = *light else {
             continue;
         };
-        let inside: Vec<String> = spheres
+        let in_spheres = spheres
             .iter()
-            .zip(&sphere_objects)
-            .filter(|(s, _)| (position - s.center).length() < s.radius)
-            .map(|(_, o)| format!("objects[{o}]"))
+            .zip(&sphere_names)
+            .filter(|(s, _)| (position - s.center).length() < s.radius);
+        let in_meshes = meshes
+            .iter()
+            .zip(&mesh_names)
+            .filter(|(m, _)| m.encloses(position));
+        let inside: Vec<&str> = in_spheres
+            .map(|(_, n)| n.as_str())
+            .chain(in_meshes.map(|(_, n)| n.as_str()))
             .collect();
         if !inside.is_empty() {
             warnings.push(format!(
-                "lights[{i}] is inside {} ({} sphere{}): it lights only the inside",
-                inside.join(", "),
-                inside.len(),
-                if inside.len() == 1 { "" } else { "s" }
+                "lights[{i}] is inside {}: it lights only the inside",
+                inside.join(" and ")
             ));
         }
     }
