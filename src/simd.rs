@@ -30,7 +30,7 @@
 
 #![allow(unsafe_code)]
 
-use obvhs::cwbvh::node::CwBvhNode;
+use crate::geometry::{WideNode, WideRay};
 
 /// An instruction set level of the traversal kernels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
@@ -157,9 +157,9 @@ pub trait SimdWork {
 
 /// The operations that have a faster version at some level.
 pub trait Kernels: Copy {
-    /// The children of a CWBVH node that `ray` hits, as obvhs's `CwBvhNode::intersect_ray` gives
-    /// them, bit for bit.
-    fn cwbvh_node_hits(self, node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32;
+    /// The children of a [`WideNode`] that `ray` enters (a bit each) and where it enters them,
+    /// as [`crate::geometry::wide_node_hits_portable`] computes them, bit for bit.
+    fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]);
 }
 
 /// The portable kernels.
@@ -168,8 +168,8 @@ pub struct Portable;
 
 impl Kernels for Portable {
     #[inline(always)]
-    fn cwbvh_node_hits(self, node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
-        node.intersect_ray(ray, oct_inv4)
+    fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
+        crate::geometry::wide_node_hits_portable(node, ray)
     }
 }
 
@@ -194,19 +194,30 @@ macro_rules! avx2_kernels {
         #[cfg(target_arch = "x86_64")]
         impl Kernels for $level {
             #[inline(always)]
-            fn cwbvh_node_hits(
-                self,
-                node: &CwBvhNode,
-                ray: &obvhs::ray::Ray,
-                oct_inv4: u32,
-            ) -> u32 {
+            fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
                 // SAFETY: a value of this type exists only on a CPU with AVX2 (see the type).
-                unsafe { crate::geometry::cwbvh_node_hits_avx2(node, ray, oct_inv4) }
+                unsafe { crate::geometry::wide_node_hits_avx2(node, ray) }
             }
         }
     )*};
 }
 avx2_kernels!(Avx2, Avx512);
+
+/// The eight lanes of an AVX register as an array.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn to_lanes(v: std::arch::x86_64::__m256) -> [f32; 8] {
+    // SAFETY: both are 32 bytes of eight f32s, and every bit pattern is valid for both.
+    unsafe { std::mem::transmute(v) }
+}
+
+/// An array as the eight lanes of an AVX register.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn from_lanes(lanes: [f32; 8]) -> std::arch::x86_64::__m256 {
+    // SAFETY: as for `to_lanes`.
+    unsafe { std::mem::transmute(lanes) }
+}
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {

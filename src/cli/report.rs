@@ -27,6 +27,10 @@ pub struct ReportArgs {
     /// Measure nothing: redraw the plot and summary from the folder's speed_vs_error.csv.
     #[arg(long)]
     pub replot: bool,
+    /// Instead: raw throughput against Mitsuba 3 at 1920x1080 with 4 and 64 uniform samples
+    /// (throughput.csv, throughput.md; needs Mitsuba).
+    #[arg(long, conflicts_with = "replot")]
+    pub throughput: bool,
     /// Output folder.
     #[arg(short, long, default_value = "renders/report")]
     pub output: PathBuf,
@@ -44,6 +48,15 @@ pub fn run(args: &ReportArgs) -> Result<(), AppError> {
         mitsuba: args.mitsuba,
         output: args.output.clone(),
     };
-    crate::report::run(&options, args.replot)?;
+    if args.throughput {
+        std::fs::create_dir_all(&args.output)
+            .map_err(|e| AppError::Internal(format!("{}: {e}", args.output.display())))?;
+        let table = crate::report::throughput::run(&options, &args.output)?;
+        super::print(format_args!(
+            "phongrt's whole process against Mitsuba 3's warm render, 1920x1080, uniform samples:\n{table}"
+        ))?;
+    } else {
+        crate::report::run(&options, args.replot)?;
+    }
     Ok(())
 }

@@ -16,7 +16,7 @@ use obvhs::{
 };
 use rayon::prelude::*;
 
-use super::{Ray, traverse};
+use super::{Ray, WideBvh, WideRay, wide};
 use crate::simd::Kernels;
 
 /// Primitive counts from which a BVH is built as two halves, one per core: the build takes about
@@ -39,6 +39,10 @@ pub struct Accel<P> {
 #[derive(Clone, Debug)]
 pub(super) struct Part {
     pub(super) bvh: CwBvh,
+    /// The same tree with float child boxes, which the traversals walk.
+    pub(super) wide: WideBvh,
+    /// The bounds of the whole part.
+    pub(super) bounds: obvhs::aabb::Aabb,
     pub(super) offset: usize,
 }
 
@@ -84,6 +88,8 @@ impl<P: Boundable + Clone + Send + Sync> Accel<P> {
         };
         for (bvh, order) in built {
             accel.parts.push(Part {
+                wide: WideBvh::from_cwbvh(&bvh),
+                bounds: bvh.total_aabb,
                 bvh,
                 offset: accel.primitives.len(),
             });
@@ -165,9 +171,9 @@ impl<P> Accel<P> {
     /// visited nearest first and skipped once their bounds lie beyond the nearest hit.
     #[inline(always)]
     pub(super) fn closest<K: Kernels>(&self, kernels: K, ray: &Ray, test: &mut impl PrimitiveTest) {
-        let mut query = ray.to_obvhs();
-        let mut visit = |part: &Part, query: &mut obvhs::ray::Ray| {
-            if let Some(t) = traverse::closest(kernels, &part.bvh, query, part.offset, test) {
+        let mut query = WideRay::new(ray);
+        let mut visit = |part: &Part, query: &mut WideRay| {
+            if let Some(t) = wide::closest(kernels, &part.wide, query, part.offset, test) {
                 query.tmax = t;
             }
         };
@@ -175,10 +181,7 @@ impl<P> Accel<P> {
             [only] => visit(only, &mut query),
             [first, second] => {
                 // The nearer half first; the other only when its box starts before the hit.
-                let (a, b) = (
-                    first.bvh.total_aabb.intersect_ray(&query),
-                    second.bvh.total_aabb.intersect_ray(&query),
-                );
+                let (a, b) = (query.entry(&first.bounds), query.entry(&second.bounds));
                 let (near, far, far_entry) = if b < a {
                     (second, first, a)
                 } else {
@@ -202,13 +205,12 @@ impl<P> Accel<P> {
         ray: &Ray,
         test: &mut impl PrimitiveTest,
     ) -> bool {
-        let query = ray.to_obvhs();
+        let query = WideRay::new(ray);
         // A loop rather than `Iterator::any`, which would not be inlined into the caller's
         // instruction set level.
         for part in &self.parts {
-            let reached =
-                self.parts.len() == 1 || part.bvh.total_aabb.intersect_ray(&query) < query.tmax;
-            if reached && traverse::any(kernels, &part.bvh, &query, part.offset, test) {
+            let reached = self.parts.len() == 1 || query.entry(&part.bounds) < query.tmax;
+            if reached && wide::any(kernels, &part.wide, &query, part.offset, test) {
                 return true;
             }
         }
@@ -221,6 +223,7 @@ impl<P> Accel<P> {
 /// primitives, or infinity. A trait with an always-inlined method rather than a closure, so
 /// that the test is compiled into the traversal loop at its instruction set level.
 pub(super) trait PrimitiveTest {
-    /// The distance to the primitive at `position`, or infinity.
-    fn distance(&mut self, ray: &obvhs::ray::Ray, position: usize) -> f32;
+    /// The distance to the primitive at `position` below `tmax` (the nearest hit so far), or
+    /// infinity.
+    fn distance(&mut self, tmax: f32, position: usize) -> f32;
 }

@@ -16,8 +16,8 @@ mod offset;
 mod queries;
 mod ray;
 mod sphere;
-mod traverse;
 mod triangle;
+mod wide;
 
 pub use accel::{Accel, SPLIT_BUILD_MIN};
 pub use bundle::{BUNDLE_PRIMITIVES, Bundle};
@@ -27,9 +27,10 @@ pub use offset::{offset_ray_origin, shadow_terminator_origin};
 pub use queries::{Geometry, Hit, HitKind};
 pub use ray::Ray;
 pub use sphere::Sphere;
-#[cfg(target_arch = "x86_64")]
-pub(crate) use traverse::cwbvh_node_hits_avx2;
 pub use triangle::{PackedTriangle, RayShear, Triangle};
+#[cfg(target_arch = "x86_64")]
+pub(crate) use wide::wide_node_hits_avx2;
+pub use wide::{WideBvh, WideNode, WideRay, wide_node_hits_portable};
 
 /// A deterministic xorshift generator of numbers in [−1, 1], for the geometry tests.
 #[cfg(test)]

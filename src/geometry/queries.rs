@@ -247,11 +247,8 @@ struct NearestTriangle<'a> {
 
 impl PrimitiveTest for NearestTriangle<'_> {
     #[inline(always)]
-    fn distance(&mut self, ray: &obvhs::ray::Ray, position: usize) -> f32 {
-        let query = Ray {
-            tmax: ray.tmax,
-            ..*self.ray
-        };
+    fn distance(&mut self, tmax: f32, position: usize) -> f32 {
+        let query = Ray { tmax, ..*self.ray };
         match self.packed[position].intersect(&query, &self.shear) {
             Some(h) => {
                 self.best = Some(Hit {
@@ -278,12 +275,9 @@ struct NearestSphere<'a> {
 
 impl PrimitiveTest for NearestSphere<'_> {
     #[inline(always)]
-    fn distance(&mut self, ray: &obvhs::ray::Ray, position: usize) -> f32 {
-        let t = self.spheres[position].intersect(&Ray {
-            tmax: ray.tmax,
-            ..*self.ray
-        });
-        if t < ray.tmax {
+    fn distance(&mut self, tmax: f32, position: usize) -> f32 {
+        let t = self.spheres[position].intersect(&Ray { tmax, ..*self.ray });
+        if t < tmax {
             self.best = Some(Hit {
                 t,
                 kind: HitKind::Sphere(position as u32),
@@ -302,7 +296,7 @@ struct AnyTriangle<'a> {
 
 impl PrimitiveTest for AnyTriangle<'_> {
     #[inline(always)]
-    fn distance(&mut self, _: &obvhs::ray::Ray, position: usize) -> f32 {
+    fn distance(&mut self, _: f32, position: usize) -> f32 {
         self.packed[position]
             .intersect(self.ray, &self.shear)
             .map_or(f32::INFINITY, |h| h.t)
@@ -317,7 +311,7 @@ struct AnySphere<'a> {
 
 impl PrimitiveTest for AnySphere<'_> {
     #[inline(always)]
-    fn distance(&mut self, _: &obvhs::ray::Ray, position: usize) -> f32 {
+    fn distance(&mut self, _: f32, position: usize) -> f32 {
         self.spheres[position].intersect(self.ray)
     }
 }

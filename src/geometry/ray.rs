@@ -35,21 +35,6 @@ impl Ray {
         self.origin + t * self.direction
     }
 
-    /// The obvhs form of this ray, for box tests during traversal.
-    ///
-    /// Negative zeros in the direction are made positive: obvhs 0.4 picks the traversal octant
-    /// from the sign bits, and a `-0.0` component (as in `-Vec3::Z`) makes it miss boxes that
-    /// the ray passes through.
-    #[inline(always)]
-    pub(crate) fn to_obvhs(self) -> obvhs::ray::Ray {
-        obvhs::ray::Ray::new(
-            self.origin.into(),
-            (self.direction + Vec3::ZERO).into(),
-            self.tmin,
-            self.tmax,
-        )
-    }
-
     /// The shear constants of the watertight triangle test for this ray.
     #[inline(always)]
     pub fn shear(&self) -> RayShear {

@@ -12,10 +12,10 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::Instant;
 
 use serde::Serialize;
+
+use timing::{time_mitsuba, time_phongrt};
 
 use crate::Error;
 use crate::export::export_mitsuba;
@@ -62,16 +62,19 @@ pub struct ReportOptions {
     pub output: PathBuf,
 }
 
-fn internal(e: impl std::fmt::Display) -> Error {
+pub mod throughput;
+mod timing;
+
+pub(super) fn internal(e: impl std::fmt::Display) -> Error {
     Error::Measurement(e.to_string())
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub(super) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
 
-fn referenced_scenes(root: &Path) -> Result<Vec<String>, Error> {
+pub(super) fn referenced_scenes(root: &Path) -> Result<Vec<String>, Error> {
     let mut names: Vec<String> = std::fs::read_dir(root.join("renders/reference"))
         .map_err(|e| internal(format!("renders/reference: {e}")))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -87,73 +90,9 @@ fn metrics(image: &Path, reference: &Image) -> Result<Metrics, Error> {
     compare(&ours, reference).ok_or_else(|| internal("image and reference differ in size"))
 }
 
-/// Times `phongrt render` as a whole process.
-fn time_phongrt(
-    scene: &Path,
-    flag: &str,
-    spp: u32,
-    out: &Path,
-    repeat: usize,
-) -> Result<f64, Error> {
-    let exe = std::env::current_exe().map_err(internal)?;
-    let mut times = Vec::new();
-    for _ in 0..repeat.max(1) {
-        let start = Instant::now();
-        let status = Command::new(&exe)
-            .arg("render")
-            .arg(scene)
-            .args([flag, &spp.to_string(), "-o"])
-            .arg(out)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .status()
-            .map_err(internal)?;
-        times.push(start.elapsed().as_secs_f64());
-        if !status.success() {
-            return Err(internal(format!(
-                "phongrt render {} failed",
-                scene.display()
-            )));
-        }
-    }
-    Ok(median(times))
-}
-
-/// Times Mitsuba on the exported scene; returns its median render seconds.
-fn time_mitsuba(xml: &Path, spp: u32, out: &Path, repeat: usize) -> Result<f64, Error> {
-    let output = Command::new("python3")
-        .arg("reference/mitsuba_render.py")
-        .arg(xml)
-        .arg(out)
-        .args([
-            "--time",
-            "--spp",
-            &spp.to_string(),
-            "--repeat",
-            &repeat.max(1).to_string(),
-        ])
-        .stderr(Stdio::inherit())
-        .output()
-        .map_err(|e| {
-            internal(format!(
-                "cannot run python3 reference/mitsuba_render.py: {e}"
-            ))
-        })?;
-    if !output.status.success() {
-        return Err(internal(
-            "reference/mitsuba_render.py failed (is `mitsuba` installed?)",
-        ));
-    }
-    let text = String::from_utf8_lossy(&output.stdout);
-    let json: serde_json::Value = serde_json::from_str(text.lines().last().unwrap_or(""))
-        .map_err(|e| internal(format!("unexpected output from mitsuba_render.py: {e}")))?;
-    json["median_seconds"]
-        .as_f64()
-        .ok_or_else(|| internal("mitsuba_render.py gave no median_seconds"))
-}
-
-/// Measures every point; prints progress on stderr.
-pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, Error> {
+/// The repository root (the current folder), the scenes `options` asks for (every scene with
+/// a reference when none), and the work folder `target/report`, created.
+pub(super) fn setting(options: &ReportOptions) -> Result<(PathBuf, Vec<String>, PathBuf), Error> {
     let root = std::env::current_dir().map_err(internal)?;
     let scenes = if options.scenes.is_empty() {
         referenced_scenes(&root)?
@@ -162,6 +101,12 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, Error> {
     };
     let work = root.join("target/report");
     std::fs::create_dir_all(&work).map_err(internal)?;
+    Ok((root, scenes, work))
+}
+
+/// Measures every point; prints progress on stderr.
+pub fn measure(options: &ReportOptions) -> Result<Vec<Point>, Error> {
+    let (root, scenes, work) = setting(options)?;
     let mut points = Vec::new();
     for name in &scenes {
         points.extend(measure_scene(name, &root, &work, options)?);
@@ -207,7 +152,8 @@ fn measure_scene(
     let mut points = Vec::new();
     for &spp in &options.samples {
         for (mode, flag) in [("adaptive", "--max-samples"), ("uniform", "--samples")] {
-            let seconds = time_phongrt(&scene_path, flag, spp, &image, options.repeat)?;
+            let spp_arg = spp.to_string();
+            let seconds = time_phongrt(&scene_path, &[flag, &spp_arg], &image, options.repeat)?;
             points.push(point(
                 "phongrt",
                 mode,

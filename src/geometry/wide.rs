@@ -1,0 +1,423 @@
+//! An 8-wide BVH with float child boxes for the CPU, laid out from obvhs's CWBVH, and its
+//! closest-hit and any-hit traversals.
+//!
+//! obvhs's CWBVH is built for GPUs: child boxes quantized to bytes (80 bytes a node) and a
+//! traversal that keeps its state in bit masks. On a CPU the masks cost more than the memory they
+//! save, so each node is laid out again with its eight child boxes as floats, one array per plane
+//! ([`WideNode`]), decoded once from obvhs's quantized boxes. The traversal keeps a stack of the
+//! children a ray entered with the distance at which it entered them, nearest on top, and drops a
+//! child whose entry lies beyond the nearest hit so far.
+//!
+//! The node test is one of the [`Kernels`]: eight slab tests at once in AVX2, or a loop that
+//! does exactly the same arithmetic, so every level finds the same children.
+
+use obvhs::cwbvh::CwBvh;
+
+use super::Ray;
+use super::accel::PrimitiveTest;
+use crate::simd::Kernels;
+
+/// A child slot with nothing in it.
+const EMPTY: u32 = u32::MAX;
+/// Set in a child slot that holds a leaf: `LEAF | first << 4 | count`.
+const LEAF: u32 = 1 << 31;
+
+/// Eight child boxes, one array per plane (`min[axis][child]`), and what each child is.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+pub struct WideNode {
+    /// The children's lower planes, by axis.
+    pub min: [[f32; 8]; 3],
+    /// The children's upper planes, by axis.
+    pub max: [[f32; 8]; 3],
+    /// Each child: a node index, a leaf (`LEAF | first << 4 | count`), or `EMPTY`.
+    child: [u32; 8],
+}
+
+/// A BVH of [`WideNode`]s; node 0 is the root.
+#[derive(Clone, Debug, Default)]
+pub struct WideBvh {
+    nodes: Vec<WideNode>,
+}
+
+impl WideBvh {
+    /// The layout of `bvh`, whose leaves hold its primitive positions (leaf order).
+    pub fn from_cwbvh(bvh: &CwBvh) -> Self {
+        let nodes: Vec<WideNode> = bvh
+            .nodes
+            .iter()
+            .map(|node| {
+                let mut wide = WideNode {
+                    min: [[f32::INFINITY; 8]; 3],
+                    max: [[f32::NEG_INFINITY; 8]; 3],
+                    child: [EMPTY; 8],
+                };
+                for c in 0..8 {
+                    if node.is_child_empty(c) {
+                        continue;
+                    }
+                    let b = node.child_aabb(c);
+                    for axis in 0..3 {
+                        wide.min[axis][c] = b.min[axis];
+                        wide.max[axis][c] = b.max[axis];
+                    }
+                    wide.child[c] = if node.is_leaf(c) {
+                        let (first, count) = node.child_primitives(c);
+                        LEAF | first << 4 | count
+                    } else {
+                        node.child_node_index(c)
+                    };
+                }
+                wide
+            })
+            .collect();
+        Self { nodes }
+    }
+
+    /// The nodes.
+    pub fn nodes(&self) -> &[WideNode] {
+        &self.nodes
+    }
+}
+
+/// What the node test needs of a ray: where it starts, the inverse of its direction, which
+/// plane of each axis it meets first, and the interval it is asked about.
+#[derive(Clone, Copy, Debug)]
+pub struct WideRay {
+    /// Origin.
+    pub origin: [f32; 3],
+    /// 1 / direction, per axis (infinite for a zero component).
+    pub inverse: [f32; 3],
+    /// Whether the ray runs towards −axis, per axis (then it meets `max` first).
+    pub negative: [bool; 3],
+    /// Start of the interval.
+    pub tmin: f32,
+    /// End of the interval.
+    pub tmax: f32,
+}
+
+impl WideRay {
+    /// Where the ray enters `bounds` (the node test's arithmetic for one box); above `tmax`
+    /// when it misses.
+    #[inline(always)]
+    pub fn entry(&self, bounds: &obvhs::aabb::Aabb) -> f32 {
+        let max = |a: f32, b: f32| if a > b { a } else { b };
+        let min = |a: f32, b: f32| if a < b { a } else { b };
+        let (mut enter, mut leave) = (self.tmin, f32::INFINITY);
+        for axis in 0..3 {
+            let (first, second) = if self.negative[axis] {
+                (bounds.max[axis], bounds.min[axis])
+            } else {
+                (bounds.min[axis], bounds.max[axis])
+            };
+            enter = max((first - self.origin[axis]) * self.inverse[axis], enter);
+            leave = min((second - self.origin[axis]) * self.inverse[axis], leave);
+        }
+        if enter <= leave { enter } else { f32::INFINITY }
+    }
+
+    /// The node-test form of `ray`. A `-0.0` direction component counts as `+0.0`: its sign
+    /// would pick the far plane as the near one and miss boxes the ray runs through.
+    #[inline(always)]
+    pub fn new(ray: &Ray) -> Self {
+        let d = ray.direction + glam::Vec3::ZERO;
+        let inverse = d.recip().to_array();
+        Self {
+            origin: ray.origin.to_array(),
+            inverse,
+            negative: [d.x < 0.0, d.y < 0.0, d.z < 0.0],
+            tmin: ray.tmin,
+            tmax: ray.tmax,
+        }
+    }
+}
+
+/// The portable node test: for each of the eight children, whether `ray` meets its box in
+/// `[tmin, tmax]` (a bit per child) and where it enters it. Exactly the arithmetic of
+/// [`wide_node_hits_avx2`]: `(plane − origin) · inverse` per plane, then the largest entry
+/// and smallest exit, with `max`/`min` that return the second operand when either is NaN.
+#[inline(always)]
+pub fn wide_node_hits_portable(node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
+    let max = |a: f32, b: f32| if a > b { a } else { b };
+    let min = |a: f32, b: f32| if a < b { a } else { b };
+    let mut near = [0.0f32; 8];
+    let mut mask = 0;
+    for (c, near) in near.iter_mut().enumerate() {
+        let mut entry = [0.0f32; 3];
+        let mut exit = [0.0f32; 3];
+        for axis in 0..3 {
+            let (first, second) = if ray.negative[axis] {
+                (node.max[axis][c], node.min[axis][c])
+            } else {
+                (node.min[axis][c], node.max[axis][c])
+            };
+            entry[axis] = (first - ray.origin[axis]) * ray.inverse[axis];
+            exit[axis] = (second - ray.origin[axis]) * ray.inverse[axis];
+        }
+        let enter = max(max(max(entry[0], entry[1]), entry[2]), ray.tmin);
+        let leave = min(min(min(exit[0], exit[1]), exit[2]), ray.tmax);
+        *near = enter;
+        mask |= ((enter <= leave) as u32) << c;
+    }
+    (mask, near)
+}
+
+/// [`wide_node_hits_portable`] for all eight children at once in AVX2 registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub fn wide_node_hits_avx2(node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
+    use std::arch::x86_64::*;
+
+    let load = |plane: &[f32; 8]| crate::simd::from_lanes(*plane);
+    let mut entry = [_mm256_setzero_ps(); 3];
+    let mut exit = [_mm256_setzero_ps(); 3];
+    for axis in 0..3 {
+        let (first, second) = if ray.negative[axis] {
+            (&node.max[axis], &node.min[axis])
+        } else {
+            (&node.min[axis], &node.max[axis])
+        };
+        let origin = _mm256_set1_ps(ray.origin[axis]);
+        let inverse = _mm256_set1_ps(ray.inverse[axis]);
+        entry[axis] = _mm256_mul_ps(_mm256_sub_ps(load(first), origin), inverse);
+        exit[axis] = _mm256_mul_ps(_mm256_sub_ps(load(second), origin), inverse);
+    }
+    // `_mm256_max_ps(a, b)` is `a > b ? a : b`, as in the portable test.
+    let enter = _mm256_max_ps(
+        _mm256_max_ps(_mm256_max_ps(entry[0], entry[1]), entry[2]),
+        _mm256_set1_ps(ray.tmin),
+    );
+    let leave = _mm256_min_ps(
+        _mm256_min_ps(_mm256_min_ps(exit[0], exit[1]), exit[2]),
+        _mm256_set1_ps(ray.tmax),
+    );
+    let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(enter, leave)) as u32;
+    (mask, crate::simd::to_lanes(enter))
+}
+
+/// A traversal stack: the first entries in an array, cheap to set up for every ray, the rest (a
+/// deep tree, seldom) in a vector that allocates only when it is used.
+struct Stack<E> {
+    near: [E; 32],
+    far: Vec<E>,
+    len: usize,
+}
+
+impl<E: Copy> Stack<E> {
+    #[inline(always)]
+    fn new(first: E) -> Self {
+        Self {
+            near: [first; 32],
+            far: Vec::new(),
+            len: 1,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, e: E) {
+        if self.len < 32 {
+            self.near[self.len] = e;
+        } else {
+            self.far.push(e);
+        }
+        self.len += 1;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<E> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        if self.len < 32 {
+            Some(self.near[self.len])
+        } else {
+            self.far.pop()
+        }
+    }
+}
+
+/// The nearest hit along `ray` among `bvh`'s primitives (`offset` plus their position in its
+/// leaf order), asking `test` for each primitive the ray may meet; the nearest distance below
+/// `ray.tmax`, if any.
+#[inline(always)]
+pub fn closest<K: Kernels>(
+    kernels: K,
+    bvh: &WideBvh,
+    ray: &WideRay,
+    offset: usize,
+    test: &mut impl PrimitiveTest,
+) -> Option<f32> {
+    let mut query = *ray;
+    let mut found = false;
+    let mut stack = Stack::new((0u32, f32::NEG_INFINITY));
+    while let Some((child, entry)) = stack.pop() {
+        if entry > query.tmax {
+            continue;
+        }
+        if child & LEAF != 0 {
+            let first = ((child & !LEAF) >> 4) as usize;
+            for k in first..first + (child & 0xf) as usize {
+                let t = test.distance(query.tmax, offset + k);
+                if t < query.tmax {
+                    query.tmax = t;
+                    found = true;
+                }
+            }
+            continue;
+        }
+        let node = &bvh.nodes[child as usize];
+        let (mask, near) = kernels.wide_node_hits(node, &query);
+        push_nearest_last(&mut stack, node, mask, &near);
+    }
+    found.then_some(query.tmax)
+}
+
+/// Pushes the children in `mask` onto `stack` with their entry distances, the nearest on top
+/// and the others below it in slot order.
+#[inline(always)]
+fn push_nearest_last<E: StackEntry>(
+    stack: &mut Stack<E>,
+    node: &WideNode,
+    mask: u32,
+    near: &[f32; 8],
+) {
+    if mask == 0 {
+        return;
+    }
+    let mut nearest = mask.trailing_zeros() as usize;
+    let mut bits = mask & (mask - 1);
+    while bits != 0 {
+        let c = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let (far, close) = if near[c] < near[nearest] {
+            (nearest, c)
+        } else {
+            (c, nearest)
+        };
+        stack.push(E::new(node.child[far], near[far]));
+        nearest = close;
+    }
+    stack.push(E::new(node.child[nearest], near[nearest]));
+}
+
+/// A traversal stack entry: a child slot's contents, with or without its entry distance.
+trait StackEntry: Copy {
+    fn new(child: u32, entry: f32) -> Self;
+}
+
+impl StackEntry for (u32, f32) {
+    #[inline(always)]
+    fn new(child: u32, entry: f32) -> Self {
+        (child, entry)
+    }
+}
+
+impl StackEntry for u32 {
+    #[inline(always)]
+    fn new(child: u32, _: f32) -> Self {
+        child
+    }
+}
+
+/// Whether `test` reports a distance below `ray.tmax` for some primitive of `bvh` (`offset`
+/// plus its position in leaf order); stops at the first.
+#[inline(always)]
+pub fn any<K: Kernels>(
+    kernels: K,
+    bvh: &WideBvh,
+    ray: &WideRay,
+    offset: usize,
+    test: &mut impl PrimitiveTest,
+) -> bool {
+    let query = *ray;
+    let mut stack = Stack::new(0u32);
+    while let Some(child) = stack.pop() {
+        if child & LEAF != 0 {
+            let first = ((child & !LEAF) >> 4) as usize;
+            for k in first..first + (child & 0xf) as usize {
+                if test.distance(query.tmax, offset + k) < query.tmax {
+                    return true;
+                }
+            }
+            continue;
+        }
+        let node = &bvh.nodes[child as usize];
+        let (mask, near) = kernels.wide_node_hits(node, &query);
+        push_nearest_last(&mut stack, node, mask, &near);
+    }
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::simd::{Simd, SimdWork};
+
+    /// Every node of `bvh` against every ray, with one level's kernel.
+    struct AllNodes<'a>(&'a WideBvh, &'a [WideRay]);
+
+    impl SimdWork for AllNodes<'_> {
+        type Output = Vec<(u32, [u32; 8])>;
+        #[inline(always)]
+        fn run<K: Kernels>(self, kernels: K) -> Self::Output {
+            let AllNodes(bvh, rays) = self;
+            rays.iter()
+                .flat_map(|ray| {
+                    bvh.nodes.iter().map(move |node| {
+                        let (mask, near) = kernels.wide_node_hits(node, ray);
+                        (mask, near.map(f32::to_bits))
+                    })
+                })
+                .collect()
+        }
+    }
+
+    #[test]
+    fn every_level_s_node_test_gives_the_portable_bits() {
+        // Random triangles' BVH; rays of every octant, axis-parallel ones (infinite inverse)
+        // and ones starting exactly on a child's plane (0 · ∞ = NaN in the slab test).
+        let mut random = super::super::test_random(0x1234_5678);
+        let triangles: Vec<super::super::Triangle> = (0..2000)
+            .map(|_| {
+                let c = Vec3::new(random(), random(), random()) * 10.0;
+                let mut corner = || c + Vec3::new(random(), random(), random()) * 0.4;
+                super::super::Triangle {
+                    vertices: [corner(), corner(), corner()],
+                }
+            })
+            .collect();
+        let accel = super::super::Accel::build(&triangles).unwrap();
+        let bvh = &accel.parts[0].wide;
+        let on_plane = bvh.nodes[0].min[0][0];
+        let rays: Vec<WideRay> = (0..300)
+            .map(|i| {
+                let mut origin = Vec3::new(random(), random(), random()) * 14.0;
+                let mut direction =
+                    (Vec3::new(random(), random(), random()) * 10.0 - origin).normalize();
+                if i % 7 == 0 {
+                    direction = Vec3::new(0.0, -1.0, 0.0);
+                }
+                if i % 11 == 0 {
+                    origin.x = on_plane;
+                    direction = Vec3::new(0.0, 0.6, -0.8);
+                }
+                let tmax = if i % 3 == 0 { 6.0 } else { f32::INFINITY };
+                WideRay::new(&Ray::new(origin, direction, tmax))
+            })
+            .collect();
+        let portable = Simd::PORTABLE.dispatch(AllNodes(bvh, &rays));
+        let hits = portable.iter().filter(|(mask, _)| *mask != 0).count();
+        assert!(hits > 1000, "{hits} node tests hit");
+        for simd in Simd::supported() {
+            assert!(
+                simd.dispatch(AllNodes(bvh, &rays)) == portable,
+                "{:?} differs from portable",
+                simd.level()
+            );
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! Raw throughput against Mitsuba 3: `phongrt report --throughput`.
+//!
+//! For every scene with a Mitsuba reference, renders it at 1920×1080 with 4 and with 64 uniform
+//! samples per pixel and times the whole `phongrt render` process (median of `--repeat`); in
+//! the same run, at the same sample count, times Mitsuba 3 `llvm_ad_rgb`'s warm render of the
+//! exported scene at that size (`reference/mitsuba_render.py --time`, one light at a time, as
+//! for the speed-against-error report). Writes `throughput.csv` and `throughput.md` (phongrt's
+//! time over Mitsuba's: at most 1 is as fast).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::timing::{time_mitsuba, time_phongrt};
+use super::{ReportOptions, internal};
+use crate::Error;
+use crate::export::export_mitsuba;
+use crate::scene::Scene;
+
+/// The film of the comparison.
+pub const WIDTH: u32 = 1920;
+/// The film of the comparison.
+pub const HEIGHT: u32 = 1080;
+/// The sample counts compared.
+pub const SAMPLES: [u32; 2] = [4, 64];
+
+/// One scene at one sample count, both renderers.
+#[derive(Clone, Debug, Serialize)]
+pub struct Throughput {
+    /// Scene name.
+    pub scene: String,
+    /// Uniform samples per pixel.
+    pub spp: u32,
+    /// phongrt's whole process, median seconds.
+    pub phongrt_seconds: f64,
+    /// Mitsuba's warm render, median seconds.
+    pub mitsuba_seconds: f64,
+}
+
+/// Measures every referenced scene (or `options.scenes`); prints progress on stderr.
+pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
+    let (root, scenes, work) = super::setting(options)?;
+    let mut out = Vec::new();
+    for name in &scenes {
+        let scene_path = root.join("scenes").join(format!("{name}.ron"));
+        let mut scene = Scene::load(&scene_path)?;
+        scene.film.width = WIDTH;
+        scene.film.height = HEIGHT;
+        let xml = export_mitsuba(&scene, &work.join(format!("throughput_{name}")))?;
+        let image = work.join(format!("{name}_throughput.exr"));
+        let size = format!("{WIDTH}x{HEIGHT}");
+        for spp in SAMPLES {
+            let spp_arg = spp.to_string();
+            let args = ["--size", size.as_str(), "--samples", spp_arg.as_str()];
+            let phongrt_seconds = time_phongrt(&scene_path, &args, &image, options.repeat)?;
+            let mitsuba_seconds = time_mitsuba(&xml, spp, &image, options.repeat)?;
+            eprintln!(
+                "{name} {WIDTH}x{HEIGHT} {spp} spp: phongrt {phongrt_seconds:.3} s, Mitsuba {mitsuba_seconds:.3} s"
+            );
+            out.push(Throughput {
+                scene: name.clone(),
+                spp,
+                phongrt_seconds,
+                mitsuba_seconds,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The table in Markdown.
+pub fn table(points: &[Throughput]) -> String {
+    let mut out = String::from(
+        "| scene | spp | phongrt, whole process (s) | Mitsuba 3 llvm_ad_rgb, warm render (s) | phongrt ÷ Mitsuba |\n|---|---|---|---|---|\n",
+    );
+    for p in points {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.3} | {:.3} | {:.2} |",
+            p.scene,
+            p.spp,
+            p.phongrt_seconds,
+            p.mitsuba_seconds,
+            p.phongrt_seconds / p.mitsuba_seconds
+        );
+    }
+    out
+}
+
+/// Measures and writes `throughput.csv` and `throughput.md` into `dir`; returns the table.
+pub fn run(options: &ReportOptions, dir: &Path) -> Result<String, Error> {
+    let points = measure(options)?;
+    let mut csv = String::from("scene,spp,phongrt_seconds,mitsuba_seconds\n");
+    for p in &points {
+        let _ = writeln!(
+            csv,
+            "{},{},{:.6},{:.6}",
+            p.scene, p.spp, p.phongrt_seconds, p.mitsuba_seconds
+        );
+    }
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| internal(format!("{}: {e}", path.display())))
+    };
+    write("throughput.csv", &csv)?;
+    let table = table(&points);
+    write("throughput.md", &table)?;
+    Ok(table)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_gives_phongrt_over_mitsuba() {
+        let points = [Throughput {
+            scene: "s".into(),
+            spp: 4,
+            phongrt_seconds: 1.5,
+            mitsuba_seconds: 0.5,
+        }];
+        assert!(table(&points).contains("| s | 4 | 1.500 | 0.500 | 3.00 |"));
+    }
+}
