@@ -154,3 +154,46 @@ fn wall_scene(x: f32) -> String {
     )"#
     )
 }
+
+#[test]
+fn a_band_of_rows_renders_every_pixel_as_the_whole_film_does() {
+    // Oracle: the same rows of a render of the whole film, bit for bit, with both sampling modes
+    // and bands that start and end inside 8×8 blocks, at the film's edges and in the middle.
+    for name in ["spot_shadow", "meshes"] {
+        let scene = PreparedScene::load(&root().join(format!("scenes/{name}.ron"))).unwrap();
+        let height = scene.scene().film.height;
+        for sampling in [RenderOptions::default().sampling, Sampling::Uniform] {
+            let options = RenderOptions {
+                sampling,
+                ..Default::default()
+            };
+            let whole = scene.render(&options).unwrap().image;
+            for (first, end) in [
+                (0, 8),
+                (8, 40),
+                (37, 38),
+                (height - 13, height),
+                (0, height),
+            ] {
+                let band = scene
+                    .render(&RenderOptions {
+                        rows: Some((first, end)),
+                        ..options
+                    })
+                    .unwrap()
+                    .image;
+                let expected = whole.clone().rows(first, end - first);
+                let bits = |i: &phongrt::image::Image| -> Vec<u32> {
+                    i.pixels
+                        .iter()
+                        .flat_map(|p| p.to_array().map(f32::to_bits))
+                        .collect()
+                };
+                assert!(
+                    bits(&band) == bits(&expected),
+                    "{name} {sampling:?} rows {first}..{end}"
+                );
+            }
+        }
+    }
+}

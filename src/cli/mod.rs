@@ -92,7 +92,7 @@ impl AppError {
             | AppError::Library(
                 Error::Input(_)
                 | Error::Output(OutputError::Path { .. })
-                | Error::Render(RenderError::Threads(_))
+                | Error::Render(RenderError::Threads(_) | RenderError::Rows(..))
                 | Error::Export(ExportError::Unsupported { .. }),
             ) => 2,
             AppError::Library(Error::Render(RenderError::Interrupted)) => 130,

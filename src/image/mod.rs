@@ -46,6 +46,22 @@ impl Image {
         self.pixels[y as usize * self.width as usize + x as usize] = value;
     }
 
+    /// The `count` rows from row `first` on, as an image of their own.
+    pub fn rows(mut self, first: u32, count: u32) -> Image {
+        if first == 0 && count == self.height {
+            return self;
+        }
+        let w = self.width as usize;
+        let pixels = self
+            .pixels
+            .drain(first as usize * w..(first + count) as usize * w);
+        Image {
+            width: self.width,
+            height: count,
+            pixels: pixels.collect(),
+        }
+    }
+
     /// 8-bit sRGB bytes, RGB interleaved, values clamped to [0, 1] first.
     pub fn to_srgb8(&self) -> Vec<u8> {
         self.pixels

@@ -11,7 +11,7 @@
 use glam::Vec3;
 
 use super::tiles::{Runner, Tile};
-use super::{Integrator, Pass, RayCounts, RenderError, TileResult, sample};
+use super::{Integrator, RayCounts, RenderError, TileResult, sample};
 use crate::image::Image;
 use crate::simd::Kernels;
 
@@ -22,32 +22,45 @@ use super::blocks::TileBundles;
 /// background.
 const HIGH_CONTRAST: f32 = 0.5;
 
-/// Both adaptive passes; writes the first pass's pixels into `image` and its rays into `rays`,
-/// and returns the second pass's tiles.
+/// What the adaptive passes are asked for.
+pub(super) struct Pass {
+    /// The refinement threshold.
+    pub threshold: f32,
+    /// The film rows whose pixels are wanted.
+    pub rows: std::ops::Range<u32>,
+    /// The first film row the tiles cover (the row above `rows`, when there is one).
+    pub first_traced: u32,
+}
+
+/// Both adaptive passes over `tiles` (the rows asked for and one more above and below where the
+/// film has them); writes the first pass's pixels into `image` (whose first row is the first
+/// traced row) and its rays into `rays`, and returns the second pass's tiles.
 pub(super) fn render(
     integrator: &Integrator,
     runner: &Runner,
     tiles: &[Tile],
-    threshold: f32,
+    pass: &Pass,
     image: &mut Image,
     rays: &mut RayCounts,
 ) -> Result<Vec<TileResult>, RenderError> {
-    let film = integrator.scene.film;
+    let width = integrator.scene.film.width;
+    let threshold = pass.threshold;
     let mut first = runner.run(tiles, |_, tile| {
-        integrator.dispatch(tile, Pass::Centers { threshold })
+        integrator.dispatch(tile, super::Pass::Centers { threshold })
     })?;
     // The second pass reuses the first's bundles, tile by tile.
     let bundles: Vec<Option<TileBundles>> = first.iter_mut().map(|r| r.bundles.take()).collect();
     let mut objects = vec![0u32; image.pixels.len()];
     let mut border_edges = vec![false; image.pixels.len()];
+    let at = |x: u32, y: u32| ((y - pass.first_traced) * width + x) as usize;
     for (tile, result) in tiles.iter().zip(first) {
         *rays += result.rays;
         for &(x, y) in &result.border_edges {
-            border_edges[(y * film.width + x) as usize] = true;
+            border_edges[at(x, y)] = true;
         }
-        tile.paste(image, &result.pixels);
+        tile.paste(image, pass.first_traced, &result.pixels);
         for ((x, y), &id) in tile.pixels().zip(&result.objects) {
-            objects[(y * film.width + x) as usize] = id;
+            objects[at(x, y)] = id;
         }
     }
     let centers = Centers {
@@ -56,16 +69,17 @@ pub(super) fn render(
         border_edges: &border_edges,
     };
     runner.run(tiles, |index, tile| {
-        let pass = Pass::Refine {
-            threshold,
+        let refine = super::Pass::Refine {
+            pass,
             centers: &centers,
             bundles: bundles[index].as_ref(),
         };
-        integrator.dispatch(tile, pass)
+        integrator.dispatch(tile, refine)
     })
 }
 
-/// The first pass over the whole image: pixel-center colors and objects.
+/// The first pass over the traced rows: pixel-center colors and objects. Its image's rows are
+/// the traced rows; where it ends, the film ends or lies outside the rows asked for.
 pub(super) struct Centers<'a> {
     image: &'a Image,
     objects: &'a [u32],
@@ -192,7 +206,7 @@ pub(super) fn center_tile<K: Kernels>(
 pub(super) fn refine_tile<K: Kernels>(
     integrator: &Integrator<K>,
     tile: &Tile,
-    threshold: f32,
+    pass: &Pass,
     centers: &Centers,
     bundles: Option<&TileBundles>,
 ) -> TileResult {
@@ -200,12 +214,15 @@ pub(super) fn refine_tile<K: Kernels>(
     let mut refined = 0;
     let mut pixels = Vec::with_capacity(tile.pixel_count());
     for (x, y) in tile.pixels() {
-        if centers.need_refinement(x as usize, y as usize, threshold) {
+        let local = y - pass.first_traced;
+        // Rows outside those asked for were traced only for their centers.
+        let wanted = pass.rows.contains(&y);
+        if wanted && centers.need_refinement(x as usize, local as usize, pass.threshold) {
             refined += 1;
             let bundle = bundles.and_then(|b| b.at(x, y));
             pixels.push(refined_pixel(integrator, x, y, bundle, &mut rays));
         } else {
-            pixels.push(centers.image.get(x, y));
+            pixels.push(centers.image.get(x, local));
         }
     }
     TileResult::pixels(pixels, rays, refined)

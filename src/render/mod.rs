@@ -62,6 +62,9 @@ pub struct RenderOptions<'a> {
     pub sampling: Sampling,
     /// How much of the work is done for each camera ray.
     pub trace: Trace,
+    /// Render only these film rows (`start..end`), as a shard of a larger job does; every
+    /// pixel is the same as in a render of the whole film. `None` for the whole film.
+    pub rows: Option<(u32, u32)>,
 }
 
 impl Default for RenderOptions<'_> {
@@ -76,6 +79,7 @@ impl Default for RenderOptions<'_> {
                 threshold: DEFAULT_ADAPTIVE_THRESHOLD,
             },
             trace: Trace::Full,
+            rows: None,
         }
     }
 }
@@ -129,7 +133,8 @@ pub struct RenderStats {
 /// A rendered image and what it took.
 #[derive(Clone, Debug)]
 pub struct RenderOutput {
-    /// The linear RGB image.
+    /// The linear RGB image: the whole film, or the rows asked for (see
+    /// [`RenderOptions::rows`]).
     pub image: Image,
     /// Rays, tiles, time.
     pub stats: RenderStats,
@@ -144,6 +149,9 @@ pub enum RenderError {
     /// The thread pool could not be created.
     #[error("cannot start {0} worker threads")]
     Threads(usize),
+    /// The rows asked for are not a nonempty range of the film's.
+    #[error("rows {0}..{1} are not rows of a film {2} pixels high")]
+    Rows(u32, u32, u32),
 }
 
 /// Renders `scene` with its `geometry` through `camera`.
@@ -154,35 +162,46 @@ pub fn render(
     options: &RenderOptions,
 ) -> Result<RenderOutput, RenderError> {
     let film = scene.film;
+    let (first, end) = options.rows.unwrap_or((0, film.height));
+    if first >= end || end > film.height {
+        return Err(RenderError::Rows(first, end, film.height));
+    }
     let integrator = Integrator::new(scene, geometry, camera, options);
-    let tiles = tiles(film.width, film.height, options.tile);
     let adaptive = match options.sampling {
         Sampling::Adaptive { threshold } if film.samples > 1 => Some(threshold),
         _ => None,
     };
+    // The adaptive first pass also traces the rows just outside, whose centers the edge test
+    // of the rows asked for compares against.
+    let traced = match adaptive {
+        Some(_) => first.saturating_sub(1)..(end + 1).min(film.height),
+        None => first..end,
+    };
+    let tiles = tiles(film.width, traced.clone(), options.tile);
     let passes = if adaptive.is_some() { 2 } else { 1 };
     let start = Instant::now();
     let runner = tiles::Runner::new(options, passes * tiles.len())?;
-    let mut image = Image::new(film.width, film.height);
+    let mut image = Image::new(film.width, traced.end - traced.start);
     let mut rays = RayCounts::default();
     let mut refined_pixels = 0;
     let results = match adaptive {
         None => runner.run(&tiles, |_, tile| integrator.dispatch(tile, Pass::Uniform))?,
-        Some(threshold) => adaptive::render(
-            &integrator,
-            &runner,
-            &tiles,
-            threshold,
-            &mut image,
-            &mut rays,
-        )?,
+        Some(threshold) => {
+            let pass = adaptive::Pass {
+                threshold,
+                rows: first..end,
+                first_traced: traced.start,
+            };
+            adaptive::render(&integrator, &runner, &tiles, &pass, &mut image, &mut rays)?
+        }
     };
     runner.finish();
     for (tile, result) in tiles.iter().zip(results) {
         rays += result.rays;
         refined_pixels += result.refined;
-        tile.paste(&mut image, &result.pixels);
+        tile.paste(&mut image, traced.start, &result.pixels);
     }
+    let image = image.rows(first - traced.start, end - first);
     Ok(RenderOutput {
         image,
         stats: RenderStats {
@@ -229,7 +248,7 @@ enum Pass<'a> {
     Centers { threshold: f32 },
     /// Adaptive pass 2: refinement where the first pass saw edges.
     Refine {
-        threshold: f32,
+        pass: &'a adaptive::Pass,
         centers: &'a adaptive::Centers<'a>,
         bundles: Option<&'a TileBundles>,
     },
@@ -251,10 +270,10 @@ impl Integrator<'_> {
                         adaptive::center_tile(&integrator, tile, threshold)
                     }
                     Pass::Refine {
-                        threshold,
+                        pass,
                         centers,
                         bundles,
-                    } => adaptive::refine_tile(&integrator, tile, threshold, centers, bundles),
+                    } => adaptive::refine_tile(&integrator, tile, pass, centers, bundles),
                 }
             }
         }

@@ -38,25 +38,26 @@ impl Tile {
         self.width as usize * self.height as usize
     }
 
-    /// Copies `pixels` (row by row, as [`Tile::pixels`] lists them) into `image`.
-    pub fn paste(&self, image: &mut Image, pixels: &[Vec3]) {
+    /// Copies `pixels` (row by row, as [`Tile::pixels`] lists them) into `image`, whose first
+    /// row is film row `first_row`.
+    pub fn paste(&self, image: &mut Image, first_row: u32, pixels: &[Vec3]) {
         for ((x, y), &p) in self.pixels().zip(pixels) {
-            image.set(x, y, p);
+            image.set(x, y - first_row, p);
         }
     }
 }
 
-/// The tiles covering a `width` × `height` image, row by row.
-pub fn tiles(width: u32, height: u32, edge: u32) -> Vec<Tile> {
+/// The tiles covering film rows `rows` of a film `width` pixels wide, row by row.
+pub fn tiles(width: u32, rows: std::ops::Range<u32>, edge: u32) -> Vec<Tile> {
     let edge = edge.max(1);
     let mut out = Vec::new();
-    for y in (0..height).step_by(edge as usize) {
+    for y in rows.clone().step_by(edge as usize) {
         for x in (0..width).step_by(edge as usize) {
             out.push(Tile {
                 x,
                 y,
                 width: edge.min(width - x),
-                height: edge.min(height - y),
+                height: edge.min(rows.end - y),
             });
         }
     }
@@ -152,7 +153,7 @@ mod tests {
 
     #[test]
     fn tiles_cover_the_image_once() {
-        let tiles = tiles(37, 20, 16);
+        let tiles = tiles(37, 0..20, 16);
         let mut seen = vec![0; 37 * 20];
         for tile in &tiles {
             for (x, y) in tile.pixels() {
