@@ -22,6 +22,9 @@ pub enum Error {
     /// A Mitsuba export failed.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// Parts do not make a film.
+    #[error(transparent)]
+    Merge(#[from] crate::shard::MergeError),
     /// A measurement could not be taken: a program it runs failed, or a file it writes could
     /// not be written.
     #[error("{0}")]

@@ -43,6 +43,8 @@ pub mod report;
 pub mod scene;
 #[forbid(unsafe_code)]
 pub mod shade;
+#[forbid(unsafe_code)]
+pub mod shard;
 pub mod simd;
 #[forbid(unsafe_code)]
 pub mod sphere_demo;

@@ -138,6 +138,7 @@ impl SphereDemo {
             lights: self.lights.clone(),
             origin: glam::DVec3::ZERO,
             warnings: Vec::new(),
+            inputs: String::new(),
         };
         (scene, camera)
     }

@@ -1,4 +1,4 @@
-//! The command line: `phongrt [render|sphere|compare|export-mitsuba|bench|report|mesh] ...`,
+//! The command line: `phongrt [render|merge|sphere|compare|export-mitsuba|bench|report|mesh] ...`,
 //! one file per subcommand.
 //!
 //! `main.rs` only calls [`main`]; each subcommand reads its arguments, calls the library and
@@ -8,6 +8,7 @@
 mod bench;
 mod compare;
 mod export;
+mod merge;
 mod mesh;
 mod render;
 mod report;
@@ -56,6 +57,8 @@ pub enum Command {
     ExportMitsuba(export::ExportArgs),
     /// Write a procedural mesh (icosphere, torus, cube) as a PLY file.
     Mesh(mesh::MeshArgs),
+    /// Put together the parts that `render --shard I/N` wrote, into one image.
+    Merge(merge::MergeArgs),
 }
 
 /// Everything that can end a command early.
@@ -93,7 +96,8 @@ impl AppError {
                 Error::Input(_)
                 | Error::Output(OutputError::Path { .. })
                 | Error::Render(RenderError::Threads(_) | RenderError::Rows(..))
-                | Error::Export(ExportError::Unsupported { .. }),
+                | Error::Export(ExportError::Unsupported { .. })
+                | Error::Merge(_),
             ) => 2,
             AppError::Library(Error::Render(RenderError::Interrupted)) => 130,
             AppError::Internal(_)
@@ -141,6 +145,7 @@ pub fn run(cli: Cli) -> Result<(), AppError> {
         Some(Command::Report(args)) => report::run(args),
         Some(Command::ExportMitsuba(args)) => export::run(args),
         Some(Command::Mesh(args)) => mesh::run(args),
+        Some(Command::Merge(args)) => merge::run(args),
     }
 }
 

@@ -5,9 +5,10 @@ use std::path::PathBuf;
 
 use super::{AppError, CANCEL};
 use crate::PreparedScene;
-use crate::image::{ImageFormat, check_output_path, write_image};
+use crate::image::{ImageFormat, check_output_path, write_exr_part, write_image};
 use crate::render::{self, RenderOptions, RenderStats, Sampling};
 use crate::scene::{Film, Scene, check_film_limits};
+use crate::shard::{PartIdentity, Shard, exr_part};
 
 /// Arguments of `phongrt render`.
 #[derive(Debug, clap::Args)]
@@ -44,6 +45,10 @@ pub struct RenderArgs {
     /// artifact that the default, Hanika's offset, removes).
     #[arg(long)]
     pub no_terminator_fix: bool,
+    /// Render only part I of N (whole rows of 8x8 blocks, numbered from 0) into one .exr part;
+    /// `phongrt merge` puts the parts together.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
 }
 
 impl Default for RenderArgs {
@@ -60,6 +65,7 @@ impl Default for RenderArgs {
             tile: render::DEFAULT_TILE,
             size: None,
             no_terminator_fix: false,
+            shard: None,
         }
     }
 }
@@ -153,29 +159,55 @@ fn render_scene(mut scene: Scene, args: &RenderArgs) -> Result<(), AppError> {
         .map(|o| check_output_path(o))
         .collect::<Result<Vec<ImageFormat>, _>>()?;
     scene.film = args.film(&scene.film)?;
-    let options = args.options()?;
+    let mut options = args.options()?;
+    let film = scene.film;
+    if let Some(shard) = args.shard {
+        if args.outputs.len() != 1 || formats[0] != ImageFormat::Exr {
+            return Err(AppError::Usage(
+                "--shard writes one part, an .exr: give one -o PART.exr and put the parts together with `phongrt merge`".into(),
+            ));
+        }
+        options.rows = Some(shard.rows(film.height).map_err(AppError::Usage)?);
+    }
     let start = std::time::Instant::now();
     let prepared = PreparedScene::new(scene);
     for w in prepared.warnings() {
         eprintln!("warning: {w}");
     }
     let output = prepared.render(&options)?;
-    for (o, f) in args.outputs.iter().zip(formats) {
-        write_image(&output.image, o, f)?;
+    match (args.shard, options.rows) {
+        (Some(shard), Some((first_row, _))) => {
+            let identity = PartIdentity::new(&prepared.scene().inputs, &film, &options, shard);
+            let part = exr_part(&identity, film.width, film.height, first_row);
+            write_exr_part(&output.image, &args.outputs[0], &part)?;
+        }
+        _ => {
+            for (o, f) in args.outputs.iter().zip(formats) {
+                write_image(&output.image, o, f)?;
+            }
+        }
     }
     let names: Vec<String> = args
         .outputs
         .iter()
         .map(|o| o.display().to_string())
         .collect();
+    // A shard's figures are of its own rows.
+    let (shown, part) = match (args.shard, options.rows) {
+        (Some(shard), Some((first, end))) => (
+            Film {
+                height: end - first,
+                ..film
+            },
+            format!(" (shard {shard}: rows {first}..{end} of {})", film.height),
+        ),
+        _ => (film, String::new()),
+    };
+    let seconds = start.elapsed().as_secs_f64();
     super::print(format_args!(
-        "{}: {}",
+        "{}: {}{part}",
         names.join(", "),
-        summary(
-            &prepared.scene().film,
-            &output.stats,
-            start.elapsed().as_secs_f64()
-        )
+        summary(&shown, &output.stats, seconds)
     ))?;
     Ok(())
 }

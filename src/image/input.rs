@@ -4,8 +4,44 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{Image, srgb_to_linear};
+use super::{ExrPart, Image, srgb_to_linear};
 use crate::scene::{InputError, InputErrorKind};
+
+/// Reads an EXR image that is part of a larger one: its pixels (its data window), where it lies
+/// (the display window's size and its first row) and its text attributes.
+pub fn read_exr_part(path: &Path) -> Result<(Image, ExrPart), InputError> {
+    let fail = |e: exr::error::Error| {
+        InputError::new(
+            InputErrorKind::Unreadable,
+            path,
+            format!("cannot read EXR image: {e}"),
+        )
+    };
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(fail)?;
+    let header = meta.headers.first().ok_or_else(|| {
+        InputError::new(InputErrorKind::Unreadable, path, "EXR file has no image")
+    })?;
+    let display = header.shared_attributes.display_window.size;
+    let first_row = header.own_attributes.layer_position.y();
+    let attributes = header
+        .own_attributes
+        .other
+        .iter()
+        .filter_map(|(name, value)| match value {
+            exr::meta::attribute::AttributeValue::Text(text) => {
+                Some((name.to_string(), text.to_string()))
+            }
+            _ => None,
+        })
+        .collect();
+    let image = read_exr(path)?;
+    let part = ExrPart {
+        display: (display.width() as u32, display.height() as u32),
+        first_row: first_row.max(0) as u32,
+        attributes,
+    };
+    Ok((image, part))
+}
 
 /// Reads the first RGB(A) layer of an EXR file as a linear image.
 pub fn read_exr(path: &Path) -> Result<Image, InputError> {

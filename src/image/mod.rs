@@ -10,8 +10,10 @@ mod output;
 
 use glam::Vec3;
 
-pub use input::{read_exr, read_image};
-pub use output::{ImageFormat, OutputError, check_output_path, write_image};
+pub use input::{read_exr, read_exr_part, read_image};
+pub use output::{
+    ExrPart, ImageFormat, OutputError, check_output_path, write_exr_part, write_image,
+};
 
 /// A linear RGB image, row by row from the top-left.
 #[derive(Clone, Debug, PartialEq)]

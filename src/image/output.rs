@@ -85,6 +85,21 @@ fn parent_dir(path: &Path) -> PathBuf {
 /// Writes `image` to `path` in `format`: to a temporary file beside it, then renamed into place,
 /// so the destination is either the old file or the complete new one.
 pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<(), OutputError> {
+    // Encoded in memory and written with one call: faster than exr's own file writer.
+    let encoded = match format {
+        ImageFormat::Png => encode_png(image),
+        ImageFormat::Exr => encode_exr(image, None),
+    };
+    write_encoded(path, format, encoded)
+}
+
+/// Writes the `encoded` bytes of an image in `format` to a temporary file beside `path`, then
+/// renames it into place.
+fn write_encoded(
+    path: &Path,
+    format: ImageFormat,
+    encoded: Result<Vec<u8>, String>,
+) -> Result<(), OutputError> {
     let fail = |message: String| OutputError::Write {
         path: path.to_path_buf(),
         message,
@@ -99,11 +114,6 @@ pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<()
     };
     let temporary =
         parent_dir(path).join(format!(".{name}.tmp-{}.{extension}", std::process::id()));
-    // Encoded in memory and written with one call: faster than exr's own file writer.
-    let encoded = match format {
-        ImageFormat::Png => encode_png(image),
-        ImageFormat::Exr => encode_exr(image),
-    };
     let written =
         encoded.and_then(|bytes| write_preallocated(&temporary, &bytes).map_err(|e| e.to_string()));
     if let Err(e) = written {
@@ -130,7 +140,26 @@ fn encode_png(image: &Image) -> Result<Vec<u8>, String> {
     Ok(encoded)
 }
 
-fn encode_exr(image: &Image) -> Result<Vec<u8>, String> {
+/// Where an EXR image lies in a larger one: the whole image's size (the display window), the
+/// row at which this one's rows start (its data window), and text attributes.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ExrPart {
+    /// Width and height of the whole image.
+    pub display: (u32, u32),
+    /// The whole image's row where this one's first row lies.
+    pub first_row: u32,
+    /// Name and value of each text attribute.
+    pub attributes: Vec<(String, String)>,
+}
+
+/// Writes `image` as the part `part` of a larger image: an EXR whose data window is `image`'s
+/// rows and whose display window is the whole image, with `part`'s attributes; written like
+/// [`write_image`].
+pub fn write_exr_part(image: &Image, path: &Path, part: &ExrPart) -> Result<(), OutputError> {
+    write_encoded(path, ImageFormat::Exr, encode_exr(image, Some(part)))
+}
+
+fn encode_exr(image: &Image, part: Option<&ExrPart>) -> Result<Vec<u8>, String> {
     use exr::block::{self, UncompressedBlock, writer::ChunksWriter};
     use exr::meta::{BlockDescription, attribute, header::Header};
     use exr::prelude::*;
@@ -142,13 +171,26 @@ fn encode_exr(image: &Image) -> Result<Vec<u8>, String> {
         .into_iter()
         .map(|name| attribute::ChannelDescription::named(name, SampleType::F32))
         .collect();
-    let header = Header::new(Text::from(""), (width, height), channels)
+    let mut header = Header::new(Text::from(""), (width, height), channels)
         .with_encoding(
             Compression::Uncompressed,
             BlockDescription::ScanLines,
             LineOrder::Increasing,
         )
         .with_attributes(LayerAttributes::default());
+    if let Some(part) = part {
+        header.own_attributes.layer_position = Vec2(0, part.first_row as i32);
+        header.shared_attributes.display_window =
+            IntegerBounds::new((0, 0), (part.display.0 as usize, part.display.1 as usize));
+        for (name, value) in &part.attributes {
+            let text =
+                |s: &str| Text::new_or_none(s).ok_or_else(|| format!("`{s}` is not EXR text"));
+            header
+                .own_attributes
+                .other
+                .insert(text(name)?, attribute::AttributeValue::Text(text(value)?));
+        }
+    }
     let mut encoded = std::io::Cursor::new(Vec::with_capacity(width * height * 12 + (1 << 16)));
     block::write(
         &mut encoded,

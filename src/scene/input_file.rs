@@ -126,6 +126,12 @@ pub fn location_of(bytes: &[u8], offset: usize) -> Location {
     Location { line, column }
 }
 
+/// The SHA-256 of `bytes`.
+pub fn digest(bytes: &[u8]) -> [u8; 32] {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).into()
+}
+
 /// `text` without a leading UTF-8 byte-order mark, which some editors write.
 pub fn without_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)

@@ -27,6 +27,8 @@ pub struct MeshData {
     pub normals: Vec<Vec3>,
     /// Triangles as vertex indices, all in range.
     pub faces: Vec<[u32; 3]>,
+    /// SHA-256 of the file it was read from (zero for a mesh made in code).
+    pub digest: [u8; 32],
 }
 
 /// Largest mesh file read, in bytes (4 GiB); larger files are refused before reading.
@@ -71,7 +73,10 @@ pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
     if mesh.faces.is_empty() {
         return Err(mesh_error(path, "mesh file has no triangles"));
     }
-    Ok(mesh)
+    Ok(MeshData {
+        digest: super::input_file::digest(&bytes),
+        ..mesh
+    })
 }
 
 /// Parses OBJ text.

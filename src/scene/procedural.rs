@@ -68,6 +68,7 @@ pub fn icosphere(subdivisions: u32) -> MeshData {
         positions,
         normals,
         faces,
+        ..MeshData::default()
     }
 }
 
@@ -106,6 +107,7 @@ pub fn torus(major: f64, minor: f64, segments: u32, rings: u32) -> MeshData {
         positions,
         normals,
         faces,
+        ..MeshData::default()
     }
 }
 
@@ -138,6 +140,7 @@ pub fn cube() -> MeshData {
         positions,
         normals: Vec::new(),
         faces,
+        ..MeshData::default()
     }
 }
 

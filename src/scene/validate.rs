@@ -70,6 +70,8 @@ pub struct Validator<'a> {
     base: &'a Path,
     map: Option<SourceMap>,
     origin: DVec3,
+    /// The digests of the mesh files loaded so far, in order.
+    inputs: Vec<u8>,
 }
 
 impl<'a> Validator<'a> {
@@ -81,6 +83,7 @@ impl<'a> Validator<'a> {
             base,
             map: None,
             origin: DVec3::ZERO,
+            inputs: Vec::new(),
         }
     }
 
@@ -189,7 +192,18 @@ impl<'a> Validator<'a> {
             lights,
             origin: self.origin,
             warnings,
+            inputs: self.inputs_digest(),
         })
+    }
+
+    /// The hex SHA-256 of the scene text followed by its meshes' digests.
+    fn inputs_digest(&self) -> String {
+        let mut all = super::input_file::digest(self.text.as_bytes()).to_vec();
+        all.extend(&self.inputs);
+        super::input_file::digest(&all)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
     }
 
     /// The spheres and meshes of the `objects` list, and warnings about them.
@@ -281,6 +295,7 @@ impl<'a> Validator<'a> {
             .map_err(|(k, message)| self.error(&format!("{field}.transform[{k}]"), message))?;
         let file = self.base.join(path);
         let data = load_mesh(&file).map_err(|e| self.mesh_error(field, e))?;
+        self.inputs.extend(data.digest);
         let mut mesh = self.place_mesh(data, &m, &file, field)?;
         let bad = mesh.repair_normals();
         if bad > 0 {
