@@ -210,8 +210,8 @@ fn breakdown(prepared: &PreparedScene, options: &RenderOptions) -> Result<Breakd
 pub fn format(r: &BenchReport) -> String {
     let line = |name: &str, s: &FrameStats| {
         format!(
-            "  {name} ({} threads): {:.4} s/frame (min {:.4}, max {:.4}), {:.0} tiles/s, {:.2}M camera rays/s, {:.2}M shadow rays/s, {:.2} Mrays/s\n",
-            s.threads,
+            "  {name} ({}): {:.4} s/frame (min {:.4}, max {:.4}), {:.0} tiles/s, {:.2}M camera rays/s, {:.2}M shadow rays/s, {:.2} Mrays/s\n",
+            crate::counted(s.threads, "thread"),
             s.seconds.median,
             s.seconds.min,
             s.seconds.max,
@@ -222,12 +222,12 @@ pub fn format(r: &BenchReport) -> String {
         )
     };
     format!(
-        "{}: {}x{} at {} spp, {} spheres + {} triangles, {} traversal\n  load {:.4} s, BVH build {:.4} s\n  per frame: {} tiles, {} camera rays ({:.2}/pixel), {} shadow rays ({:.2}/pixel)\n{}{}  thread scaling: {:.2}x\n  time split (one thread, pixel centers): {:.0}% camera rays and the rest, {:.0}% shading, {:.0}% shadow rays",
+        "{}: {}x{} at {} spp, {} + {} triangles, {} traversal\n  load {:.4} s, BVH build {:.4} s\n  per frame: {} tiles, {} camera rays ({:.2}/pixel), {} shadow rays ({:.2}/pixel)\n{}{}  thread scaling: {:.2}x\n  time split (one thread, pixel centers): {:.0}% camera rays and the rest, {:.0}% shading, {:.0}% shadow rays",
         r.scene,
         r.film.0,
         r.film.1,
         r.film.2,
-        r.primitives.0,
+        crate::counted(r.primitives.0, "sphere"),
         r.primitives.1,
         r.simd,
         r.load_seconds,

@@ -51,3 +51,12 @@ pub mod sphere_demo;
 
 pub use error::Error;
 pub use prepared::PreparedScene;
+
+/// `n noun` or `n nouns`, for messages and summaries.
+pub(crate) fn counted(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use crate::image::{ExrPart, Image, read_exr_part};
 use crate::render::{BLOCK, RenderOptions};
-use crate::scene::{Film, InputError};
+use crate::scene::{Film, InputError, check_film_limits};
 
 /// Part `index` of `count`, numbered from 0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -186,8 +186,10 @@ pub fn merge(paths: &[PathBuf]) -> Result<Merged, crate::Error> {
     let first = paths
         .first()
         .ok_or_else(|| MergeError("no parts given".into()))?;
-    let mut parts: BTreeMap<u32, (PathBuf, Image, ExrPart)> = BTreeMap::new();
-    let mut reference: Option<(PathBuf, PartIdentity)> = None;
+    // Each part goes into the film as soon as it is checked, so that merging holds the film
+    // and one part, not every part.
+    let mut film: Option<(PathBuf, PartIdentity, Image)> = None;
+    let mut given: BTreeMap<u32, PathBuf> = BTreeMap::new();
     for path in paths {
         let (image, part) = read_exr_part(path)?;
         let identity = PartIdentity::from_attributes(&part.attributes).ok_or_else(|| {
@@ -197,13 +199,11 @@ pub fn merge(paths: &[PathBuf]) -> Result<Merged, crate::Error> {
                 "is not a part written by `phongrt render --shard` (it lacks the phongrt.* attributes)",
             )
         })?;
-        match &reference {
-            None => reference = Some((path.clone(), identity.clone())),
-            Some((other, known)) => check_same_render(path, &identity, other, known)?,
+        if let Some((other, known, _)) = &film {
+            check_same_render(path, &identity, other, known)?;
         }
-        check_rows(path, &identity, &part, &image)?;
-        let index = identity.shard.index;
-        if let Some((other, ..)) = parts.get(&index) {
+        let (width, _) = check_rows(path, &identity, &part, &image)?;
+        if let Some(other) = given.get(&identity.shard.index) {
             return Err(MergeError(format!(
                 "shard {} is given twice: {} and {}",
                 identity.shard,
@@ -212,19 +212,19 @@ pub fn merge(paths: &[PathBuf]) -> Result<Merged, crate::Error> {
             ))
             .into());
         }
-        parts.insert(index, (path.clone(), image, part));
+        given.insert(identity.shard.index, path.clone());
+        let (_, _, whole) = film.get_or_insert_with(|| {
+            let (width, height) = part.display;
+            (path.clone(), identity.clone(), Image::new(width, height))
+        });
+        let offset = (part.first_row * width) as usize;
+        whole.pixels[offset..offset + image.pixels.len()].copy_from_slice(&image.pixels);
     }
-    let (_, identity) = reference.expect("at least one part was read");
+    let (_, identity, image) = film.expect("at least one part was read");
     let count = identity.shard.count;
-    let missing: Vec<u32> = (0..count).filter(|i| !parts.contains_key(i)).collect();
+    let missing: Vec<u32> = (0..count).filter(|i| !given.contains_key(i)).collect();
     if !missing.is_empty() {
         return Err(MergeError(missing_message(&missing, count, first)).into());
-    }
-    let (width, height) = identity.size().expect("checked by check_rows");
-    let mut image = Image::new(width, height);
-    for (_, part, exr) in parts.values() {
-        let offset = (exr.first_row * width) as usize;
-        image.pixels[offset..offset + part.pixels.len()].copy_from_slice(&part.pixels);
     }
     Ok(Merged { image, identity })
 }
@@ -291,11 +291,12 @@ fn check_rows(
     identity: &PartIdentity,
     part: &ExrPart,
     image: &Image,
-) -> Result<(), crate::Error> {
+) -> Result<(u32, u32), crate::Error> {
     let bad = |m: String| MergeError(format!("{}: {m}", path.display()));
     let (width, height) = identity
         .size()
         .ok_or_else(|| bad(format!("its film `{}` is not WxH", identity.film)))?;
+    check_film_limits(width as u64, height as u64, 1).map_err(|(_, m)| bad(m))?;
     if part.display != (width, height) {
         return Err(bad(format!(
             "its display window is {}x{}, not the film's {width}x{height}",
@@ -312,7 +313,7 @@ fn check_rows(
         ))
         .into());
     }
-    Ok(())
+    Ok((width, height))
 }
 
 #[cfg(test)]

@@ -19,9 +19,9 @@ Options:
   --transfer           no shared filesystem: copy phongrt and the scene's directory (which must
                        hold its meshes) to each host before its first shard, bring each part
                        back, and clean up (rsync on both ends).
-  --jobs J             shards at once on this machine (default: one per core, each with one
-                       render thread), or per host without a count in FILE (default 1, with
-                       all of its cores).
+  --jobs J             shards at once on this machine (default: as many as it has cores,
+                       its cores shared out as render threads), or per host without a count
+                       in FILE (default 1, with all of the host's cores).
   --only I,J,...       render just these shards (those `phongrt merge` named as missing).
 Environment:
   PHONGRT                the phongrt to run (default: phongrt on PATH)
@@ -64,7 +64,7 @@ else
     for ((i = 0; i < count; i++)); do indices+=("$i"); done
 fi
 
-# Render options, plus one thread per shard when several run on this machine's cores.
+# Render options; on this machine, its cores shared out between the shards that run at once.
 options=("$@")
 has_threads=false
 for option in "$@"; do
@@ -74,8 +74,10 @@ run=(parallel --halt never --joblog "$parts/joblog.txt" --tag)
 read -ra extra <<<"${PHONGRT_PARALLEL_ARGS:-}"
 run+=("${extra[@]}")
 if [[ -z $logins ]]; then
-    run+=(--jobs "${jobs:-100%}")
-    $has_threads || [[ -n $jobs && $jobs -eq 1 ]] || options+=(--threads 1)
+    cores=$(nproc)
+    slots=${jobs:-$((${#indices[@]} < cores ? ${#indices[@]} : cores))}
+    run+=(--jobs "$slots")
+    $has_threads || options+=(--threads "$((cores > slots ? cores / slots : 1))")
 else
     run+=(--sshloginfile "$logins" --jobs "${jobs:-1}")
 fi

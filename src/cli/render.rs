@@ -228,7 +228,7 @@ pub fn summary(film: &Film, stats: &RenderStats, total_seconds: f64) -> String {
             format!("{} spp", film.samples)
         };
     format!(
-        "{}x{}, {}, {} tiles, {:.3} s ({:.3} s total), {:.0} tiles/s, {:.2} Mrays/s ({} camera + {} shadow rays, {} threads)",
+        "{}x{}, {}, {} tiles, {:.3} s ({:.3} s total), {:.0} tiles/s, {:.2} Mrays/s ({} camera + {} shadow rays, {})",
         film.width,
         film.height,
         sampling,
@@ -239,6 +239,6 @@ pub fn summary(film: &Film, stats: &RenderStats, total_seconds: f64) -> String {
         rays / stats.seconds.max(1e-9) / 1e6,
         stats.rays.camera,
         stats.rays.shadow,
-        stats.threads,
+        crate::counted(stats.threads, "thread"),
     )
 }

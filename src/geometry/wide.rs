@@ -134,7 +134,7 @@ impl WideRay {
 
 /// The portable node test: for each of the eight children, whether `ray` meets its box in
 /// `[tmin, tmax]` (a bit per child) and where it enters it. Exactly the arithmetic of
-/// [`wide_node_hits_avx2`]: `(plane − origin) · inverse` per plane, then the largest entry
+/// `wide_node_hits_avx2`: `(plane − origin) · inverse` per plane, then the largest entry
 /// and smallest exit, with `max`/`min` that return the second operand when either is NaN.
 #[inline(always)]
 pub fn wide_node_hits_portable(node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
