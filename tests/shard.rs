@@ -152,7 +152,7 @@ fn a_part_is_an_exr_of_its_rows_inside_the_whole_display_window() {
     assert_eq!(value("phongrt.film"), "96x76");
     assert_eq!(value("phongrt.version"), env!("CARGO_PKG_VERSION"));
     assert!(value("phongrt.settings").contains("1 samples"));
-    assert_eq!(value("phongrt.inputs").len(), 64);
+    assert_eq!(value("phongrt.inputs").len(), 32);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -126,10 +126,10 @@ pub fn location_of(bytes: &[u8], offset: usize) -> Location {
     Location { line, column }
 }
 
-/// The SHA-256 of `bytes`.
-pub fn digest(bytes: &[u8]) -> [u8; 32] {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes).into()
+/// The 128-bit XXH3 hash of `bytes`: a digest to tell inputs apart (not to resist forgery),
+/// at a cost next to nothing beside reading the file.
+pub fn digest(bytes: &[u8]) -> [u8; 16] {
+    xxhash_rust::xxh3::xxh3_128(bytes).to_le_bytes()
 }
 
 /// `text` without a leading UTF-8 byte-order mark, which some editors write.

@@ -27,8 +27,8 @@ pub struct MeshData {
     pub normals: Vec<Vec3>,
     /// Triangles as vertex indices, all in range.
     pub faces: Vec<[u32; 3]>,
-    /// SHA-256 of the file it was read from (zero for a mesh made in code).
-    pub digest: [u8; 32],
+    /// The digest of the file it was read from (zero for a mesh made in code).
+    pub digest: [u8; 16],
 }
 
 /// Largest mesh file read, in bytes (4 GiB); larger files are refused before reading.

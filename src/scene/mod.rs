@@ -98,7 +98,7 @@ pub struct Scene {
     pub origin: DVec3,
     /// Recoverable problems found while loading, for the user to see.
     pub warnings: Vec<String>,
-    /// SHA-256, in hex, of the scene text and the files of every mesh it loads: what a render
+    /// A 128-bit digest (XXH3), in hex, of the scene text and the files of every mesh it loads: what a render
     /// of it was made from.
     pub inputs: String,
 }

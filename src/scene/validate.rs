@@ -196,7 +196,7 @@ impl<'a> Validator<'a> {
         })
     }
 
-    /// The hex SHA-256 of the scene text followed by its meshes' digests.
+    /// The hex digest of the scene text's digest followed by its meshes' digests.
     fn inputs_digest(&self) -> String {
         let mut all = super::input_file::digest(self.text.as_bytes()).to_vec();
         all.extend(&self.inputs);
