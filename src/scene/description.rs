@@ -186,8 +186,9 @@ pub enum ObjectDescription {
     Mesh {
         /// OBJ or PLY file, relative to the scene file.
         path: String,
-        /// Material name.
-        material: String,
+        /// Material name; without it, an OBJ's own materials (its `.mtl` libraries).
+        #[serde(default)]
+        material: Option<String>,
         /// Shading mode.
         #[serde(default)]
         shading: Option<Shading>,

@@ -98,13 +98,30 @@ fn check_text(
             &head[..end]
         }
     };
+    // UTF-16 text is full of NUL bytes; its readers decode it.
+    if super::text_encoding::has_utf16_bom(text) {
+        return Ok(());
+    }
     let Some(nul) = text.iter().position(|&b| b == 0) else {
         return Ok(());
+    };
+    // ASCII in UTF-16 without a byte-order mark: every other byte NUL.
+    let utf16 = text.len() >= 8
+        && text
+            .iter()
+            .skip(nul % 2)
+            .step_by(2)
+            .take(64)
+            .all(|&b| b == 0);
+    let why = if utf16 {
+        "it looks like UTF-16 without a byte-order mark: save it as UTF-8"
+    } else {
+        "binary data, or a sparse file's hole"
     };
     Err(InputError::new(
         error_kind,
         path,
-        format!("{kind} file holds a NUL byte where text was expected (binary data, or a sparse file's hole)"),
+        format!("{kind} file holds a NUL byte where text was expected ({why})"),
     )
     .at(Some(location_of(text, nul))))
 }

@@ -5,6 +5,7 @@
 //! In a scene: `Mesh(path: "meshes/floor.obj", material: "shiny")`; the path is relative to the
 //! scene file.
 
+use std::borrow::Cow;
 use std::io::Cursor;
 use std::path::Path;
 
@@ -15,7 +16,9 @@ use ply_rs_bw::{
 };
 
 use super::error::{InputError, InputErrorKind, Location};
-use super::input_file::{Content, location_of, read_input_file, without_bom};
+use super::input_file::{Content, read_input_file};
+use super::mtl::{self, MtlLibrary};
+use super::text_encoding::decode_text;
 
 /// A mesh as read from a file: positions in f64 (before any transform), optional vertex normals
 /// (one per position, or none) and triangles.
@@ -29,6 +32,22 @@ pub struct MeshData {
     pub faces: Vec<[u32; 3]>,
     /// The digest of the file it was read from (zero for a mesh made in code).
     pub digest: [u8; 16],
+    /// OBJ `usemtl` groups, when materials were asked for: each group's material name (none
+    /// before the first `usemtl`) and its faces, in order and covering all of them.
+    pub groups: Vec<FaceGroup>,
+    /// The material libraries the OBJ names (`mtllib`), read when materials were asked for.
+    pub libraries: Vec<(std::path::PathBuf, Result<MtlLibrary, InputError>)>,
+    /// Recoverable problems in the file, for the user to see.
+    pub warnings: Vec<String>,
+}
+
+/// Faces of a mesh that share a material name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FaceGroup {
+    /// The `usemtl` name, or none.
+    pub material: Option<String>,
+    /// The faces, as a range of `MeshData::faces`.
+    pub faces: std::ops::Range<usize>,
 }
 
 /// Largest mesh file read, in bytes (4 GiB); larger files are refused before reading.
@@ -40,6 +59,11 @@ fn mesh_error(path: &Path, message: impl Into<String>) -> InputError {
 
 /// Reads the mesh at `path`, as OBJ or PLY by its extension (or, failing that, its first bytes).
 pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
+    load_mesh_with(path, false)
+}
+
+/// [`load_mesh`], and when `materials` is true an OBJ's `usemtl` groups and material libraries.
+pub fn load_mesh_with(path: &Path, materials: bool) -> Result<MeshData, InputError> {
     let extension = path
         .extension()
         .and_then(|e| e.to_str())
@@ -60,7 +84,7 @@ pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
         return Err(mesh_error(path, "mesh file is empty"));
     }
     let mesh = match extension.as_deref() {
-        Some("obj") => parse_obj(path, &bytes)?,
+        Some("obj") => parse_obj_with(path, &bytes, materials)?,
         Some("ply") => parse_ply(path, &bytes)?,
         _ if bytes.starts_with(b"ply") => parse_ply(path, &bytes)?,
         _ => {
@@ -81,27 +105,169 @@ pub fn load_mesh(path: &Path) -> Result<MeshData, InputError> {
 
 /// Parses OBJ text.
 pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        mesh_error(path, "OBJ file is not text (invalid UTF-8)")
-            .at(Some(location_of(bytes, e.valid_up_to())))
+    parse_obj_with(path, bytes, false)
+}
+
+/// The name tobj is given for the material list of `usemtl` names (see [`parse_obj_with`]).
+const NAMES_LIBRARY: &str = "\0phongrt usemtl names";
+
+/// Parses OBJ text; with `materials`, also its `usemtl` groups and `mtllib` libraries.
+fn parse_obj_with(path: &Path, bytes: &[u8], materials: bool) -> Result<MeshData, InputError> {
+    let names_only =
+        |word: &str| word.starts_with('#') || matches!(word, "o" | "g" | "s" | "usemtl" | "mtllib");
+    let (text, reading) = decode_text(bytes, names_only).map_err(|at| {
+        mesh_error(
+            path,
+            "OBJ file is not text (invalid UTF-8 outside names and comments)",
+        )
+        .at(Some(at))
     })?;
-    let text = without_bom(text);
-    let (vertex_lines, face_lines) = obj_counts(text);
+    let mut warnings: Vec<String> = reading.iter().map(|r| r.warning(path)).collect();
+    let (vertex_lines, face_lines) = obj_counts(&text);
     check_memory(path, vertex_lines, face_lines)?;
+    let scan = scan_obj_materials(path, &text, &mut warnings);
     let options = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, _materials) = tobj::load_obj_buf(&mut Cursor::new(text), &options, |_| {
-        Err(tobj::LoadError::OpenFileFailed)
+    // tobj splits the faces into a model per `usemtl` only for names its material list holds:
+    // it is given the names themselves as a library, and phongrt reads the real ones.
+    let for_tobj = format!("mtllib {NAMES_LIBRARY}\n{}", scan.text);
+    let names = &scan.names;
+    let (models, _) = tobj::load_obj_buf(&mut Cursor::new(for_tobj), &options, |p| {
+        if p != Path::new(NAMES_LIBRARY) {
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
+        let list = names
+            .iter()
+            .map(|n| tobj::Material {
+                name: n.clone(),
+                ..Default::default()
+            })
+            .collect();
+        let map = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), i))
+            .collect();
+        Ok((list, map))
     })
     .map_err(|e| {
-        let location = locate_obj_error(text, &e);
+        let location = locate_obj_error(&text, &e);
         mesh_error(path, format!("malformed OBJ: {e}")).at(location)
     })?;
-    obj_models_to_mesh(path, &models)
+    let mut mesh = obj_models_to_mesh(path, &models)?;
+    if materials {
+        mesh.groups = face_groups(&models, names);
+        let base = path.parent().unwrap_or(Path::new(""));
+        mesh.libraries = scan
+            .libraries
+            .iter()
+            .flat_map(|(rest, at)| {
+                mtl::library_paths(base, rest).into_iter().map(move |file| {
+                    let library = mtl::read_library(&file).map_err(|e| {
+                        let mut e = e;
+                        e.message = format!("{} (named by {}:{at})", e.message, path.display());
+                        e
+                    });
+                    (file, library)
+                })
+            })
+            .collect();
+    }
+    mesh.warnings = warnings;
+    Ok(mesh)
+}
+
+/// What an OBJ says about materials, and its text with empty `usemtl` names replaced.
+struct ObjMaterials<'a> {
+    text: Cow<'a, str>,
+    /// Distinct `usemtl` names, in order of appearance.
+    names: Vec<String>,
+    /// The rest of each `mtllib` line, and where it is.
+    libraries: Vec<(String, Location)>,
+}
+
+fn scan_obj_materials<'a>(
+    path: &Path,
+    text: &'a str,
+    warnings: &mut Vec<String>,
+) -> ObjMaterials<'a> {
+    let mut names: Vec<String> = Vec::new();
+    let mut libraries = Vec::new();
+    let mut unnamed_lines = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let trimmed = line.trim();
+        let (keyword, rest) = match trimmed.split_once(char::is_whitespace) {
+            Some((k, r)) => (k, r.trim()),
+            None => (trimmed, ""),
+        };
+        let at = Location {
+            line: i + 1,
+            column: 1,
+        };
+        match keyword {
+            "usemtl" => {
+                let name = if rest.is_empty() {
+                    unnamed_lines.push(i);
+                    mtl::UNNAMED
+                } else {
+                    rest
+                };
+                if !names.iter().any(|n| n == name) {
+                    names.push(name.to_string());
+                }
+            }
+            "mtllib" if !rest.is_empty() => libraries.push((rest.to_string(), at)),
+            _ => {}
+        }
+    }
+    let text = if unnamed_lines.is_empty() {
+        Cow::Borrowed(text)
+    } else {
+        warnings.push(format!(
+            "{}:{}:1: `usemtl` without a name; it uses the material called `{}`",
+            path.display(),
+            unnamed_lines[0] + 1,
+            mtl::UNNAMED
+        ));
+        let mut fixed = String::with_capacity(text.len() + 16 * unnamed_lines.len());
+        for (i, line) in text.split_inclusive('\n').enumerate() {
+            if unnamed_lines.binary_search(&i).is_ok() {
+                fixed.push_str(&format!("usemtl {}\n", mtl::UNNAMED));
+            } else {
+                fixed.push_str(line);
+            }
+        }
+        Cow::Owned(fixed)
+    };
+    ObjMaterials {
+        text,
+        names,
+        libraries,
+    }
+}
+
+/// The `usemtl` group of each of tobj's models, merged where neighbors share a material.
+fn face_groups(models: &[tobj::Model], names: &[String]) -> Vec<FaceGroup> {
+    let mut groups: Vec<FaceGroup> = Vec::new();
+    let mut start = 0;
+    for model in models {
+        let count = model.mesh.indices.len() / 3;
+        let material = model.mesh.material_id.and_then(|i| names.get(i).cloned());
+        match groups.last_mut() {
+            Some(last) if last.material == material => last.faces.end += count,
+            _ => groups.push(FaceGroup {
+                material,
+                faces: start..start + count,
+            }),
+        }
+        start += count;
+    }
+    groups.retain(|g| !g.faces.is_empty());
+    groups
 }
 
 /// The number of vertices and (an upper estimate of) triangles in OBJ text, from its `v` and
@@ -333,6 +499,8 @@ fn check_memory(path: &Path, vertices: u64, faces: u64) -> Result<(), InputError
 /// Parses a PLY file (ASCII or binary). Polygons are split into triangle fans. The header's
 /// element counts are checked against free memory before the payload is read.
 pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
+    let mut warnings = Vec::new();
+    let bytes = &*ply_header_comments(path, bytes, &mut warnings);
     let mut reader = Reader::new(Cursor::new(bytes));
     let header = Parser::<PlyVertex>::new()
         .read_header(&mut reader)
@@ -398,7 +566,69 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
                 .push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
         }
     }
+    mesh.warnings = warnings;
     Ok(mesh)
+}
+
+/// `bytes` with header lines that start with no PLY keyword (free text some exporters write,
+/// such as "Created by Blender3D 247") turned into comments, one warning for them all; the
+/// lines stay where they were, so later locations are unchanged.
+fn ply_header_comments<'a>(
+    path: &Path,
+    bytes: &'a [u8],
+    warnings: &mut Vec<String>,
+) -> Cow<'a, [u8]> {
+    const KEYWORDS: [&[u8]; 7] = [
+        b"ply",
+        b"format",
+        b"comment",
+        b"obj_info",
+        b"element",
+        b"property",
+        b"end_header",
+    ];
+    let mut free_text = Vec::new();
+    let mut offset = 0;
+    for (i, line) in bytes.split_inclusive(|&b| b == b'\n').enumerate() {
+        let word = line
+            .split(|b| b.is_ascii_whitespace())
+            .find(|w| !w.is_empty())
+            .unwrap_or(b"");
+        if word == b"end_header" {
+            break;
+        }
+        if i > 0 && !word.is_empty() && !KEYWORDS.contains(&word) {
+            free_text.push((i, offset));
+        }
+        offset += line.len();
+    }
+    let Some(&(first, _)) = free_text.first() else {
+        return Cow::Borrowed(bytes);
+    };
+    warnings.push(format!(
+        "{}:{}:1: {} of the PLY header {} no keyword; read as comments",
+        path.display(),
+        first + 1,
+        if free_text.len() == 1 {
+            "1 line".to_string()
+        } else {
+            format!("{} lines", free_text.len())
+        },
+        if free_text.len() == 1 {
+            "starts with"
+        } else {
+            "start with"
+        },
+    ));
+    let mut fixed = Vec::with_capacity(bytes.len() + 8 * free_text.len());
+    let mut copied = 0;
+    for &(_, at) in &free_text {
+        fixed.extend_from_slice(&bytes[copied..at]);
+        fixed.extend_from_slice(b"comment ");
+        copied = at;
+    }
+    fixed.extend_from_slice(&bytes[copied..]);
+    Cow::Owned(fixed)
 }
 
 fn ply_error(path: &Path, e: ply_rs_bw::parser::ParseError) -> InputError {

@@ -20,8 +20,11 @@ pub mod description;
 mod error;
 mod input_file;
 pub mod mesh_file;
+pub mod mtl;
+mod obj_materials;
 pub mod procedural;
 mod source_map;
+mod text_encoding;
 pub mod transform;
 mod validate;
 

@@ -2,7 +2,7 @@
 //! the field, the value and where it is in the file.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{DMat3, DVec3, Vec3};
 
@@ -11,7 +11,9 @@ use super::description::{
     TransformDescription, Triple,
 };
 use super::error::{InputError, InputErrorKind, Location, suggestion};
-use super::mesh_file::{MeshData, load_mesh};
+use super::mesh_file::{FaceGroup, MeshData, load_mesh_with};
+use super::mtl::MtlLibrary;
+use super::obj_materials::{MaterialTable, split_by_material};
 use super::source_map::SourceMap;
 use super::transform::{compose, normal_matrix};
 use super::{CameraSpec, Film, Scene};
@@ -165,12 +167,15 @@ impl<'a> Validator<'a> {
             Some(c) => self.color(".ambient", "ambient", c)?,
             None => Vec3::ZERO,
         };
-        let (materials, material_names) = self.materials(&d.materials)?;
+        let (mut materials, mut material_names) = self.materials(&d.materials)?;
         let Objects {
             spheres,
             meshes,
             mut warnings,
-        } = self.objects(&d.objects, &material_names)?;
+        } = self.objects(
+            &d.objects,
+            MaterialTable::new(&mut materials, &mut material_names),
+        )?;
         let mut lights = Vec::new();
         for (i, light) in d.lights.iter().enumerate() {
             lights.push(self.light(i, light)?);
@@ -210,7 +215,7 @@ impl<'a> Validator<'a> {
     fn objects(
         &mut self,
         objects: &[ObjectDescription],
-        material_names: &[String],
+        mut table: MaterialTable,
     ) -> Result<Objects, InputError> {
         let mut spheres = Vec::new();
         let mut meshes = Vec::new();
@@ -223,7 +228,7 @@ impl<'a> Validator<'a> {
                     radius,
                     material,
                 } => {
-                    let material = self.material_index(&field, material, material_names)?;
+                    let material = self.material_index(&field, material, table.scene_names())?;
                     spheres.push(self.sphere(&field, *center, *radius, material)?);
                 }
                 ObjectDescription::Mesh {
@@ -232,10 +237,16 @@ impl<'a> Validator<'a> {
                     shading,
                     transform,
                 } => {
-                    let material = self.material_index(&field, material, material_names)?;
-                    let mesh = self.mesh(&field, path, transform, &mut warnings)?;
-                    meshes.push(Mesh {
-                        material,
+                    let material = match material {
+                        Some(name) => {
+                            Some(self.material_index(&field, name, table.scene_names())?)
+                        }
+                        None => None,
+                    };
+                    let (mesh, groups, libraries) =
+                        self.mesh(&field, path, transform, material.is_none(), &mut warnings)?;
+                    let mut mesh = Mesh {
+                        material: material.unwrap_or(0),
                         // Smooth when the file has vertex normals, else flat.
                         shading: shading.unwrap_or(if mesh.normals.is_empty() {
                             Shading::Flat
@@ -243,7 +254,27 @@ impl<'a> Validator<'a> {
                             Shading::Smooth
                         }),
                         ..mesh
-                    });
+                    };
+                    if material.is_some() {
+                        meshes.push(mesh);
+                        continue;
+                    }
+                    let file = self.base.join(path);
+                    if groups.is_empty() {
+                        return Err(self.error(
+                            &format!("{field}.path"),
+                            format!(
+                                "`{path}` has no materials of its own (only OBJ files name .mtl libraries): give the mesh a `material`"
+                            ),
+                        ));
+                    }
+                    let parts = table
+                        .resolve(&file, &groups, &libraries, &mut warnings)
+                        .map_err(|e| self.mesh_error(&field, e))?;
+                    if mesh.normals.is_empty() && mesh.shading != Shading::Flat {
+                        mesh.compute_vertex_normals();
+                    }
+                    meshes.extend(split_by_material(mesh, &parts));
                 }
             }
         }
@@ -284,18 +315,35 @@ impl<'a> Validator<'a> {
 
     /// The mesh at `field`: its file loaded, transformed into the shifted world, its bad
     /// normals repaired (with a warning in `warnings`).
+    #[allow(clippy::type_complexity)]
     fn mesh(
         &mut self,
         field: &str,
         path: &str,
         transform: &[TransformDescription],
+        materials: bool,
         warnings: &mut Vec<String>,
-    ) -> Result<Mesh, InputError> {
+    ) -> Result<
+        (
+            Mesh,
+            Vec<FaceGroup>,
+            Vec<(PathBuf, Result<MtlLibrary, InputError>)>,
+        ),
+        InputError,
+    > {
         let m = compose(transform)
             .map_err(|(k, message)| self.error(&format!("{field}.transform[{k}]"), message))?;
         let file = self.base.join(path);
-        let data = load_mesh(&file).map_err(|e| self.mesh_error(field, e))?;
+        let mut data = load_mesh_with(&file, materials).map_err(|e| self.mesh_error(field, e))?;
         self.inputs.extend(data.digest);
+        warnings.append(&mut data.warnings);
+        let groups = std::mem::take(&mut data.groups);
+        let libraries = std::mem::take(&mut data.libraries);
+        for (_, library) in &libraries {
+            if let Ok(text) = library.as_ref().map(|l| &l.digest) {
+                self.inputs.extend(text);
+            }
+        }
         let mut mesh = self.place_mesh(data, &m, &file, field)?;
         let bad = mesh.repair_normals();
         if bad > 0 {
@@ -304,7 +352,7 @@ impl<'a> Validator<'a> {
                 file.display()
             ));
         }
-        Ok(mesh)
+        Ok((mesh, groups, libraries))
     }
 
     /// A mesh file's error, pointed at from the scene's `path:` field too.
