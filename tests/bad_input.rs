@@ -230,7 +230,8 @@ fn every_accepted_scene_renders_with_exactly_its_warnings() {
             .filter(|w| *w != "none")
             .collect();
         let image = dir.join("out.png");
-        let out = render_bounded(case, &image);
+        // Relative to the repository, so that warnings name files as the `// warn:` lines do.
+        let out = render_bounded(case.strip_prefix(root()).unwrap(), &image);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "{}: {stderr}", case.display());
         let warnings: Vec<&str> = stderr

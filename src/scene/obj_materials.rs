@@ -260,6 +260,10 @@ mod tests {
         }
         seen.sort();
         assert_eq!(seen, [(0, 7), (1, 3), (2, 7)]);
-        assert_eq!(parts[0].positions.len(), 3, "only the vertices material 3 uses");
+        assert_eq!(
+            parts[0].positions.len(),
+            3,
+            "only the vertices material 3 uses"
+        );
     }
 }
