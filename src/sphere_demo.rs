@@ -139,6 +139,7 @@ impl SphereDemo {
             origin: glam::DVec3::ZERO,
             warnings: Vec::new(),
             inputs: String::new(),
+            textures: Vec::new(),
         };
         (scene, camera)
     }

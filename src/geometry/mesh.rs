@@ -34,6 +34,8 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// Vertex indices of each triangle.
     pub faces: Vec<[u32; 3]>,
+    /// Texture coordinates, one per position; may be empty when no material needs them.
+    pub uvs: Vec<glam::Vec2>,
     /// Index into the scene's material list.
     pub material: u32,
     /// How it is shaded (`Smooth` and `Gouraud` meshes have normals).
@@ -61,6 +63,12 @@ impl Mesh {
     #[inline(always)]
     pub fn face_positions(&self, face: usize) -> [Vec3; 3] {
         self.faces[face].map(|i| self.positions[i as usize])
+    }
+
+    /// The three texture coordinates of a face (only for meshes with them).
+    #[inline(always)]
+    pub fn face_uvs(&self, face: usize) -> [glam::Vec2; 3] {
+        self.faces[face].map(|i| self.uvs[i as usize])
     }
 
     /// The three vertex normals of a face (only for meshes with normals).

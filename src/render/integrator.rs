@@ -51,7 +51,7 @@ pub(super) struct Integrator<'a, K = Portable> {
 /// that it is compiled at the integrator's instruction set level).
 struct ShadowRays<'a, 's, K> {
     integrator: &'a Integrator<'s, K>,
-    surface: &'a Surface<'s>,
+    surface: &'a Surface,
     counts: &'a mut RayCounts,
 }
 
@@ -64,7 +64,7 @@ impl<K: Kernels> Visibility for ShadowRays<'_, '_, K> {
 }
 
 /// The surface where a camera ray hit: what the shader and the shadow rays need.
-struct Surface<'a> {
+struct Surface {
     /// The hit point.
     point: Vec3,
     /// Unit shading normal, facing the viewer.
@@ -75,7 +75,8 @@ struct Surface<'a> {
     shadow_origin: Vec3,
     /// The largest coordinate the hit point was computed from, which bounds its error.
     magnitude: f32,
-    material: &'a Material,
+    /// The material there, with its textures looked up.
+    material: Material,
     /// Gouraud triangles: the vertices to shade and the hit's barycentric weights.
     gouraud: Option<([ShadingVertex; 3], [f32; 3])>,
 }
@@ -167,7 +168,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 surface.point,
                 vertices,
                 *weights,
-                surface.material,
+                &surface.material,
                 scene.ambient,
                 &scene.lights,
                 visibility,
@@ -176,7 +177,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 surface.point,
                 surface.normal,
                 view,
-                surface.material,
+                &surface.material,
                 scene.ambient,
                 &scene.lights,
                 visibility,
@@ -186,10 +187,14 @@ impl<K: Kernels> Integrator<'_, K> {
 
     /// The surface of sphere `index` where `ray` hit it at distance `t`.
     #[inline(always)]
-    fn sphere_surface(&self, ray: &Ray, t: f32, index: u32) -> Surface<'_> {
+    fn sphere_surface(&self, ray: &Ray, t: f32, index: u32) -> Surface {
         let sphere = self.geometry.sphere(index);
         // Re-projected onto the surface: more accurate than o + t·d.
         let (point, mut normal) = sphere.surface_point(ray.at(t));
+        let mut material = self.scene.materials[sphere.material as usize];
+        if material.maps.any() {
+            material = material.textured(&self.scene.textures, sphere_uv(normal));
+        }
         if normal.dot(ray.direction) > 0.0 {
             normal = -normal;
         }
@@ -200,14 +205,14 @@ impl<K: Kernels> Integrator<'_, K> {
             shadow_origin: point,
             // The f64 re-projection leaves an error of about an ulp of the point itself.
             magnitude: 0.0,
-            material: &self.scene.materials[sphere.material as usize],
+            material,
             gouraud: None,
         }
     }
 
     /// The surface of triangle `index` at barycentric weights `b1`, `b2`, seen from `view`.
     #[inline(always)]
-    fn triangle_surface(&self, view: Vec3, index: u32, b1: f32, b2: f32) -> Surface<'_> {
+    fn triangle_surface(&self, view: Vec3, index: u32, b1: f32, b2: f32) -> Surface {
         let (triangle, info) = self.geometry.triangle(index);
         let mesh = &self.scene.meshes[info.mesh as usize];
         let point = triangle.point(b1, b2);
@@ -221,13 +226,18 @@ impl<K: Kernels> Integrator<'_, K> {
             geometric_normal,
             shadow_origin: point,
             magnitude: v0.abs().max(v1.abs()).max(v2.abs()).max_element(),
-            material: &self.scene.materials[mesh.material as usize],
+            material: self.scene.materials[mesh.material as usize],
             gouraud: None,
         };
+        let weights = [1.0 - b1 - b2, b1, b2];
+        if surface.material.maps.any() {
+            let uv = mesh.face_uvs(info.face as usize);
+            let uv = weights[0] * uv[0] + weights[1] * uv[1] + weights[2] * uv[2];
+            surface.material = surface.material.textured(&self.scene.textures, uv);
+        }
         if mesh.shading == Shading::Flat {
             return surface;
         }
-        let weights = [1.0 - b1 - b2, b1, b2];
         let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
         if self.terminator_fix {
             surface.shadow_origin =
@@ -282,4 +292,19 @@ impl<K: Kernels> Integrator<'_, K> {
             1.0
         }
     }
+}
+
+/// The latitude-longitude texture coordinates of the point of a sphere with outward unit normal
+/// `n`: u = φ/2π with φ = atan2(−z, x) in [0, 2π) (around +y), v = 1 − θ/π with θ = acos(y)
+/// (v = 1 at the top pole). The same as Mitsuba's sphere turned so that its z axis is +y.
+#[inline(always)]
+pub fn sphere_uv(n: Vec3) -> glam::Vec2 {
+    let phi = libm::atan2f(-n.z, n.x);
+    let u = if phi < 0.0 {
+        phi + std::f32::consts::TAU
+    } else {
+        phi
+    } / std::f32::consts::TAU;
+    let theta = libm::acosf(n.y.clamp(-1.0, 1.0));
+    glam::Vec2::new(u, 1.0 - theta / std::f32::consts::PI)
 }

@@ -158,15 +158,74 @@ pub struct FilmDescription {
 pub struct MaterialDescription {
     /// Ambient reflectance, black when left out.
     #[serde(default)]
-    pub ka: Option<Triple>,
+    pub ka: Option<ColorDescription>,
     /// Diffuse reflectance.
-    pub kd: Triple,
+    pub kd: ColorDescription,
     /// Specular reflectance, black when left out.
     #[serde(default)]
-    pub ks: Option<Triple>,
+    pub ks: Option<ColorDescription>,
     /// Specular exponent, 1 when left out.
     #[serde(default)]
     pub exponent: Option<f64>,
+}
+
+/// A material color: `(r, g, b)`, or `Texture(path: "wood.png")` (an sRGB image, relative to
+/// the scene file).
+#[derive(Clone, Debug)]
+pub enum ColorDescription {
+    /// A constant color.
+    Rgb(Triple),
+    /// A color map.
+    Texture(TextureDescription),
+}
+
+/// `Texture(path: "..")`.
+#[derive(Clone, Debug)]
+pub struct TextureDescription {
+    /// The image file, relative to the scene file.
+    pub path: String,
+}
+
+impl<'de> Deserialize<'de> for ColorDescription {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::{self, IgnoredAny, MapAccess, SeqAccess, Visitor};
+        struct Color;
+        impl<'de> Visitor<'de> for Color {
+            type Value = ColorDescription;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a color (r, g, b) or Texture(path: \"...\")")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+                let size = &"a tuple of size 3 (r, g, b)";
+                let r = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(0, size))?;
+                let g = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(1, size))?;
+                let b = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(2, size))?;
+                if seq.next_element::<IgnoredAny>()?.is_some() {
+                    return Err(de::Error::invalid_length(4, size));
+                }
+                Ok(ColorDescription::Rgb((r, g, b)))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+                let mut path = None;
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "path" if path.is_none() => path = Some(map.next_value()?),
+                        "path" => return Err(de::Error::duplicate_field("path")),
+                        other => return Err(de::Error::unknown_field(other, &["path"])),
+                    }
+                }
+                let path = path.ok_or_else(|| de::Error::missing_field("path"))?;
+                Ok(ColorDescription::Texture(TextureDescription { path }))
+            }
+        }
+        deserializer.deserialize_any(Color)
+    }
 }
 
 /// An object in the `objects` list.

@@ -30,6 +30,8 @@ pub struct MeshData {
     pub normals: Vec<Vec3>,
     /// Triangles as vertex indices, all in range.
     pub faces: Vec<[u32; 3]>,
+    /// Texture coordinates (one per position, or none).
+    pub uvs: Vec<glam::Vec2>,
     /// The digest of the file it was read from (zero for a mesh made in code).
     pub digest: [u8; 16],
     /// OBJ `usemtl` groups, when materials were asked for: each group's material name (none
@@ -311,6 +313,21 @@ fn obj_models_to_mesh(path: &Path, models: &[tobj::Model]) -> Result<MeshData, I
                 .push([0, 1, 2].map(|k| (base + tri[k] as u64) as u32));
         }
     }
+    if models
+        .iter()
+        .all(|m| m.mesh.texcoords.len() / 2 == m.mesh.positions.len() / 3)
+        && !mesh.positions.is_empty()
+    {
+        for model in models {
+            mesh.uvs.extend(
+                model
+                    .mesh
+                    .texcoords
+                    .chunks_exact(2)
+                    .map(|t| glam::Vec2::new(t[0], t[1])),
+            );
+        }
+    }
     if all_have_normals && !mesh.positions.is_empty() {
         for model in models {
             mesh.normals.extend(
@@ -411,11 +428,15 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
 }
 
 /// A PLY vertex as read: position and normal components (NaN where absent).
-struct PlyVertex([f64; 6]);
+struct PlyVertex([f64; 8]);
+
+/// The names PLY writers give texture coordinates.
+const PLY_U: [&str; 4] = ["u", "s", "texture_u", "texture_s"];
+const PLY_V: [&str; 4] = ["v", "t", "texture_v", "texture_t"];
 
 impl PropertyAccess for PlyVertex {
     fn new() -> Self {
-        PlyVertex([f64::NAN; 6])
+        PlyVertex([f64::NAN; 8])
     }
 
     fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
@@ -426,6 +447,8 @@ impl PropertyAccess for PlyVertex {
             "nx" => 3,
             "ny" => 4,
             "nz" => 5,
+            u if PLY_U.contains(&u) => 6,
+            v if PLY_V.contains(&v) => 7,
             _ => return PropertyAccessResult::Ignored,
         };
         match scalar(&property) {
@@ -506,6 +529,10 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         .read_header(&mut reader)
         .map_err(|e| ply_error(path, e))?;
     let has_normals = check_ply_header(path, &header)?;
+    let has_uvs = header.elements.get("vertex").is_some_and(|v| {
+        PLY_U.iter().any(|n| v.properties.get(*n).is_some())
+            && PLY_V.iter().any(|n| v.properties.get(*n).is_some())
+    });
     let count = |name: &str| header.elements.get(name).map_or(0, |e| e.count as u64);
     check_memory(path, count("vertex"), count("face"))?;
     let payload = read_ply_payload(path, &mut reader, &header).map_err(|e| {
@@ -531,7 +558,7 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
     };
     let mut mesh = MeshData::default();
     for (i, v) in payload.vertices.iter().enumerate() {
-        let [x, y, z, nx, ny, nz] = v.0;
+        let [x, y, z, nx, ny, nz, tu, tv] = v.0;
         if x.is_nan() && y.is_nan() && z.is_nan() {
             return Err(
                 mesh_error(path, format!("PLY vertex {i} has no numeric x, y and z"))
@@ -542,6 +569,9 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         if has_normals {
             mesh.normals
                 .push(Vec3::new(nx as f32, ny as f32, nz as f32));
+        }
+        if has_uvs {
+            mesh.uvs.push(glam::Vec2::new(tu as f32, tv as f32));
         }
     }
     let count = mesh.positions.len() as i64;

@@ -25,6 +25,7 @@ mod obj_materials;
 pub mod procedural;
 mod source_map;
 mod text_encoding;
+pub mod texture_file;
 pub mod transform;
 mod validate;
 
@@ -104,6 +105,8 @@ pub struct Scene {
     /// A 128-bit digest (XXH3), in hex, of the scene text and the files of every mesh it loads: what a render
     /// of it was made from.
     pub inputs: String,
+    /// The textures materials' maps index.
+    pub textures: Vec<crate::shade::Texture>,
 }
 
 impl Scene {

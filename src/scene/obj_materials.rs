@@ -161,6 +161,11 @@ impl<'a> MaterialTable<'a> {
         &self.names[..self.scene_count]
     }
 
+    /// The material at `index` and its name.
+    pub fn material(&self, index: u32) -> (&Material, &str) {
+        (&self.materials[index as usize], &self.names[index as usize])
+    }
+
     fn default_material(&mut self) -> u32 {
         if let Some(i) = self.default {
             return i;
@@ -214,6 +219,9 @@ pub fn split_by_material(mesh: Mesh, parts: &[(u32, Range<usize>)]) -> Vec<Mesh>
                         if !mesh.normals.is_empty() {
                             part.normals.push(mesh.normals[v as usize]);
                         }
+                        if !mesh.uvs.is_empty() {
+                            part.uvs.push(mesh.uvs[v as usize]);
+                        }
                     }
                     *slot
                 });
@@ -239,6 +247,7 @@ mod tests {
             positions: positions.clone(),
             normals: normals.clone(),
             faces: faces.clone(),
+            uvs: Vec::new(),
             material: 0,
             shading: Shading::Smooth,
         };

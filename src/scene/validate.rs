@@ -7,18 +7,19 @@ use std::path::{Path, PathBuf};
 use glam::{DMat3, DVec3, Vec3};
 
 use super::description::{
-    FalloffDescription, LightDescription, MaterialDescription, ObjectDescription, SceneDescription,
-    TransformDescription, Triple,
+    ColorDescription, FalloffDescription, LightDescription, MaterialDescription, ObjectDescription,
+    SceneDescription, TextureDescription, TransformDescription, Triple,
 };
 use super::error::{InputError, InputErrorKind, Location, suggestion};
 use super::mesh_file::{FaceGroup, MeshData, load_mesh_with};
 use super::mtl::MtlLibrary;
 use super::obj_materials::{MaterialTable, split_by_material};
 use super::source_map::SourceMap;
+use super::texture_file::{TextureTable, TextureUse};
 use super::transform::{compose, normal_matrix};
 use super::{CameraSpec, Film, Scene};
 use crate::geometry::{Mesh, Shading, Sphere};
-use crate::shade::{Falloff, Light, Material, SpotCone};
+use crate::shade::{ColorMaps, Falloff, Light, Material, SpotCone};
 
 /// Largest image edge, in pixels.
 pub const MAX_EDGE: u64 = 16384;
@@ -74,6 +75,8 @@ pub struct Validator<'a> {
     origin: DVec3,
     /// The digests of the mesh files loaded so far, in order.
     inputs: Vec<u8>,
+    /// The textures materials use.
+    textures: TextureTable,
 }
 
 impl<'a> Validator<'a> {
@@ -86,6 +89,7 @@ impl<'a> Validator<'a> {
             map: None,
             origin: DVec3::ZERO,
             inputs: Vec::new(),
+            textures: TextureTable::default(),
         }
     }
 
@@ -198,6 +202,7 @@ impl<'a> Validator<'a> {
             origin: self.origin,
             warnings,
             inputs: self.inputs_digest(),
+            textures: std::mem::take(&mut self.textures.textures),
         })
     }
 
@@ -205,6 +210,7 @@ impl<'a> Validator<'a> {
     fn inputs_digest(&self) -> String {
         let mut all = super::input_file::digest(self.text.as_bytes()).to_vec();
         all.extend(&self.inputs);
+        all.extend(self.textures.digests.iter().flatten());
         super::input_file::digest(&all)
             .iter()
             .map(|b| format!("{b:02x}"))
@@ -256,6 +262,7 @@ impl<'a> Validator<'a> {
                         ..mesh
                     };
                     if material.is_some() {
+                        self.check_uvs(&field, path, &mut mesh, &table)?;
                         meshes.push(mesh);
                         continue;
                     }
@@ -274,7 +281,10 @@ impl<'a> Validator<'a> {
                     if mesh.normals.is_empty() && mesh.shading != Shading::Flat {
                         mesh.compute_vertex_normals();
                     }
-                    meshes.extend(split_by_material(mesh, &parts));
+                    for mut part in split_by_material(mesh, &parts) {
+                        self.check_uvs(&field, path, &mut part, &table)?;
+                        meshes.push(part);
+                    }
                 }
             }
         }
@@ -288,6 +298,29 @@ impl<'a> Validator<'a> {
             meshes,
             warnings,
         })
+    }
+
+    /// That `mesh` (the file `path` of the object at `field`) has texture coordinates if its
+    /// material has a texture; they are dropped when it has none.
+    fn check_uvs(
+        &mut self,
+        field: &str,
+        path: &str,
+        mesh: &mut Mesh,
+        table: &MaterialTable,
+    ) -> Result<(), InputError> {
+        let (material, name) = table.material(mesh.material);
+        if !material.maps.any() {
+            mesh.uvs = Vec::new();
+            return Ok(());
+        }
+        if !mesh.uvs.is_empty() {
+            return Ok(());
+        }
+        let message = format!(
+            "`{path}` has no texture coordinates (`vt` in OBJ, `u` and `v` in PLY), but its material `{name}` has a texture"
+        );
+        Err(self.error(&format!("{field}.path"), message))
     }
 
     /// The sphere at `field`, with material index `material`.
@@ -441,10 +474,10 @@ impl<'a> Validator<'a> {
         let mut names = Vec::new();
         for (name, m) in materials {
             let field = format!(".materials[\"{name}\"]");
-            let black = (0.0, 0.0, 0.0);
-            let ka = self.color(&format!("{field}.ka"), "ka", m.ka.unwrap_or(black))?;
-            let kd = self.color(&format!("{field}.kd"), "kd", m.kd)?;
-            let ks = self.color(&format!("{field}.ks"), "ks", m.ks.unwrap_or(black))?;
+            let mut maps = ColorMaps::default();
+            let ka = self.material_color(&field, "ka", m.ka.as_ref(), &mut maps.ka)?;
+            let kd = self.material_color(&field, "kd", Some(&m.kd), &mut maps.kd)?;
+            let ks = self.material_color(&field, "ks", m.ks.as_ref(), &mut maps.ks)?;
             let exponent = self.finite(
                 &format!("{field}.exponent"),
                 "exponent",
@@ -456,10 +489,39 @@ impl<'a> Validator<'a> {
                     format!("exponent must not be negative, got {exponent}"),
                 ));
             }
-            list.push(Material::new(ka, kd, ks, exponent as f32));
+            list.push(Material {
+                maps,
+                ..Material::new(ka, kd, ks, exponent as f32)
+            });
             names.push(name.clone());
         }
         Ok((list, names))
+    }
+
+    /// A material's color `name` at `field`: a constant (black when left out), or a texture,
+    /// whose index goes to `map` (the constant is then unused).
+    fn material_color(
+        &mut self,
+        field: &str,
+        name: &str,
+        color: Option<&ColorDescription>,
+        map: &mut Option<u32>,
+    ) -> Result<Vec3, InputError> {
+        let field = format!("{field}.{name}");
+        match color {
+            None => Ok(Vec3::ZERO),
+            Some(ColorDescription::Rgb(t)) => self.color(&field, name, *t),
+            Some(ColorDescription::Texture(TextureDescription { path })) => {
+                let file = self.base.join(path);
+                match self.textures.load(&file, TextureUse::Color) {
+                    Ok(i) => {
+                        *map = Some(i);
+                        Ok(Vec3::ZERO)
+                    }
+                    Err(e) => Err(self.error(&field, format!("texture `{path}`: {}", e.message))),
+                }
+            }
+        }
     }
 
     fn material_index(
@@ -527,6 +589,7 @@ impl<'a> Validator<'a> {
             positions,
             normals,
             faces: data.faces,
+            uvs: data.uvs,
             material: 0,
             shading: Shading::Flat,
         })

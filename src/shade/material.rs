@@ -1,6 +1,8 @@
 //! Phong material coefficients.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
+
+use super::{ColorMaps, Texture};
 
 /// The Phong reflectance of a surface: ambient `ka`, diffuse `kd`, specular `ks` and the
 /// specular `exponent`.
@@ -20,6 +22,8 @@ pub struct Material {
     pub ks: Vec3,
     /// Specular exponent `p` in `max(r·v, 0)^p`.
     pub exponent: f32,
+    /// Which colors come from textures instead (see [`Material::textured`]).
+    pub maps: ColorMaps,
 }
 
 impl Material {
@@ -30,6 +34,23 @@ impl Material {
             kd,
             ks,
             exponent,
+            maps: ColorMaps::default(),
+        }
+    }
+
+    /// This material at texture coordinates `uv`: each mapped color replaced by its texture's
+    /// value there (`textures` is the scene's list the maps index).
+    #[inline(always)]
+    pub fn textured(&self, textures: &[Texture], uv: Vec2) -> Material {
+        let at = |map: Option<u32>, constant: Vec3| match map {
+            Some(i) => textures[i as usize].sample(uv),
+            None => constant,
+        };
+        Material {
+            ka: at(self.maps.ka, self.ka),
+            kd: at(self.maps.kd, self.kd),
+            ks: at(self.maps.ks, self.ks),
+            ..*self
         }
     }
 

@@ -21,7 +21,9 @@
 mod light;
 mod material;
 mod phong;
+mod texture;
 
 pub use light::{Falloff, Light, LightSample, SpotCone};
 pub use material::Material;
 pub use phong::{ShadingVertex, Visibility, shade, shade_gouraud, shade_light};
+pub use texture::{ColorMaps, Texture};

@@ -1,0 +1,189 @@
+//! Reading texture images (PNG, JPEG) for materials: color maps are decoded from sRGB to linear,
+//! data maps (heights) are taken as they are. Each file is read once per scene however many
+//! materials use it, and its texels count against the free memory like a mesh's.
+//!
+//! ```ron
+//! "wood": (kd: Texture(path: "textures/wood.png"))   // relative to the scene file
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use super::error::{InputError, InputErrorKind};
+use super::mesh_file::available_memory;
+use crate::shade::Texture;
+
+/// Largest texture edge, in texels.
+pub const MAX_TEXTURE_EDGE: u32 = 16384;
+
+/// How a texture's numbers are meant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum TextureUse {
+    /// A color: stored in sRGB, decoded to linear.
+    Color,
+    /// Data such as heights: taken as stored, scaled to [0, 1].
+    Data,
+}
+
+/// The textures a scene loads, each once.
+#[derive(Debug, Default)]
+pub struct TextureTable {
+    /// The textures, indexed by materials' maps.
+    pub textures: Vec<Texture>,
+    /// The digests of their files, in the same order.
+    pub digests: Vec<[u8; 16]>,
+    loaded: BTreeMap<(PathBuf, TextureUse), u32>,
+}
+
+impl TextureTable {
+    /// The index of the texture at `path` read for `usage`, reading it the first time.
+    pub fn load(&mut self, path: &Path, usage: TextureUse) -> Result<u32, InputError> {
+        let key = (path.to_path_buf(), usage);
+        if let Some(&i) = self.loaded.get(&key) {
+            return Ok(i);
+        }
+        let (texture, digest) = read_texture_with_digest(path, usage)?;
+        self.textures.push(texture);
+        self.digests.push(digest);
+        let i = (self.textures.len() - 1) as u32;
+        self.loaded.insert(key, i);
+        Ok(i)
+    }
+}
+
+fn texture_error(path: &Path, message: impl Into<String>) -> InputError {
+    InputError::new(InputErrorKind::Unreadable, path, message)
+}
+
+/// Largest texture file read, in bytes.
+const MAX_TEXTURE_FILE_BYTES: u64 = 1 << 30;
+
+/// Reads the image at `path` as a texture.
+pub fn read_texture(path: &Path, usage: TextureUse) -> Result<Texture, InputError> {
+    read_texture_with_digest(path, usage).map(|(t, _)| t)
+}
+
+/// [`read_texture`], and the digest of the file.
+fn read_texture_with_digest(
+    path: &Path,
+    usage: TextureUse,
+) -> Result<(Texture, [u8; 16]), InputError> {
+    let size = std::fs::metadata(path)
+        .map_err(|e| texture_error(path, format!("cannot open texture: {e}")))?
+        .len();
+    if size > MAX_TEXTURE_FILE_BYTES {
+        return Err(InputError::new(
+            InputErrorKind::Limit,
+            path,
+            format!("texture file is {size} bytes; the limit is {MAX_TEXTURE_FILE_BYTES}"),
+        ));
+    }
+    let bytes = std::fs::read(path)
+        .map_err(|e| texture_error(path, format!("cannot read texture: {e}")))?;
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(&bytes))
+            .with_guessed_format()
+            .map_err(|e| texture_error(path, format!("cannot read texture: {e}")))
+    };
+    let (width, height) = reader()?.into_dimensions().map_err(|e| {
+        texture_error(
+            path,
+            format!("is not a PNG or JPEG image phongrt can read: {e}"),
+        )
+    })?;
+    if width == 0 || height == 0 || width > MAX_TEXTURE_EDGE || height > MAX_TEXTURE_EDGE {
+        return Err(texture_error(
+            path,
+            format!(
+                "texture is {width}×{height}; each side must be 1 to {MAX_TEXTURE_EDGE} texels"
+            ),
+        ));
+    }
+    // The decoded image and the linear texels, before either is made.
+    let needed = width as u64 * height as u64 * (4 + 12);
+    if let Some(free) = available_memory()
+        && needed > free / 2
+    {
+        return Err(InputError::new(
+            InputErrorKind::Limit,
+            path,
+            format!(
+                "a {width}×{height} texture needs {} MiB, more than half of the {} MiB free",
+                needed >> 20,
+                free >> 20
+            ),
+        ));
+    }
+    let image = reader()?
+        .decode()
+        .map_err(|e| {
+            texture_error(
+                path,
+                format!("is not a PNG or JPEG image phongrt can read: {e}"),
+            )
+        })?
+        .into_rgb32f();
+    let decode: fn(f32) -> f32 = match usage {
+        TextureUse::Color => srgb_to_linear,
+        TextureUse::Data => |v| v,
+    };
+    let texels = image
+        .pixels()
+        .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])))
+        .collect();
+    let texture = Texture {
+        width,
+        height,
+        texels,
+    };
+    Ok((texture, super::input_file::digest(&bytes)))
+}
+
+/// The sRGB transfer function's inverse (IEC 61966-2-1).
+pub fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        libm::powf((v + 0.055) / 1.055, 2.4)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_decoding_at_known_points() {
+        assert_eq!(srgb_to_linear(0.0), 0.0);
+        assert!((srgb_to_linear(1.0) - 1.0).abs() < 1e-6);
+        // 50% sRGB gray is 21.4% linear.
+        assert!((srgb_to_linear(0.5) - 0.214_041).abs() < 1e-5);
+        assert!((srgb_to_linear(0.04) - 0.04 / 12.92).abs() < 1e-9);
+    }
+
+    #[test]
+    fn colors_are_decoded_and_data_is_not() {
+        let dir = std::env::temp_dir().join(format!("phongrt-texture-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.png");
+        // Row 0 (top): mid gray, white; row 1: black, red.
+        let image =
+            image::RgbImage::from_raw(2, 2, vec![128, 128, 128, 255, 255, 255, 0, 0, 0, 255, 0, 0])
+                .unwrap();
+        image.save(&path).unwrap();
+        let color = read_texture(&path, TextureUse::Color).unwrap();
+        let data = read_texture(&path, TextureUse::Data).unwrap();
+        assert!((color.texels[0].x - srgb_to_linear(128.0 / 255.0)).abs() < 1e-6);
+        assert!((data.texels[0].x - 128.0 / 255.0).abs() < 1e-6);
+        assert_eq!(color.texels[3], Vec3::X);
+        let mut table = TextureTable::default();
+        assert_eq!(table.load(&path, TextureUse::Color).unwrap(), 0);
+        assert_eq!(table.load(&path, TextureUse::Data).unwrap(), 1);
+        assert_eq!(table.load(&path, TextureUse::Color).unwrap(), 0);
+        std::fs::write(&path, "not an image").unwrap();
+        assert!(read_texture(&path, TextureUse::Color).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
