@@ -8,8 +8,9 @@
 //!
 //! Read here rather than by tobj, whose reader refuses a whole library for one thing phongrt
 //! does not use (a material with an empty name); this one keeps the line of every value, for
-//! messages. Statements phongrt does not model (`d`, `Tr`, `illum`, `Ni`, texture maps, ...)
-//! are counted for one warning per file. A value that is not a number is refused only when a
+//! messages. `map_Ka`, `map_Kd` and `map_Ks` are color textures that replace `Ka`, `Kd`, `Ks`.
+//! Statements phongrt does not model (`d`, `Tr`, `illum`, `Ni`, `bump`, ...) are counted for
+//! one warning per file. A value that is not a number is refused only when a
 //! mesh uses its material.
 
 use std::collections::BTreeMap;
@@ -40,6 +41,8 @@ pub struct MtlMaterial {
     pub ks: Option<Vec3>,
     /// Specular exponent.
     pub ns: Option<f32>,
+    /// `map_Ka`, `map_Kd`, `map_Ks`: the image file (relative to the library) and the line.
+    pub maps: [Option<(PathBuf, Location)>; 3],
     /// The first statement of it that could not be read, for when a mesh uses it.
     pub error: Option<InputError>,
 }
@@ -121,6 +124,7 @@ pub fn parse_library(path: &Path, text: &str) -> MtlLibrary {
                 kd: None,
                 ks: None,
                 ns: None,
+                maps: [None, None, None],
                 error: None,
             });
             continue;
@@ -163,6 +167,18 @@ pub fn parse_library(path: &Path, text: &str) -> MtlLibrary {
                 }
                 None => bad("takes one or three finite, non-negative numbers"),
             },
+            "map_Ka" | "map_Kd" | "map_Ks" => match map_file(rest) {
+                Some(file) => {
+                    let slot = ["map_Ka", "map_Kd", "map_Ks"]
+                        .iter()
+                        .position(|k| *k == keyword)
+                        .expect("one of the three");
+                    let base = path.parent().unwrap_or(Path::new(""));
+                    material.maps[slot] = Some((base.join(file), at));
+                    None
+                }
+                None => bad("names no image file"),
+            },
             "Ns" => match rest.parse::<f32>() {
                 Ok(p) if p.is_finite() && p >= 0.0 => {
                     material.ns = Some(p);
@@ -191,6 +207,14 @@ pub fn parse_library(path: &Path, text: &str) -> MtlLibrary {
         ));
     }
     library
+}
+
+/// The image file of a texture statement: its last word, after options such as `-s 1 1 1`
+/// or `-bm 0.5` (file names with spaces are not supported by the format's option syntax).
+fn map_file(rest: &str) -> Option<&str> {
+    rest.split_whitespace()
+        .last()
+        .filter(|w| !w.starts_with('-'))
 }
 
 /// The keyword of a statement line and the rest, trimmed; `None` for a blank line.
@@ -238,11 +262,13 @@ mod tests {
         assert_eq!(red.ns, Some(32.0));
         assert_eq!(library.materials[1].name, UNNAMED);
         assert_eq!(library.materials[1].kd, Some(Vec3::new(0.0, 0.0, 1.0)));
+        let (file, at) = library.materials[1].maps[1].clone().unwrap();
+        assert_eq!((file, at.line), (PathBuf::from("wood.png"), 13));
         assert_eq!(
             library.warnings,
             [
                 "a.mtl:10:1: `newmtl` without a name; the material is called `(unnamed)`",
-                "a.mtl: 4 statements phongrt does not model were ignored: d ×2, illum ×1, map_Kd ×1",
+                "a.mtl: 3 statements phongrt does not model were ignored: d ×2, illum ×1",
             ]
         );
     }

@@ -17,6 +17,7 @@ use glam::Vec3;
 use super::error::InputError;
 use super::mesh_file::FaceGroup;
 use super::mtl::{MtlLibrary, MtlMaterial};
+use super::texture_file::{TextureTable, TextureUse};
 use crate::geometry::Mesh;
 use crate::shade::Material;
 
@@ -26,15 +27,39 @@ pub const DEFAULT_NAME: &str = "(default)";
 /// The default material's diffuse reflectance (the MTL format's default `Kd`).
 pub const DEFAULT_KD: f32 = 0.8;
 
-/// A library material's defaults where a statement is missing: black `Ka` and `Ks`, `Kd` 0.8,
-/// exponent 1.
-fn from_mtl(m: &MtlMaterial) -> Material {
-    Material::new(
+/// A library material, with defaults where a statement is missing: black `Ka` and `Ks`, `Kd`
+/// 0.8, exponent 1. Its texture maps are read into `textures`; one that cannot be read is
+/// left out with a warning (the constant color is used), since an asset's missing image
+/// should not stop a render.
+fn from_mtl(
+    m: &MtlMaterial,
+    library: &Path,
+    textures: &mut TextureTable,
+    warnings: &mut Vec<String>,
+) -> Material {
+    let mut material = Material::new(
         m.ka.unwrap_or(Vec3::ZERO),
         m.kd.unwrap_or(Vec3::splat(DEFAULT_KD)),
         m.ks.unwrap_or(Vec3::ZERO),
         m.ns.unwrap_or(1.0),
-    )
+    );
+    let slots = [
+        &mut material.maps.ka,
+        &mut material.maps.kd,
+        &mut material.maps.ks,
+    ];
+    for ((slot, map), name) in slots.into_iter().zip(&m.maps).zip(["Ka", "Kd", "Ks"]) {
+        let Some((file, at)) = map else { continue };
+        match textures.load(file, TextureUse::Color) {
+            Ok(i) => *slot = Some(i),
+            Err(e) => warnings.push(format!(
+                "{}:{at}: material `{}`: map_{name} left out: {e}; {name} is used instead",
+                library.display(),
+                m.name
+            )),
+        }
+    }
+    material
 }
 
 /// The scene's material list, growing with the library materials meshes use.
@@ -72,6 +97,7 @@ impl<'a> MaterialTable<'a> {
         obj: &Path,
         groups: &[FaceGroup],
         libraries: &[(PathBuf, Result<MtlLibrary, InputError>)],
+        textures: &mut TextureTable,
         warnings: &mut Vec<String>,
     ) -> Result<Vec<(u32, Range<usize>)>, InputError> {
         for (file, library) in libraries {
@@ -99,7 +125,7 @@ impl<'a> MaterialTable<'a> {
                     .position(|n| n == name)
                 {
                     Some(i) => i as u32,
-                    None => match self.library_material(name, libraries)? {
+                    None => match self.library_material(name, libraries, textures, warnings)? {
                         Some(i) => i,
                         None => {
                             if !undefined.contains(&name.as_str()) {
@@ -136,6 +162,8 @@ impl<'a> MaterialTable<'a> {
         &mut self,
         name: &str,
         libraries: &[(PathBuf, Result<MtlLibrary, InputError>)],
+        textures: &mut TextureTable,
+        warnings: &mut Vec<String>,
     ) -> Result<Option<u32>, InputError> {
         for (file, library) in libraries {
             let Ok(library) = library else { continue };
@@ -149,7 +177,8 @@ impl<'a> MaterialTable<'a> {
             if let Some(&i) = self.added.get(&key) {
                 return Ok(Some(i));
             }
-            let i = self.push(from_mtl(m), name.to_string());
+            let material = from_mtl(m, file, textures, warnings);
+            let i = self.push(material, name.to_string());
             self.added.insert(key, i);
             return Ok(Some(i));
         }

@@ -276,7 +276,13 @@ impl<'a> Validator<'a> {
                         ));
                     }
                     let parts = table
-                        .resolve(&file, &groups, &libraries, &mut warnings)
+                        .resolve(
+                            &file,
+                            &groups,
+                            &libraries,
+                            &mut self.textures,
+                            &mut warnings,
+                        )
                         .map_err(|e| self.mesh_error(&field, e))?;
                     if mesh.normals.is_empty() && mesh.shading != Shading::Flat {
                         mesh.compute_vertex_normals();
