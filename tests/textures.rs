@@ -4,7 +4,7 @@
 
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glam::{DVec2, DVec3};
 use phongrt::scene::Scene;
@@ -61,7 +61,7 @@ fn assets(name: &str) -> PathBuf {
     dir
 }
 
-fn scene_in(dir: &PathBuf, text: &str) -> Scene {
+fn scene_in(dir: &Path, text: &str) -> Scene {
     Scene::from_ron(text, &dir.join("scene.ron"), dir).unwrap()
 }
 
