@@ -42,11 +42,19 @@ def set_variant(name):
 
         def __init__(self, props):
             mi.BSDF.__init__(self, props)
-            self.kd = mi.Color3f(props["kd"])
-            self.ks = mi.Color3f(props["ks"])
+            # A color, or a texture (a bitmap) evaluated at the hit's uv.
+            self.kd = self._color(props["kd"])
+            self.ks = self._color(props["ks"])
             self.exponent = mi.Float(props["exponent"])
             self.m_flags = mi.BSDFFlags.GlossyReflection | mi.BSDFFlags.FrontSide
             self.m_components = [self.m_flags]
+
+        @staticmethod
+        def _color(value):
+            return value if isinstance(value, mi.Texture) else mi.Color3f(value)
+
+        def _at(self, color, si):
+            return color.eval(si) if isinstance(color, mi.Texture) else color
 
         def _value(self, si, wo):
             cos_i = mi.Frame3f.cos_theta(si.wi)
@@ -54,7 +62,7 @@ def set_variant(name):
             r_dot_v = dr.dot(mi.reflect(wo), si.wi)
             r_dot_v = dr.select(r_dot_v > 0, r_dot_v, 0.0)
             spec = dr.power(r_dot_v, self.exponent)
-            value = (self.kd * cos_o + self.ks * spec) * dr.inv_pi
+            value = (self._at(self.kd, si) * cos_o + self._at(self.ks, si) * spec) * dr.inv_pi
             return dr.select((cos_i > 0) & (cos_o > 0), value, 0.0)
 
         def sample(self, ctx, si, sample1, sample2, active):

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates every gallery image in renders/ with the release build: one PNG per scene in
 # scenes/ and scenes/hard/ (the terminator scene before and after Hanika's fix), the shader's
-# equation-drawn sphere, and the comparison picture of `meshes` against its Mitsuba reference.
+# equation-drawn sphere, and the comparison pictures of `meshes` and `textured` against their
+# Mitsuba references.
 # tests/gallery.rs fails when a committed image is not what these commands render now.
 #
 #   bash renders/regenerate.sh
@@ -29,3 +30,6 @@ mkdir -p target/gallery
 "$phongrt" render scenes/meshes.ron -o target/gallery/meshes.exr
 "$phongrt" compare target/gallery/meshes.exr renders/reference/meshes.exr \
     --side-by-side renders/comparison/meshes.png
+"$phongrt" render scenes/textured.ron -o target/gallery/textured.exr
+"$phongrt" compare target/gallery/textured.exr renders/reference/textured.exr \
+    --side-by-side renders/comparison/textured.png

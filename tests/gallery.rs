@@ -27,9 +27,11 @@ fn recipe(name: &str) -> Option<Image> {
     };
     Some(match name {
         "sphere.png" => SphereDemo::new(256).draw(),
-        "comparison/meshes.png" => {
-            let reference = read_exr(&root().join("renders/reference/meshes.exr")).unwrap();
-            side_by_side(&render("scenes/meshes.ron", true), &reference)
+        "comparison/meshes.png" | "comparison/textured.png" => {
+            let scene = name.strip_prefix("comparison/")?.strip_suffix(".png")?;
+            let reference = format!("renders/reference/{scene}.exr");
+            let reference = read_exr(&root().join(reference)).unwrap();
+            side_by_side(&render(&format!("scenes/{scene}.ron"), true), &reference)
         }
         "hard/terminator_before.png" => render("scenes/hard/terminator.ron", false),
         "hard/terminator_after.png" => render("scenes/hard/terminator.ron", true),

@@ -79,8 +79,11 @@ pub fn check_exportable(scene: &Scene) -> Result<(), ExportError> {
             }
         }
     }
-    let uses_ambient =
-        scene.ambient != Vec3::ZERO && scene.materials.iter().any(|m| m.ka != Vec3::ZERO);
+    let uses_ambient = scene.ambient != Vec3::ZERO
+        && scene
+            .materials
+            .iter()
+            .any(|m| m.ka != Vec3::ZERO || m.maps.ka.is_some());
     if uses_ambient {
         return Err(unsupported(format!(
             "ambient light ({}) has no Mitsuba equivalent",
@@ -117,11 +120,31 @@ pub fn export_mitsuba(scene: &Scene, dir: &Path) -> Result<PathBuf, ExportError>
         scene.path.display()
     );
     xml.push_str(&integrator_and_sensor(scene));
+    if !scene.textures.is_empty() {
+        let textures_dir = dir.join("textures");
+        std::fs::create_dir_all(&textures_dir).map_err(|e| write_error(&textures_dir, e))?;
+        for (i, t) in scene.textures.iter().enumerate() {
+            // Linear EXR: Mitsuba reads exactly the texels phongrt filters.
+            let image = crate::image::Image {
+                width: t.width,
+                height: t.height,
+                pixels: t.texels.clone(),
+            };
+            let file = textures_dir.join(format!("texture_{i}.exr"));
+            crate::image::write_image(&image, &file, crate::image::ImageFormat::Exr).map_err(
+                |e| ExportError::Write {
+                    path: file.clone(),
+                    message: e.to_string(),
+                },
+            )?;
+        }
+    }
     for (i, m) in scene.materials.iter().enumerate() {
         xml.push_str(&material(i, &scene.material_names[i], m));
     }
     for s in &scene.spheres {
-        xml.push_str(&sphere(s));
+        let textured = scene.materials[s.material as usize].maps.any();
+        xml.push_str(&sphere(s, textured));
     }
     for (i, mesh) in scene.meshes.iter().enumerate() {
         let file = meshes_dir.join(format!("mesh_{i}.ply"));
@@ -130,7 +153,13 @@ pub fn export_mitsuba(scene: &Scene, dir: &Path) -> Result<PathBuf, ExportError>
         } else {
             &mesh.normals
         };
-        super::write_ply(&file, &mesh.positions, normals, &mesh.faces)
+        // Mitsuba's bitmap puts v = 0 at the image's top row, phongrt (and OBJ) at the bottom.
+        let uvs: Vec<glam::Vec2> = mesh
+            .uvs
+            .iter()
+            .map(|t| glam::Vec2::new(t.x, 1.0 - t.y))
+            .collect();
+        super::write_ply_with_uvs(&file, &mesh.positions, normals, &uvs, &mesh.faces)
             .map_err(|e| write_error(&file, e))?;
         xml.push_str(&ply_shape(i, mesh));
     }
@@ -162,17 +191,23 @@ fn integrator_and_sensor(scene: &Scene) -> String {
 /// Material `index` (named `name`): `diffuse` without a specular lobe, else the `phongrt` BSDF;
 /// two-sided either way.
 fn material(index: usize, name: &str, m: &Material) -> String {
-    let inner = if m.has_specular() {
+    let color = |name: &str, map: Option<u32>, constant: Vec3| match map {
+        Some(t) => format!(
+            "<texture type=\"bitmap\" name=\"{name}\">\n        <string name=\"filename\" value=\"textures/texture_{t}.exr\"/>\n        <boolean name=\"raw\" value=\"true\"/>\n        <string name=\"filter_type\" value=\"bilinear\"/>\n        <string name=\"wrap_mode\" value=\"repeat\"/>\n      </texture>"
+        ),
+        None => rgb(name, constant),
+    };
+    let inner = if m.has_specular() || m.maps.ks.is_some() {
         format!(
             "<bsdf type=\"phongrt\">\n      {}\n      {}\n      <float name=\"exponent\" value=\"{:?}\"/>\n    </bsdf>",
-            rgb("kd", m.kd),
-            rgb("ks", m.ks),
+            color("kd", m.maps.kd, m.kd),
+            color("ks", m.maps.ks, m.ks),
             m.exponent
         )
     } else {
         format!(
             "<bsdf type=\"diffuse\">\n      {}\n    </bsdf>",
-            rgb("reflectance", m.kd)
+            color("reflectance", m.maps.kd, m.kd)
         )
     };
     format!(
@@ -181,7 +216,16 @@ fn material(index: usize, name: &str, m: &Material) -> String {
     )
 }
 
-fn sphere(s: &Sphere) -> String {
+/// A sphere; a textured one is placed by a `to_world` that turns Mitsuba's z axis (its
+/// poles) to +y and its y axis to −z, which gives phongrt's latitude-longitude mapping.
+fn sphere(s: &Sphere, textured: bool) -> String {
+    if textured {
+        let (c, r) = (s.center, s.radius);
+        return format!(
+            "  <shape type=\"sphere\">\n    <transform name=\"to_world\">\n      <matrix value=\"{r:?} 0 0 {:?} 0 0 {r:?} {:?} 0 {:?} 0 {:?} 0 0 0 1\"/>\n    </transform>\n    <ref id=\"material_{}\"/>\n  </shape>\n",
+            c.x, c.y, -r, c.z, s.material
+        );
+    }
     format!(
         "  <shape type=\"sphere\">\n    <point name=\"center\" value=\"{}\"/>\n    <float name=\"radius\" value=\"{:?}\"/>\n    <ref id=\"material_{}\"/>\n  </shape>\n",
         v3(s.center),

@@ -5,4 +5,4 @@ pub mod mitsuba;
 pub mod ply;
 
 pub use mitsuba::{ExportError, export_mitsuba};
-pub use ply::write_ply;
+pub use ply::{write_ply, write_ply_with_uvs};

@@ -14,16 +14,29 @@ pub fn write_ply(
     normals: &[Vec3],
     faces: &[[u32; 3]],
 ) -> std::io::Result<()> {
+    write_ply_with_uvs(path, positions, normals, &[], faces)
+}
+
+/// [`write_ply`] with texture coordinates `u`, `v` when `uvs` is not empty.
+pub fn write_ply_with_uvs(
+    path: &Path,
+    positions: &[Vec3],
+    normals: &[Vec3],
+    uvs: &[glam::Vec2],
+    faces: &[[u32; 3]],
+) -> std::io::Result<()> {
     use ply_rs_bw::ply::{Addable, ElementDef, Ply, PropertyDef, PropertyType, ScalarType};
     let mut ply = Ply::<DefaultElement>::new();
     ply.header.encoding = Encoding::BinaryLittleEndian;
     let mut vertex = ElementDef::new("vertex".to_string());
-    let names: &[&str] = if normals.is_empty() {
-        &["x", "y", "z"]
-    } else {
-        &["x", "y", "z", "nx", "ny", "nz"]
-    };
-    for name in names {
+    let mut names = vec!["x", "y", "z"];
+    if !normals.is_empty() {
+        names.extend(["nx", "ny", "nz"]);
+    }
+    if !uvs.is_empty() {
+        names.extend(["u", "v"]);
+    }
+    for name in &names {
         vertex.properties.add(PropertyDef::new(
             name.to_string(),
             PropertyType::Scalar(ScalarType::Float),
@@ -44,6 +57,9 @@ pub fn write_ply(
             let mut values = vec![p.x, p.y, p.z];
             if let Some(n) = normals.get(i) {
                 values.extend([n.x, n.y, n.z]);
+            }
+            if let Some(t) = uvs.get(i) {
+                values.extend([t.x, t.y]);
             }
             for (name, v) in names.iter().zip(values) {
                 e.insert(name.to_string(), Property::Float(v));
