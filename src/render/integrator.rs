@@ -51,7 +51,7 @@ pub(super) struct Integrator<'a, K = Portable> {
 /// that it is compiled at the integrator's instruction set level).
 struct ShadowRays<'a, 's, K> {
     integrator: &'a Integrator<'s, K>,
-    surface: &'a Surface,
+    surface: &'a Surface<'s>,
     counts: &'a mut RayCounts,
 }
 
@@ -64,7 +64,7 @@ impl<K: Kernels> Visibility for ShadowRays<'_, '_, K> {
 }
 
 /// The surface where a camera ray hit: what the shader and the shadow rays need.
-struct Surface {
+struct Surface<'a> {
     /// The hit point.
     point: Vec3,
     /// Unit shading normal, facing the viewer.
@@ -75,8 +75,10 @@ struct Surface {
     shadow_origin: Vec3,
     /// The largest coordinate the hit point was computed from, which bounds its error.
     magnitude: f32,
-    /// The material there, with its textures looked up.
-    material: Material,
+    /// The material there.
+    material: &'a Material,
+    /// Texture coordinates there, for textured materials only.
+    uv: Option<glam::Vec2>,
     /// Gouraud triangles: the vertices to shade and the hit's barycentric weights.
     gouraud: Option<([ShadingVertex; 3], [f32; 3])>,
 }
@@ -158,6 +160,16 @@ impl<K: Kernels> Integrator<'_, K> {
             HitKind::Sphere(index) => self.sphere_surface(ray, hit.t, index),
             HitKind::Triangle { index, b1, b2 } => self.triangle_surface(view, index, b1, b2),
         };
+        // Untextured materials are used in place; textured ones are copied with their colors
+        // looked up.
+        let looked_up;
+        let material = match surface.uv {
+            Some(uv) => {
+                looked_up = textured_at(surface.material, &scene.textures, uv);
+                &looked_up
+            }
+            None => surface.material,
+        };
         let visibility = ShadowRays {
             integrator: self,
             surface: &surface,
@@ -168,7 +180,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 surface.point,
                 vertices,
                 *weights,
-                &surface.material,
+                material,
                 scene.ambient,
                 &scene.lights,
                 visibility,
@@ -177,7 +189,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 surface.point,
                 surface.normal,
                 view,
-                &surface.material,
+                material,
                 scene.ambient,
                 &scene.lights,
                 visibility,
@@ -187,14 +199,16 @@ impl<K: Kernels> Integrator<'_, K> {
 
     /// The surface of sphere `index` where `ray` hit it at distance `t`.
     #[inline(always)]
-    fn sphere_surface(&self, ray: &Ray, t: f32, index: u32) -> Surface {
+    fn sphere_surface(&self, ray: &Ray, t: f32, index: u32) -> Surface<'_> {
         let sphere = self.geometry.sphere(index);
         // Re-projected onto the surface: more accurate than o + t·d.
         let (point, mut normal) = sphere.surface_point(ray.at(t));
-        let mut material = self.scene.materials[sphere.material as usize];
-        if material.maps.any() {
-            material = material.textured(&self.scene.textures, sphere_uv(normal));
-        }
+        let material = &self.scene.materials[sphere.material as usize];
+        let uv = if material.maps.any() {
+            Some(sphere_uv(normal))
+        } else {
+            None
+        };
         if normal.dot(ray.direction) > 0.0 {
             normal = -normal;
         }
@@ -206,13 +220,14 @@ impl<K: Kernels> Integrator<'_, K> {
             // The f64 re-projection leaves an error of about an ulp of the point itself.
             magnitude: 0.0,
             material,
+            uv,
             gouraud: None,
         }
     }
 
     /// The surface of triangle `index` at barycentric weights `b1`, `b2`, seen from `view`.
     #[inline(always)]
-    fn triangle_surface(&self, view: Vec3, index: u32, b1: f32, b2: f32) -> Surface {
+    fn triangle_surface(&self, view: Vec3, index: u32, b1: f32, b2: f32) -> Surface<'_> {
         let (triangle, info) = self.geometry.triangle(index);
         let mesh = &self.scene.meshes[info.mesh as usize];
         let point = triangle.point(b1, b2);
@@ -226,14 +241,14 @@ impl<K: Kernels> Integrator<'_, K> {
             geometric_normal,
             shadow_origin: point,
             magnitude: v0.abs().max(v1.abs()).max(v2.abs()).max_element(),
-            material: self.scene.materials[mesh.material as usize],
+            material: &self.scene.materials[mesh.material as usize],
+            uv: None,
             gouraud: None,
         };
         let weights = [1.0 - b1 - b2, b1, b2];
         if surface.material.maps.any() {
             let uv = mesh.face_uvs(info.face as usize);
-            let uv = weights[0] * uv[0] + weights[1] * uv[1] + weights[2] * uv[2];
-            surface.material = surface.material.textured(&self.scene.textures, uv);
+            surface.uv = Some(weights[0] * uv[0] + weights[1] * uv[1] + weights[2] * uv[2]);
         }
         if mesh.shading == Shading::Flat {
             return surface;
@@ -307,4 +322,16 @@ pub fn sphere_uv(n: Vec3) -> glam::Vec2 {
     } / std::f32::consts::TAU;
     let theta = libm::acosf(n.y.clamp(-1.0, 1.0));
     glam::Vec2::new(u, 1.0 - theta / std::f32::consts::PI)
+}
+
+/// [`Material::textured`], kept out of line so that the code of scenes without textures stays
+/// as small as it was (texture lookups cost far more than the call).
+#[cold]
+#[inline(never)]
+fn textured_at(
+    material: &Material,
+    textures: &[crate::shade::Texture],
+    uv: glam::Vec2,
+) -> Material {
+    material.textured(textures, uv)
 }
