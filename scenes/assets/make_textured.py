@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""Writes the textured assets of scenes/textured.ron, procedurally (Python's standard library
-only): a crate (OBJ with per-face texture coordinates and an MTL whose material has a plank
-texture and a specular lobe), a floor whose UVs repeat its checker texture four times, and a
-latitude-longitude "globe" texture for a sphere.
+"""Writes the textured assets of scenes/textured.ron and scenes/bumped.ron, procedurally
+(Python's standard library only): a crate (OBJ with per-face texture coordinates and an MTL
+whose material has a plank texture and a specular lobe), the same crate with a bump map of its
+boards, a floor whose UVs repeat its checker texture four times, a latitude-longitude "globe"
+texture for a sphere, and a 16-bit height map of dimples.
 
     python3 scenes/assets/make_textured.py
 """
@@ -25,6 +26,34 @@ def write_png(path, width, height, pixel):
 
     header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows, 9)) + chunk(b"IEND", b""))
+
+
+def write_png16(path, width, height, value):
+    """A 16-bit gray PNG (a height map); value(i, j) in [0, 1]."""
+    rows = b"".join(
+        b"\x00" + b"".join(struct.pack(">H", round(65535 * value(i, j))) for i in range(width))
+        for j in range(height)
+    )
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 16, 0, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows, 9)) + chunk(b"IEND", b""))
+
+
+def plank_heights(i, j):
+    """Boards 1 high with rounded edges down to the seams between them."""
+    y = (j % 16 + 0.5) / 16
+    return math.sin(math.pi * y) ** 0.5
+
+
+def dimples(i, j, width=256, height=128):
+    """A grid of round dimples, 24 around and 12 from pole to pole."""
+    x = (i + 0.5) / width * 24 % 1 - 0.5
+    y = (j + 0.5) / height * 12 % 1 - 0.5
+    r = math.hypot(x, y)
+    return 1.0 - max(0.0, 1.0 - (r / 0.35) ** 2) ** 2
 
 
 def planks(i, j):
@@ -83,6 +112,8 @@ Ns 30
 map_Kd ../textures/planks.png
 """
 
+BUMPED_MTL = CRATE_MTL.replace("plank texture", "plank texture and bump map") + "bump -bm 0.02 ../textures/plank_heights.png\n"
+
 FLOOR_OBJ = """# A 10 x 10 floor whose texture coordinates repeat the checker four times
 v -5 0 -5
 v 5 0 -5
@@ -104,6 +135,10 @@ def main():
     write_png(SCENES / "textures" / "globe.png", 128, 64, globe)
     (SCENES / "meshes" / "crate.obj").write_text(crate_obj())
     (SCENES / "meshes" / "crate.mtl").write_text(CRATE_MTL)
+    write_png16(SCENES / "textures" / "plank_heights.png", 128, 128, plank_heights)
+    write_png16(SCENES / "textures" / "dimples.png", 256, 128, dimples)
+    (SCENES / "meshes" / "bumped_crate.obj").write_text(crate_obj().replace("crate.mtl", "bumped_crate.mtl"))
+    (SCENES / "meshes" / "bumped_crate.mtl").write_text(BUMPED_MTL)
     (SCENES / "meshes" / "textured_floor.obj").write_text(FLOOR_OBJ)
 
 

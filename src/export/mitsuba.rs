@@ -96,6 +96,12 @@ pub fn check_exportable(scene: &Scene) -> Result<(), ExportError> {
             v3(scene.background)
         )));
     }
+    if let Some(i) = scene.materials.iter().position(|m| m.maps.bump.is_some()) {
+        return Err(unsupported(format!(
+            "material `{}` has a bump map, which Mitsuba's bumpmap BSDF does not evaluate the same way",
+            scene.material_names[i]
+        )));
+    }
     for (i, mesh) in scene.meshes.iter().enumerate() {
         if mesh.shading == Shading::Gouraud {
             return Err(unsupported(format!(

@@ -77,8 +77,8 @@ struct Surface<'a> {
     magnitude: f32,
     /// The material there.
     material: &'a Material,
-    /// Texture coordinates there, for textured materials only.
-    uv: Option<glam::Vec2>,
+    /// Texture coordinates there and the tangents ∂p/∂u, ∂p/∂v, for textured materials only.
+    uv: Option<(glam::Vec2, [Vec3; 2])>,
     /// Gouraud triangles: the vertices to shade and the hit's barycentric weights.
     gouraud: Option<([ShadingVertex; 3], [f32; 3])>,
 }
@@ -163,12 +163,19 @@ impl<K: Kernels> Integrator<'_, K> {
         // Untextured materials are used in place; textured ones are copied with their colors
         // looked up.
         let looked_up;
-        let material = match surface.uv {
-            Some(uv) => {
-                looked_up = textured_at(surface.material, &scene.textures, uv);
-                &looked_up
+        let (material, normal) = match surface.uv {
+            Some((uv, tangents)) => {
+                let normal;
+                (looked_up, normal) = textured_at(
+                    surface.material,
+                    &scene.textures,
+                    uv,
+                    surface.normal,
+                    tangents,
+                );
+                (&looked_up, normal)
             }
-            None => surface.material,
+            None => (surface.material, surface.normal),
         };
         let visibility = ShadowRays {
             integrator: self,
@@ -187,7 +194,7 @@ impl<K: Kernels> Integrator<'_, K> {
             ),
             None => shade(
                 surface.point,
-                surface.normal,
+                normal,
                 view,
                 material,
                 scene.ambient,
@@ -205,7 +212,7 @@ impl<K: Kernels> Integrator<'_, K> {
         let (point, mut normal) = sphere.surface_point(ray.at(t));
         let material = &self.scene.materials[sphere.material as usize];
         let uv = if material.maps.any() {
-            Some(sphere_uv(normal))
+            Some(sphere_uv_and_tangents(normal, sphere.radius))
         } else {
             None
         };
@@ -248,7 +255,8 @@ impl<K: Kernels> Integrator<'_, K> {
         let weights = [1.0 - b1 - b2, b1, b2];
         if surface.material.maps.any() {
             let uv = mesh.face_uvs(info.face as usize);
-            surface.uv = Some(weights[0] * uv[0] + weights[1] * uv[1] + weights[2] * uv[2]);
+            let at = weights[0] * uv[0] + weights[1] * uv[1] + weights[2] * uv[2];
+            surface.uv = Some((at, triangle_tangents(triangle.vertices, uv)));
         }
         if mesh.shading == Shading::Flat {
             return surface;
@@ -324,14 +332,52 @@ pub fn sphere_uv(n: Vec3) -> glam::Vec2 {
     glam::Vec2::new(u, 1.0 - theta / std::f32::consts::PI)
 }
 
-/// [`Material::textured`], kept out of line so that the code of scenes without textures stays
-/// as small as it was (texture lookups cost far more than the call).
+/// [`Material::textured`] at `uv`, and the shading normal `normal` perturbed by the material's
+/// bump map if it has one (`tangents` are ∂p/∂u and ∂p/∂v there). Kept out of line so that the
+/// code of scenes without textures stays small (texture lookups cost far more than the call).
 #[cold]
 #[inline(never)]
 fn textured_at(
     material: &Material,
     textures: &[crate::shade::Texture],
     uv: glam::Vec2,
-) -> Material {
-    material.textured(textures, uv)
+    normal: Vec3,
+    tangents: [Vec3; 2],
+) -> (Material, Vec3) {
+    let normal = match material.maps.bump {
+        Some((texture, scale)) => {
+            let gradient = scale * textures[texture as usize].gradient(uv);
+            crate::shade::bumped_normal(normal, tangents[0], tangents[1], gradient)
+        }
+        None => normal,
+    };
+    (material.textured(textures, uv), normal)
+}
+
+/// ∂p/∂u and ∂p/∂v of the triangle with `vertices` and texture coordinates `uvs`; zero when its
+/// texture coordinates are degenerate.
+#[inline(always)]
+fn triangle_tangents(vertices: [Vec3; 3], uvs: [glam::Vec2; 3]) -> [Vec3; 2] {
+    let (e1, e2) = (vertices[1] - vertices[0], vertices[2] - vertices[0]);
+    let (d1, d2) = (uvs[1] - uvs[0], uvs[2] - uvs[0]);
+    let det = d1.x * d2.y - d2.x * d1.y;
+    if det == 0.0 || !det.is_finite() {
+        return [Vec3::ZERO; 2];
+    }
+    [(d2.y * e1 - d1.y * e2) / det, (d1.x * e2 - d2.x * e1) / det]
+}
+
+/// [`sphere_uv`] and the tangents ∂p/∂u, ∂p/∂v of a sphere of `radius` at outward unit normal
+/// `n` (p = r·(cos φ sin θ, cos θ, −sin φ sin θ), u = φ/2π, v = 1 − θ/π).
+#[inline(always)]
+fn sphere_uv_and_tangents(n: Vec3, radius: f32) -> (glam::Vec2, [Vec3; 2]) {
+    let uv = sphere_uv(n);
+    let (tau, pi) = (std::f32::consts::TAU, std::f32::consts::PI);
+    let phi = uv.x * tau;
+    let theta = (1.0 - uv.y) * pi;
+    let (sin_phi, cos_phi) = (libm::sinf(phi), libm::cosf(phi));
+    let (sin_theta, cos_theta) = (libm::sinf(theta), libm::cosf(theta));
+    let dp_dphi = radius * Vec3::new(-sin_phi * sin_theta, 0.0, -cos_phi * sin_theta);
+    let dp_dtheta = radius * Vec3::new(cos_phi * cos_theta, -sin_theta, -sin_phi * cos_theta);
+    (uv, [tau * dp_dphi, -pi * dp_dtheta])
 }

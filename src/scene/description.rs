@@ -167,6 +167,9 @@ pub struct MaterialDescription {
     /// Specular exponent, 1 when left out.
     #[serde(default)]
     pub exponent: Option<f64>,
+    /// A bump map: `Bump(path: "heights.png", scale: 0.02)`.
+    #[serde(default)]
+    pub bump: Option<BumpDescription>,
 }
 
 /// A material color: `(r, g, b)`, or `Texture(path: "wood.png")` (an sRGB image, relative to
@@ -226,6 +229,18 @@ impl<'de> Deserialize<'de> for ColorDescription {
         }
         deserializer.deserialize_any(Color)
     }
+}
+
+/// `Bump(path: "..", scale: ..)`: a height map (taken as stored, not as sRGB), its values in
+/// [0, 1] times `scale` (scene units, 1 when left out) along the normal.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Bump")]
+pub struct BumpDescription {
+    /// The image file, relative to the scene file.
+    pub path: String,
+    /// Height of a texel value of 1.
+    #[serde(default)]
+    pub scale: Option<f64>,
 }
 
 /// An object in the `objects` list.

@@ -9,8 +9,8 @@
 //! Read here rather than by tobj, whose reader refuses a whole library for one thing phongrt
 //! does not use (a material with an empty name); this one keeps the line of every value, for
 //! messages. `map_Ka`, `map_Kd` and `map_Ks` are color textures that replace `Ka`, `Kd`, `Ks`.
-//! Statements phongrt does not model (`d`, `Tr`, `illum`, `Ni`, `bump`, ...) are counted for
-//! one warning per file. A value that is not a number is refused only when a
+//! `bump`/`map_bump` (with `-bm` for its scale) is a height map for bump mapping. Statements
+//! phongrt does not model (`d`, `Tr`, `illum`, `Ni`, ...) are counted for one warning per file. A value that is not a number is refused only when a
 //! mesh uses its material.
 
 use std::collections::BTreeMap;
@@ -43,6 +43,8 @@ pub struct MtlMaterial {
     pub ns: Option<f32>,
     /// `map_Ka`, `map_Kd`, `map_Ks`: the image file (relative to the library) and the line.
     pub maps: [Option<(PathBuf, Location)>; 3],
+    /// `bump` or `map_bump`: the height map, its `-bm` scale (1 when not given) and the line.
+    pub bump: Option<(PathBuf, f32, Location)>,
     /// The first statement of it that could not be read, for when a mesh uses it.
     pub error: Option<InputError>,
 }
@@ -125,6 +127,7 @@ pub fn parse_library(path: &Path, text: &str) -> MtlLibrary {
                 ks: None,
                 ns: None,
                 maps: [None, None, None],
+                bump: None,
                 error: None,
             });
             continue;
@@ -175,6 +178,22 @@ pub fn parse_library(path: &Path, text: &str) -> MtlLibrary {
                         .expect("one of the three");
                     let base = path.parent().unwrap_or(Path::new(""));
                     material.maps[slot] = Some((base.join(file), at));
+                    None
+                }
+                None => bad("names no image file"),
+            },
+            "bump" | "map_bump" => match map_file(rest) {
+                Some(file) => {
+                    let words: Vec<&str> = rest.split_whitespace().collect();
+                    let scale = words
+                        .iter()
+                        .position(|w| *w == "-bm")
+                        .and_then(|i| words.get(i + 1))
+                        .and_then(|w| w.parse::<f32>().ok())
+                        .filter(|s| s.is_finite())
+                        .unwrap_or(1.0);
+                    let base = path.parent().unwrap_or(Path::new(""));
+                    material.bump = Some((base.join(file), scale, at));
                     None
                 }
                 None => bad("names no image file"),

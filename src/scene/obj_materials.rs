@@ -59,6 +59,16 @@ fn from_mtl(
             )),
         }
     }
+    if let Some((file, scale, at)) = &m.bump {
+        match textures.load(file, TextureUse::Data) {
+            Ok(i) => material.maps.bump = Some((i, *scale)),
+            Err(e) => warnings.push(format!(
+                "{}:{at}: material `{}`: bump map left out: {e}",
+                library.display(),
+                m.name
+            )),
+        }
+    }
     material
 }
 

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use glam::{DMat3, DVec3, Vec3};
 
 use super::description::{
-    ColorDescription, FalloffDescription, LightDescription, MaterialDescription, ObjectDescription,
-    SceneDescription, TextureDescription, TransformDescription, Triple,
+    BumpDescription, ColorDescription, FalloffDescription, LightDescription, MaterialDescription,
+    ObjectDescription, SceneDescription, TextureDescription, TransformDescription, Triple,
 };
 use super::error::{InputError, InputErrorKind, Location, suggestion};
 use super::mesh_file::{FaceGroup, MeshData, load_mesh_with};
@@ -495,6 +495,9 @@ impl<'a> Validator<'a> {
                     format!("exponent must not be negative, got {exponent}"),
                 ));
             }
+            if let Some(bump) = &m.bump {
+                maps.bump = Some(self.bump(&field, bump)?);
+            }
             list.push(Material {
                 maps,
                 ..Material::new(ka, kd, ks, exponent as f32)
@@ -502,6 +505,21 @@ impl<'a> Validator<'a> {
             names.push(name.clone());
         }
         Ok((list, names))
+    }
+
+    /// The bump map of the material at `field`: its texture (as data) and scale.
+    fn bump(&mut self, field: &str, bump: &BumpDescription) -> Result<(u32, f32), InputError> {
+        let field = format!("{field}.bump");
+        let scale = self.finite(
+            &format!("{field}.scale"),
+            "bump scale",
+            bump.scale.unwrap_or(1.0),
+        )?;
+        let file = self.base.join(&bump.path);
+        match self.textures.load(&file, TextureUse::Data) {
+            Ok(i) => Ok((i, scale as f32)),
+            Err(e) => Err(self.error(&field, format!("bump map `{}`: {}", bump.path, e.message))),
+        }
     }
 
     /// A material's color `name` at `field`: a constant (black when left out), or a texture,

@@ -26,4 +26,4 @@ mod texture;
 pub use light::{Falloff, Light, LightSample, SpotCone};
 pub use material::Material;
 pub use phong::{ShadingVertex, Visibility, shade, shade_gouraud, shade_light};
-pub use texture::{ColorMaps, Texture};
+pub use texture::{ColorMaps, Texture, bumped_normal};

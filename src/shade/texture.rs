@@ -40,7 +40,7 @@ impl Texture {
 }
 
 /// Which of a material's colors come from textures: indices into the scene's texture list.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ColorMaps {
     /// Ambient reflectance map.
     pub ka: Option<u32>,
@@ -48,14 +48,52 @@ pub struct ColorMaps {
     pub kd: Option<u32>,
     /// Specular reflectance map.
     pub ks: Option<u32>,
+    /// A height map and the height of its value 1, which perturb the shading normal.
+    pub bump: Option<(u32, f32)>,
 }
 
 impl ColorMaps {
-    /// Whether any color is a texture (and so hits need texture coordinates).
+    /// Whether any color is a texture or there is a bump map (and so hits need texture
+    /// coordinates).
     #[inline(always)]
     pub fn any(&self) -> bool {
-        self.ka.is_some() || self.kd.is_some() || self.ks.is_some()
+        self.ka.is_some() || self.kd.is_some() || self.ks.is_some() || self.bump.is_some()
     }
+}
+
+impl Texture {
+    /// The gradient (∂h/∂u, ∂h/∂v) of the first channel at `uv`, by central differences one
+    /// texel apart.
+    #[inline(always)]
+    pub fn gradient(&self, uv: Vec2) -> Vec2 {
+        let (du, dv) = (1.0 / self.width as f32, 1.0 / self.height as f32);
+        let h = |u: f32, v: f32| self.sample(Vec2::new(u, v)).x;
+        Vec2::new(
+            (h(uv.x + du, uv.y) - h(uv.x - du, uv.y)) / (2.0 * du),
+            (h(uv.x, uv.y + dv) - h(uv.x, uv.y - dv)) / (2.0 * dv),
+        )
+    }
+}
+
+/// The shading normal `n` perturbed by a height field whose gradient in (u, v) is `gradient`
+/// (already times the bump scale), on a surface with tangents `dpdu`, `dpdv`: Blinn's bump
+/// mapping without the curvature terms, n + (h_u (n × ∂p/∂v) − h_v (n × ∂p/∂u)) / |∂p/∂u × ∂p/∂v|,
+/// normalized: the normal of p + h·m with m = ∂p/∂u × ∂p/∂v normalized, seen from the side of
+/// `n` (so a surface seen from behind shows its bumps as dents). Exactly `n` where the height
+/// field is flat or the tangents are degenerate.
+#[inline(always)]
+pub fn bumped_normal(n: Vec3, dpdu: Vec3, dpdv: Vec3, gradient: Vec2) -> Vec3 {
+    let cross = dpdu.cross(dpdv);
+    let area = cross.length();
+    if gradient == Vec2::ZERO || area == 0.0 || !area.is_finite() {
+        return n;
+    }
+    let offset = (gradient.x * n.cross(dpdv) - gradient.y * n.cross(dpdu)) / area;
+    let bumped = (n + offset).normalize_or_zero();
+    if bumped == Vec3::ZERO || !bumped.is_finite() {
+        return n;
+    }
+    bumped
 }
 
 #[cfg(test)]
@@ -69,6 +107,19 @@ mod tests {
             height: 2,
             texels: vec![Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE],
         }
+    }
+
+    #[test]
+    fn bumps_seen_from_behind_are_the_same_surface() {
+        let (dpdu, dpdv) = (Vec3::new(2.0, 0.0, 0.1), Vec3::new(0.0, 0.3, -2.0));
+        let n = dpdu.cross(dpdv).normalize();
+        let g = Vec2::new(0.7, -0.4);
+        let front = bumped_normal(n, dpdu, dpdv, g);
+        let back = bumped_normal(-n, dpdu, dpdv, g);
+        assert!((front + back).length() < 1e-6, "{front} {back}");
+        assert!((front - n).length() > 0.1);
+        assert_eq!(bumped_normal(n, dpdu, dpdv, Vec2::ZERO), n);
+        assert_eq!(bumped_normal(n, Vec3::ZERO, dpdv, g), n);
     }
 
     #[test]
