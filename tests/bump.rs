@@ -5,10 +5,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use glam::DVec3;
-use phongrt::scene::Scene;
 
 /// Texels across the height map and its periods.
 const WIDTH: u32 = 1024;
@@ -24,8 +23,7 @@ fn height(u: f64) -> f64 {
 /// A 16-bit gray height map of the sinusoid (texel centers at (i + ½)/WIDTH), a flat one, and
 /// the quad on y = 0 with u = (x + 1)/2, v = (1 − z)/2.
 fn assets(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("phongrt-bump-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::dir_with_uv_quad(&format!("bump-{name}"));
     let wave = image::ImageBuffer::from_fn(WIDTH, 4, |i, _| {
         let u = (i as f64 + 0.5) / WIDTH as f64;
         image::Luma([(height(u) * 65535.0).round() as u16])
@@ -33,22 +31,13 @@ fn assets(name: &str) -> PathBuf {
     wave.save(dir.join("wave.png")).unwrap();
     let flat = image::ImageBuffer::from_fn(8, 8, |_, _| image::Luma([30000u16]));
     flat.save(dir.join("flat.png")).unwrap();
-    std::fs::write(
-        dir.join("quad.obj"),
-        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
-    )
-    .unwrap();
     dir
-}
-
-fn scene_in(dir: &Path, text: &str) -> Scene {
-    Scene::from_ron(text, &dir.join("scene.ron"), dir).unwrap()
 }
 
 #[test]
 fn a_bump_mapped_plane_shades_by_the_analytic_normal_of_its_height_field() {
     let dir = assets("plane");
-    let scene = scene_in(
+    let scene = common::scene_in(
         &dir,
         &format!(
             r#"Scene(
@@ -102,7 +91,7 @@ fn a_bump_mapped_plane_shades_by_the_analytic_normal_of_its_height_field() {
 fn a_flat_height_map_leaves_a_sphere_as_it_was() {
     let dir = assets("sphere");
     let scene = |bump: &str| {
-        scene_in(
+        common::scene_in(
             &dir,
             &format!(
                 r#"Scene(

@@ -4,10 +4,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use glam::{DVec2, DVec3};
-use phongrt::scene::Scene;
 
 /// A 4×3 texture with a different color in every texel, as sRGB bytes, row 0 at the top.
 const WIDTH: u32 = 4;
@@ -46,30 +45,20 @@ fn expected_texture(uv: DVec2) -> DVec3 {
 
 /// A directory holding the texture and a unit quad on y = 0 with u = (x+1)/2, v = (1−z)/2.
 fn assets(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("phongrt-textures-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::dir_with_uv_quad(&format!("textures-{name}"));
     let mut image = image::RgbImage::new(WIDTH, HEIGHT);
     for (i, j, p) in image.enumerate_pixels_mut() {
         *p = image::Rgb(texel_bytes(i, j));
     }
     image.save(dir.join("texels.png")).unwrap();
-    std::fs::write(
-        dir.join("quad.obj"),
-        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
-    )
-    .unwrap();
     dir
-}
-
-fn scene_in(dir: &Path, text: &str) -> Scene {
-    Scene::from_ron(text, &dir.join("scene.ron"), dir).unwrap()
 }
 
 #[test]
 fn a_textured_plane_shows_the_bilinear_texture_at_each_pixel() {
     let dir = assets("plane");
     // Looking straight down; the light falls straight down, so each pixel is kd(uv) exactly.
-    let scene = scene_in(
+    let scene = common::scene_in(
         &dir,
         r#"Scene(
             camera: (position: (0.0, 2.0, 0.0), look_at: (0.0, 0.0, 0.0), up: (0.0, 0.0, -1.0), fov: 60.0),
@@ -114,7 +103,7 @@ fn a_textured_plane_shows_the_bilinear_texture_at_each_pixel() {
 #[test]
 fn a_textured_sphere_is_mapped_by_latitude_and_longitude() {
     let dir = assets("sphere");
-    let scene = scene_in(
+    let scene = common::scene_in(
         &dir,
         r#"Scene(
             camera: (position: (0.0, 0.0, 5.0), look_at: (0.0, 0.0, 0.0), fov: 30.0),

@@ -126,7 +126,7 @@ fn read_texture_with_digest(
         })?
         .into_rgb32f();
     let decode: fn(f32) -> f32 = match usage {
-        TextureUse::Color => srgb_to_linear,
+        TextureUse::Color => crate::image::srgb_to_linear,
         TextureUse::Data => |v| v,
     };
     let texels = image
@@ -141,27 +141,9 @@ fn read_texture_with_digest(
     Ok((texture, super::input_file::digest(&bytes)))
 }
 
-/// The sRGB transfer function's inverse (IEC 61966-2-1).
-pub fn srgb_to_linear(v: f32) -> f32 {
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        libm::powf((v + 0.055) / 1.055, 2.4)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn srgb_decoding_at_known_points() {
-        assert_eq!(srgb_to_linear(0.0), 0.0);
-        assert!((srgb_to_linear(1.0) - 1.0).abs() < 1e-6);
-        // 50% sRGB gray is 21.4% linear.
-        assert!((srgb_to_linear(0.5) - 0.214_041).abs() < 1e-5);
-        assert!((srgb_to_linear(0.04) - 0.04 / 12.92).abs() < 1e-9);
-    }
 
     #[test]
     fn colors_are_decoded_and_data_is_not() {
@@ -175,7 +157,8 @@ mod tests {
         image.save(&path).unwrap();
         let color = read_texture(&path, TextureUse::Color).unwrap();
         let data = read_texture(&path, TextureUse::Data).unwrap();
-        assert!((color.texels[0].x - srgb_to_linear(128.0 / 255.0)).abs() < 1e-6);
+        // 50% sRGB gray is 21.6% linear.
+        assert!((color.texels[0].x - 0.215_861).abs() < 1e-5);
         assert!((data.texels[0].x - 128.0 / 255.0).abs() < 1e-6);
         assert_eq!(color.texels[3], Vec3::X);
         let mut table = TextureTable::default();

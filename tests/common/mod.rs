@@ -97,3 +97,21 @@ impl TestCamera {
 pub fn diff(a: Vec3, b: DVec3) -> f64 {
     (a.as_dvec3() - b).abs().max_element()
 }
+
+/// A fresh temporary directory `phongrt-NAME-PID` holding `quad.obj`: the square y = 0,
+/// |x|, |z| ≤ 1, with texture coordinates u = (x + 1)/2, v = (1 − z)/2.
+pub fn dir_with_uv_quad(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("phongrt-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("quad.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
+    )
+    .unwrap();
+    dir
+}
+
+/// The scene `text` as if it were `dir/scene.ron`.
+pub fn scene_in(dir: &Path, text: &str) -> Scene {
+    Scene::from_ron(text, &dir.join("scene.ron"), dir).unwrap_or_else(|e| panic!("{e}"))
+}
