@@ -96,6 +96,16 @@ pub fn check_exportable(scene: &Scene) -> Result<(), ExportError> {
             v3(scene.background)
         )));
     }
+    if let Some(i) = scene
+        .materials
+        .iter()
+        .position(|m| m.maps.exponent_v.is_some())
+    {
+        return Err(unsupported(format!(
+            "material `{}` is anisotropic (exponent_v), which the exported Phong BSDF does not model",
+            scene.material_names[i]
+        )));
+    }
     if let Some(i) = scene.materials.iter().position(|m| m.maps.bump.is_some()) {
         return Err(unsupported(format!(
             "material `{}` has a bump map, which Mitsuba's bumpmap BSDF does not evaluate the same way",

@@ -8,7 +8,7 @@ use crate::geometry::{
     Bundle, Geometry, Hit, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
-use crate::shade::{Material, ShadingVertex, Visibility, shade, shade_gouraud};
+use crate::shade::{Material, ShadingVertex, Visibility, shade_gouraud, shade_oriented};
 use crate::simd::{Kernels, Portable};
 
 /// Rays traced, for statistics.
@@ -163,19 +163,19 @@ impl<K: Kernels> Integrator<'_, K> {
         // Untextured materials are used in place; textured ones are copied with their colors
         // looked up.
         let looked_up;
-        let (material, normal) = match surface.uv {
+        let (material, normal, tangent) = match surface.uv {
             Some((uv, tangents)) => {
-                let normal;
-                (looked_up, normal) = textured_at(
+                let (normal, tangent);
+                (looked_up, normal, tangent) = textured_at(
                     surface.material,
                     &scene.textures,
                     uv,
                     surface.normal,
                     tangents,
                 );
-                (&looked_up, normal)
+                (&looked_up, normal, tangent)
             }
-            None => (surface.material, surface.normal),
+            None => (surface.material, surface.normal, None),
         };
         let visibility = ShadowRays {
             integrator: self,
@@ -192,9 +192,10 @@ impl<K: Kernels> Integrator<'_, K> {
                 &scene.lights,
                 visibility,
             ),
-            None => shade(
+            None => shade_oriented(
                 surface.point,
                 normal,
+                tangent,
                 view,
                 material,
                 scene.ambient,
@@ -332,8 +333,9 @@ pub fn sphere_uv(n: Vec3) -> glam::Vec2 {
     glam::Vec2::new(u, 1.0 - theta / std::f32::consts::PI)
 }
 
-/// [`Material::textured`] at `uv`, and the shading normal `normal` perturbed by the material's
-/// bump map if it has one (`tangents` are ∂p/∂u and ∂p/∂v there). Kept out of line so that the
+/// [`Material::textured`] at `uv`, the shading normal `normal` perturbed by the material's
+/// bump map if it has one (`tangents` are ∂p/∂u and ∂p/∂v there), and for anisotropic
+/// materials the unit u tangent perpendicular to that normal. Kept out of line so that the
 /// code of scenes without textures stays small (texture lookups cost far more than the call).
 #[cold]
 #[inline(never)]
@@ -343,7 +345,7 @@ fn textured_at(
     uv: glam::Vec2,
     normal: Vec3,
     tangents: [Vec3; 2],
-) -> (Material, Vec3) {
+) -> (Material, Vec3, Option<Vec3>) {
     let normal = match material.maps.bump {
         Some((texture, scale)) => {
             let gradient = scale * textures[texture as usize].gradient(uv);
@@ -351,7 +353,11 @@ fn textured_at(
         }
         None => normal,
     };
-    (material.textured(textures, uv), normal)
+    let tangent = match material.maps.exponent_v {
+        Some(_) => (tangents[0] - normal * normal.dot(tangents[0])).try_normalize(),
+        None => None,
+    };
+    (material.textured(textures, uv), normal, tangent)
 }
 
 /// ∂p/∂u and ∂p/∂v of the triangle with `vertices` and texture coordinates `uvs`; zero when its

@@ -167,6 +167,10 @@ pub struct MaterialDescription {
     /// Specular exponent, 1 when left out.
     #[serde(default)]
     pub exponent: Option<f64>,
+    /// The specular exponent along the surface's v direction, for an anisotropic highlight
+    /// (`exponent` is then the one along u); needs texture coordinates on meshes.
+    #[serde(default)]
+    pub exponent_v: Option<f64>,
     /// A bump map: `Bump(path: "heights.png", scale: 0.02)`.
     #[serde(default)]
     pub bump: Option<BumpDescription>,

@@ -324,7 +324,7 @@ impl<'a> Validator<'a> {
             return Ok(());
         }
         let message = format!(
-            "`{path}` has no texture coordinates (`vt` in OBJ, `u` and `v` in PLY), but its material `{name}` has a texture"
+            "`{path}` has no texture coordinates (`vt` in OBJ, `u` and `v` in PLY), but its material `{name}` needs them (for a texture, a bump map or exponent_v)"
         );
         Err(self.error(&format!("{field}.path"), message))
     }
@@ -494,6 +494,16 @@ impl<'a> Validator<'a> {
                     &format!("{field}.exponent"),
                     format!("exponent must not be negative, got {exponent}"),
                 ));
+            }
+            if let Some(pv) = m.exponent_v {
+                let field = format!("{field}.exponent_v");
+                let pv = self.finite(&field, "exponent_v", pv)?;
+                if pv < 0.0 {
+                    return Err(
+                        self.error(&field, format!("exponent_v must not be negative, got {pv}"))
+                    );
+                }
+                maps.exponent_v = Some(pv as f32);
             }
             if let Some(bump) = &m.bump {
                 maps.bump = Some(self.bump(&field, bump)?);

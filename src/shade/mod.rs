@@ -25,5 +25,8 @@ mod texture;
 
 pub use light::{Falloff, Light, LightSample, SpotCone};
 pub use material::Material;
-pub use phong::{ShadingVertex, Visibility, shade, shade_gouraud, shade_light};
+pub use phong::{
+    ShadingVertex, Visibility, shade, shade_gouraud, shade_light, shade_light_oriented,
+    shade_oriented,
+};
 pub use texture::{ColorMaps, Texture, bumped_normal};

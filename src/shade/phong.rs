@@ -9,6 +9,22 @@ use super::{Light, LightSample, Material};
 /// `n·l ≤ 0`. `normal`, `view` and `sample.direction` are unit vectors.
 #[inline(always)]
 pub fn shade_light(material: &Material, normal: Vec3, view: Vec3, sample: &LightSample) -> Vec3 {
+    shade_light_oriented(material, normal, None, view, sample)
+}
+
+/// [`shade_light`] on a surface whose unit `tangent` (perpendicular to `normal`) is its u
+/// direction, for anisotropic materials (notes §1.4: the exponent depends on the
+/// parameterization): the exponent is `pu cos²φ + pv sin²φ` (Ashikhmin and Shirley), φ the
+/// azimuth of the half vector h = (l + v)/|l + v| from the tangent, pu = `exponent`, pv =
+/// `exponent_v`. Exactly [`shade_light`] when the material is isotropic or there is no tangent.
+#[inline(always)]
+pub fn shade_light_oriented(
+    material: &Material,
+    normal: Vec3,
+    tangent: Option<Vec3>,
+    view: Vec3,
+    sample: &LightSample,
+) -> Vec3 {
     let l = sample.direction;
     let n_dot_l = normal.dot(l);
     if n_dot_l <= 0.0 {
@@ -18,9 +34,29 @@ pub fn shade_light(material: &Material, normal: Vec3, view: Vec3, sample: &Light
     if material.has_specular() {
         let r = 2.0 * n_dot_l * normal - l;
         let r_dot_v = r.dot(view).max(0.0);
-        reflectance += material.ks * specular_power(r_dot_v, material.exponent);
+        let exponent = match (material.maps.exponent_v, tangent) {
+            (Some(pv), Some(t)) => anisotropic_exponent(material.exponent, pv, normal, t, l + view),
+            _ => material.exponent,
+        };
+        reflectance += material.ks * specular_power(r_dot_v, exponent);
     }
     sample.color * reflectance
+}
+
+/// `pu cos²φ + pv sin²φ`, φ the azimuth of `half` (l + v, not normalized) about `normal` from
+/// `tangent`; the mean of the two where `half` lies along the normal (where r·v = 1 and the
+/// exponent does not matter).
+#[inline(always)]
+fn anisotropic_exponent(pu: f32, pv: f32, normal: Vec3, tangent: Vec3, half: Vec3) -> f32 {
+    if pu == pv {
+        return pu;
+    }
+    let (x, y) = (half.dot(tangent), half.dot(normal.cross(tangent)));
+    let across = x * x + y * y;
+    if across <= 0.0 || !across.is_finite() {
+        return 0.5 * (pu + pv);
+    }
+    (pu * x * x + pv * y * y) / across
 }
 
 /// `x^p` for `x` in [0, 1]: by repeated squaring when `p` is a whole number up to 1024 (the
@@ -63,6 +99,25 @@ pub fn shade(
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
+    visibility: impl Visibility,
+) -> Vec3 {
+    shade_oriented(
+        point, normal, None, view, material, ambient, lights, visibility,
+    )
+}
+
+/// [`shade`] on a surface with unit `tangent` (its u direction), which anisotropic materials
+/// need ([`shade_light_oriented`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn shade_oriented(
+    point: Vec3,
+    normal: Vec3,
+    tangent: Option<Vec3>,
+    view: Vec3,
+    material: &Material,
+    ambient: Vec3,
+    lights: &[Light],
     mut visibility: impl Visibility,
 ) -> Vec3 {
     let mut color = material.ka * ambient;
@@ -70,7 +125,7 @@ pub fn shade(
         let Some(sample) = light.illuminate(point) else {
             continue;
         };
-        let contribution = shade_light(material, normal, view, &sample);
+        let contribution = shade_light_oriented(material, normal, tangent, view, &sample);
         if contribution == Vec3::ZERO {
             continue;
         }
@@ -162,6 +217,60 @@ mod tests {
         );
         let expected = Vec3::splat(0.05) + Vec3::new(0.8, 0.4, 0.2) + Vec3::splat(0.5);
         assert!((c - expected).abs().max_element() < 1e-6, "{c}");
+    }
+
+    #[test]
+    fn anisotropic_exponents_follow_the_half_vector_s_azimuth() {
+        let m = Material {
+            maps: crate::shade::ColorMaps {
+                exponent_v: Some(4.0),
+                ..Default::default()
+            },
+            ..Material::new(Vec3::ZERO, Vec3::ZERO, Vec3::ONE, 64.0)
+        };
+        let (n, t) = (Vec3::Z, Vec3::X);
+        let light = |d: Vec3| LightSample {
+            direction: d.normalize(),
+            distance: 1.0,
+            color: Vec3::ONE,
+        };
+        // The half vector tilted toward ±u (azimuth 0 or π): the exponent along u; toward ±v
+        // (π/2): the one along v; at 45°, their mean.
+        for (l, v, p) in [
+            (Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.2, 0.0, 1.0), 64.0),
+            (Vec3::new(0.0, 1.0, 1.0), Vec3::new(0.0, 0.2, 1.0), 4.0),
+            (Vec3::new(1.0, 1.0, 1.4), Vec3::new(0.2, 0.2, 1.0), 34.0),
+        ] {
+            let (sample, view) = (light(l), v.normalize());
+            let r = 2.0 * n.dot(sample.direction) * n - sample.direction;
+            let expected = r.dot(view).max(0.0).powf(p);
+            let got = shade_light_oriented(&m, n, Some(t), view, &sample).x;
+            assert!(
+                (got - expected).abs() < 1e-4 * expected.max(1e-3),
+                "{p}: {got} vs {expected}"
+            );
+        }
+        // Without a tangent, or with equal exponents, exactly the isotropic lobe.
+        let (sample, view) = (
+            light(Vec3::new(0.3, 0.5, 1.0)),
+            Vec3::new(-0.1, -0.3, 1.0).normalize(),
+        );
+        let isotropic = Material::new(Vec3::ZERO, Vec3::ZERO, Vec3::ONE, 64.0);
+        assert_eq!(
+            shade_light_oriented(&m, n, None, view, &sample),
+            shade_light(&isotropic, n, view, &sample)
+        );
+        let equal = Material {
+            maps: crate::shade::ColorMaps {
+                exponent_v: Some(64.0),
+                ..Default::default()
+            },
+            ..isotropic
+        };
+        assert_eq!(
+            shade_light_oriented(&equal, n, Some(t), view, &sample),
+            shade_light(&isotropic, n, view, &sample)
+        );
     }
 
     #[test]

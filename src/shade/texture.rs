@@ -39,7 +39,8 @@ impl Texture {
     }
 }
 
-/// Which of a material's colors come from textures: indices into the scene's texture list.
+/// What of a material depends on the surface's parameterization: colors from textures (indices
+/// into the scene's texture list), a bump map, an anisotropic exponent.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ColorMaps {
     /// Ambient reflectance map.
@@ -50,6 +51,9 @@ pub struct ColorMaps {
     pub ks: Option<u32>,
     /// A height map and the height of its value 1, which perturb the shading normal.
     pub bump: Option<(u32, f32)>,
+    /// The specular exponent along the surface's v direction, for anisotropic materials (the
+    /// material's `exponent` is then the one along u).
+    pub exponent_v: Option<f32>,
 }
 
 impl ColorMaps {
@@ -57,7 +61,11 @@ impl ColorMaps {
     /// coordinates).
     #[inline(always)]
     pub fn any(&self) -> bool {
-        self.ka.is_some() || self.kd.is_some() || self.ks.is_some() || self.bump.is_some()
+        self.ka.is_some()
+            || self.kd.is_some()
+            || self.ks.is_some()
+            || self.bump.is_some()
+            || self.exponent_v.is_some()
     }
 }
 
