@@ -46,6 +46,8 @@ def set_variant(name):
             self.kd = self._color(props["kd"])
             self.ks = self._color(props["ks"])
             self.exponent = mi.Float(props["exponent"])
+            # Anisotropic Phong: exponent along the shading frame's s (dp/du), exponent_v along t.
+            self.exponent_v = mi.Float(props["exponent_v"]) if "exponent_v" in props else self.exponent
             self.m_flags = mi.BSDFFlags.GlossyReflection | mi.BSDFFlags.FrontSide
             self.m_components = [self.m_flags]
 
@@ -61,7 +63,15 @@ def set_variant(name):
             cos_o = mi.Frame3f.cos_theta(wo)
             r_dot_v = dr.dot(mi.reflect(wo), si.wi)
             r_dot_v = dr.select(r_dot_v > 0, r_dot_v, 0.0)
-            spec = dr.power(r_dot_v, self.exponent)
+            half = si.wi + wo
+            across = half.x * half.x + half.y * half.y
+            p = dr.select(
+                across > 0,
+                (self.exponent * half.x * half.x + self.exponent_v * half.y * half.y) / dr.maximum(across, 1e-30),
+                0.5 * (self.exponent + self.exponent_v),
+            )
+            p = dr.select(self.exponent == self.exponent_v, self.exponent, p)
+            spec = dr.power(r_dot_v, p)
             value = (self._at(self.kd, si) * cos_o + self._at(self.ks, si) * spec) * dr.inv_pi
             return dr.select((cos_i > 0) & (cos_o > 0), value, 0.0)
 

@@ -96,16 +96,6 @@ pub fn check_exportable(scene: &Scene) -> Result<(), ExportError> {
             v3(scene.background)
         )));
     }
-    if let Some(i) = scene
-        .materials
-        .iter()
-        .position(|m| m.maps.exponent_v.is_some())
-    {
-        return Err(unsupported(format!(
-            "material `{}` is anisotropic (exponent_v), which the exported Phong BSDF does not model",
-            scene.material_names[i]
-        )));
-    }
     if let Some(i) = scene.materials.iter().position(|m| m.maps.bump.is_some()) {
         return Err(unsupported(format!(
             "material `{}` has a bump map, which Mitsuba's bumpmap BSDF does not evaluate the same way",
@@ -214,11 +204,15 @@ fn material(index: usize, name: &str, m: &Material) -> String {
         None => rgb(name, constant),
     };
     let inner = if m.has_specular() || m.maps.ks.is_some() {
+        // Anisotropic: the exponent along Mitsuba's shading frame's s axis (∂p/∂u) is
+        // `exponent`, along t `exponent_v`.
+        let exponent_v = m.maps.exponent_v.unwrap_or(m.exponent);
         format!(
-            "<bsdf type=\"phongrt\">\n      {}\n      {}\n      <float name=\"exponent\" value=\"{:?}\"/>\n    </bsdf>",
+            "<bsdf type=\"phongrt\">\n      {}\n      {}\n      <float name=\"exponent\" value=\"{:?}\"/>\n      <float name=\"exponent_v\" value=\"{:?}\"/>\n    </bsdf>",
             color("kd", m.maps.kd, m.kd),
             color("ks", m.maps.ks, m.ks),
-            m.exponent
+            m.exponent,
+            exponent_v
         )
     } else {
         format!(
