@@ -155,3 +155,26 @@ fn a_textured_sphere_is_mapped_by_latitude_and_longitude() {
     assert!(checked > 600, "{checked}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_jpeg_texture_is_read_and_decoded_from_srgb() {
+    // A uniform image survives JPEG's compression exactly (or within a level).
+    let dir = common::dir_with_uv_quad("textures-jpeg");
+    let image = image::RgbImage::from_pixel(16, 16, image::Rgb([200, 120, 40]));
+    image.save(dir.join("plain.jpg")).unwrap();
+    let scene = common::scene_in(
+        &dir,
+        r#"Scene(
+            camera: (position: (0.0, 2.0, 0.0), look_at: (0.0, 0.0, 0.0), up: (0.0, 0.0, -1.0), fov: 40.0),
+            film: (width: 16, height: 12, samples: 1),
+            materials: { "t": (kd: Texture(path: "plain.jpg")) },
+            objects: [ Mesh(path: "quad.obj", material: "t") ],
+            lights: [ Directional(direction: (0.0, -1.0, 0.0), color: (1.0, 1.0, 1.0)) ],
+        )"#,
+    );
+    let got = common::render_scene(&scene).get(8, 6);
+    let expected = DVec3::new(200.0, 120.0, 40.0).map(|c| srgb_to_linear(c / 255.0));
+    // One 8-bit level at most, in linear terms.
+    assert!(common::diff(got, expected) < 0.01, "{got} vs {expected}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
