@@ -8,7 +8,7 @@ use crate::geometry::{
     Bundle, Geometry, Hit, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
-use crate::shade::{Material, ShadingVertex, Visibility, shade_gouraud, shade_oriented};
+use crate::shade::{Material, ShadingVertex, Visibility, shade, shade_gouraud, shade_oriented};
 use crate::simd::{Kernels, Portable};
 
 /// Rays traced, for statistics.
@@ -77,8 +77,6 @@ struct Surface<'a> {
     magnitude: f32,
     /// The material there.
     material: &'a Material,
-    /// Texture coordinates there and the tangents ∂p/∂u, ∂p/∂v, for textured materials only.
-    uv: Option<(glam::Vec2, [Vec3; 2])>,
     /// Gouraud triangles: the vertices to shade and the hit's barycentric weights.
     gouraud: Option<([ShadingVertex; 3], [f32; 3])>,
 }
@@ -160,23 +158,10 @@ impl<K: Kernels> Integrator<'_, K> {
             HitKind::Sphere(index) => self.sphere_surface(ray, hit.t, index),
             HitKind::Triangle { index, b1, b2 } => self.triangle_surface(view, index, b1, b2),
         };
-        // Untextured materials are used in place; textured ones are copied with their colors
-        // looked up.
-        let looked_up;
-        let (material, normal, tangent) = match surface.uv {
-            Some((uv, tangents)) => {
-                let (normal, tangent);
-                (looked_up, normal, tangent) = textured_at(
-                    surface.material,
-                    &scene.textures,
-                    uv,
-                    surface.normal,
-                    tangents,
-                );
-                (&looked_up, normal, tangent)
-            }
-            None => (surface.material, surface.normal, None),
-        };
+        if surface.material.maps.any() {
+            let (uv, tangents) = self.parameterization(ray, hit);
+            return self.shade_textured(&surface, view, uv, tangents, counts);
+        }
         let visibility = ShadowRays {
             integrator: self,
             surface: &surface,
@@ -187,7 +172,73 @@ impl<K: Kernels> Integrator<'_, K> {
                 surface.point,
                 vertices,
                 *weights,
-                material,
+                surface.material,
+                scene.ambient,
+                &scene.lights,
+                visibility,
+            ),
+            None => shade(
+                surface.point,
+                surface.normal,
+                view,
+                surface.material,
+                scene.ambient,
+                &scene.lights,
+                visibility,
+            ),
+        }
+    }
+
+    /// The texture coordinates of `hit` (of `ray`) and the tangents ∂p/∂u, ∂p/∂v there.
+    #[inline(always)]
+    fn parameterization(&self, ray: &Ray, hit: Hit) -> (glam::Vec2, [Vec3; 2]) {
+        match hit.kind {
+            HitKind::Sphere(index) => {
+                let sphere = self.geometry.sphere(index);
+                let (_, outward) = sphere.surface_point(ray.at(hit.t));
+                sphere_uv_and_tangents(outward, sphere.radius)
+            }
+            HitKind::Triangle { index, b1, b2 } => {
+                let (triangle, info) = self.geometry.triangle(index);
+                let mesh = &self.scene.meshes[info.mesh as usize];
+                let uv = mesh.face_uvs(info.face as usize);
+                let at = (1.0 - b1 - b2) * uv[0] + b1 * uv[1] + b2 * uv[2];
+                (at, triangle_tangents(triangle.vertices, uv))
+            }
+        }
+    }
+
+    /// [`Integrator::shade_hit`] on a material with textures, a bump map or anisotropy, at
+    /// texture coordinates `uv` with tangents ∂p/∂u, ∂p/∂v: its own path, so that the code for
+    /// other materials stays as it was.
+    #[inline(always)]
+    fn shade_textured(
+        &self,
+        surface: &Surface,
+        view: Vec3,
+        uv: glam::Vec2,
+        tangents: [Vec3; 2],
+        counts: &mut RayCounts,
+    ) -> Vec3 {
+        let scene = self.scene;
+        let (material, normal, tangent) = textured_at(
+            surface.material,
+            &scene.textures,
+            uv,
+            surface.normal,
+            tangents,
+        );
+        let visibility = ShadowRays {
+            integrator: self,
+            surface,
+            counts,
+        };
+        match &surface.gouraud {
+            Some((vertices, weights)) => shade_gouraud(
+                surface.point,
+                vertices,
+                *weights,
+                &material,
                 scene.ambient,
                 &scene.lights,
                 visibility,
@@ -197,7 +248,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 normal,
                 tangent,
                 view,
-                material,
+                &material,
                 scene.ambient,
                 &scene.lights,
                 visibility,
@@ -211,12 +262,6 @@ impl<K: Kernels> Integrator<'_, K> {
         let sphere = self.geometry.sphere(index);
         // Re-projected onto the surface: more accurate than o + t·d.
         let (point, mut normal) = sphere.surface_point(ray.at(t));
-        let material = &self.scene.materials[sphere.material as usize];
-        let uv = if material.maps.any() {
-            Some(sphere_uv_and_tangents(normal, sphere.radius))
-        } else {
-            None
-        };
         if normal.dot(ray.direction) > 0.0 {
             normal = -normal;
         }
@@ -227,8 +272,7 @@ impl<K: Kernels> Integrator<'_, K> {
             shadow_origin: point,
             // The f64 re-projection leaves an error of about an ulp of the point itself.
             magnitude: 0.0,
-            material,
-            uv,
+            material: &self.scene.materials[sphere.material as usize],
             gouraud: None,
         }
     }
@@ -250,18 +294,12 @@ impl<K: Kernels> Integrator<'_, K> {
             shadow_origin: point,
             magnitude: v0.abs().max(v1.abs()).max(v2.abs()).max_element(),
             material: &self.scene.materials[mesh.material as usize],
-            uv: None,
             gouraud: None,
         };
-        let weights = [1.0 - b1 - b2, b1, b2];
-        if surface.material.maps.any() {
-            let uv = mesh.face_uvs(info.face as usize);
-            let at = weights[0] * uv[0] + weights[1] * uv[1] + weights[2] * uv[2];
-            surface.uv = Some((at, triangle_tangents(triangle.vertices, uv)));
-        }
         if mesh.shading == Shading::Flat {
             return surface;
         }
+        let weights = [1.0 - b1 - b2, b1, b2];
         let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
         if self.terminator_fix {
             surface.shadow_origin =

@@ -9,7 +9,7 @@ use super::{Light, LightSample, Material};
 /// `n·l ≤ 0`. `normal`, `view` and `sample.direction` are unit vectors.
 #[inline(always)]
 pub fn shade_light(material: &Material, normal: Vec3, view: Vec3, sample: &LightSample) -> Vec3 {
-    shade_light_oriented(material, normal, None, view, sample)
+    reflected(material, normal, view, sample, Isotropic(material.exponent))
 }
 
 /// [`shade_light`] on a surface whose unit `tangent` (perpendicular to `normal`) is its u
@@ -25,6 +25,83 @@ pub fn shade_light_oriented(
     view: Vec3,
     sample: &LightSample,
 ) -> Vec3 {
+    match Anisotropic::of(material, normal, tangent) {
+        Some(lobe) => reflected(material, normal, view, sample, lobe),
+        None => shade_light(material, normal, view, sample),
+    }
+}
+
+/// The specular exponent for a light direction and the view (a trait, so that the isotropic
+/// lobe compiles to exactly its own code).
+trait Exponent: Copy {
+    fn exponent(&self, l: Vec3, view: Vec3) -> f32;
+}
+
+/// The same exponent in every direction.
+#[derive(Clone, Copy)]
+struct Isotropic(f32);
+
+impl Exponent for Isotropic {
+    #[inline(always)]
+    fn exponent(&self, _: Vec3, _: Vec3) -> f32 {
+        self.0
+    }
+}
+
+/// `pu` along the tangent, `pv` across it, about `normal`.
+#[derive(Clone, Copy)]
+struct Anisotropic {
+    pu: f32,
+    pv: f32,
+    normal: Vec3,
+    tangent: Vec3,
+}
+
+impl Anisotropic {
+    /// The anisotropic lobe of `material` at a surface with `tangent`; none when it is
+    /// isotropic (no `exponent_v`, or one equal to `exponent`) or there is no tangent.
+    #[inline(always)]
+    fn of(material: &Material, normal: Vec3, tangent: Option<Vec3>) -> Option<Self> {
+        match (material.maps.exponent_v, tangent) {
+            (Some(pv), Some(tangent)) if pv != material.exponent => Some(Self {
+                pu: material.exponent,
+                pv,
+                normal,
+                tangent,
+            }),
+            _ => None,
+        }
+    }
+}
+
+impl Exponent for Anisotropic {
+    /// `pu cos²φ + pv sin²φ`, φ the azimuth of l + v about the normal from the tangent; the
+    /// mean of the two where l + v lies along the normal (where r·v = 1 and the exponent does
+    /// not matter).
+    #[inline(always)]
+    fn exponent(&self, l: Vec3, view: Vec3) -> f32 {
+        let half = l + view;
+        let (x, y) = (
+            half.dot(self.tangent),
+            half.dot(self.normal.cross(self.tangent)),
+        );
+        let across = x * x + y * y;
+        if across <= 0.0 || !across.is_finite() {
+            return 0.5 * (self.pu + self.pv);
+        }
+        (self.pu * x * x + self.pv * y * y) / across
+    }
+}
+
+/// The Phong reflection of one light sample with the exponent `lobe` gives.
+#[inline(always)]
+fn reflected(
+    material: &Material,
+    normal: Vec3,
+    view: Vec3,
+    sample: &LightSample,
+    lobe: impl Exponent,
+) -> Vec3 {
     let l = sample.direction;
     let n_dot_l = normal.dot(l);
     if n_dot_l <= 0.0 {
@@ -34,29 +111,9 @@ pub fn shade_light_oriented(
     if material.has_specular() {
         let r = 2.0 * n_dot_l * normal - l;
         let r_dot_v = r.dot(view).max(0.0);
-        let exponent = match (material.maps.exponent_v, tangent) {
-            (Some(pv), Some(t)) => anisotropic_exponent(material.exponent, pv, normal, t, l + view),
-            _ => material.exponent,
-        };
-        reflectance += material.ks * specular_power(r_dot_v, exponent);
+        reflectance += material.ks * specular_power(r_dot_v, lobe.exponent(l, view));
     }
     sample.color * reflectance
-}
-
-/// `pu cos²φ + pv sin²φ`, φ the azimuth of `half` (l + v, not normalized) about `normal` from
-/// `tangent`; the mean of the two where `half` lies along the normal (where r·v = 1 and the
-/// exponent does not matter).
-#[inline(always)]
-fn anisotropic_exponent(pu: f32, pv: f32, normal: Vec3, tangent: Vec3, half: Vec3) -> f32 {
-    if pu == pv {
-        return pu;
-    }
-    let (x, y) = (half.dot(tangent), half.dot(normal.cross(tangent)));
-    let across = x * x + y * y;
-    if across <= 0.0 || !across.is_finite() {
-        return 0.5 * (pu + pv);
-    }
-    (pu * x * x + pv * y * y) / across
 }
 
 /// `x^p` for `x` in [0, 1]: by repeated squaring when `p` is a whole number up to 1024 (the
@@ -101,13 +158,14 @@ pub fn shade(
     lights: &[Light],
     visibility: impl Visibility,
 ) -> Vec3 {
-    shade_oriented(
-        point, normal, None, view, material, ambient, lights, visibility,
+    let lobe = Isotropic(material.exponent);
+    shade_with(
+        point, normal, view, material, ambient, lights, visibility, lobe,
     )
 }
 
 /// [`shade`] on a surface with unit `tangent` (its u direction), which anisotropic materials
-/// need ([`shade_light_oriented`]).
+/// need ([`shade_light_oriented`]); exactly [`shade`] for isotropic ones.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn shade_oriented(
@@ -118,14 +176,35 @@ pub fn shade_oriented(
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
+    visibility: impl Visibility,
+) -> Vec3 {
+    match Anisotropic::of(material, normal, tangent) {
+        Some(lobe) => shade_with(
+            point, normal, view, material, ambient, lights, visibility, lobe,
+        ),
+        None => shade(point, normal, view, material, ambient, lights, visibility),
+    }
+}
+
+/// The sum over `lights` with the exponents `lobe` gives.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn shade_with(
+    point: Vec3,
+    normal: Vec3,
+    view: Vec3,
+    material: &Material,
+    ambient: Vec3,
+    lights: &[Light],
     mut visibility: impl Visibility,
+    lobe: impl Exponent,
 ) -> Vec3 {
     let mut color = material.ka * ambient;
     for (index, light) in lights.iter().enumerate() {
         let Some(sample) = light.illuminate(point) else {
             continue;
         };
-        let contribution = shade_light_oriented(material, normal, tangent, view, &sample);
+        let contribution = reflected(material, normal, view, &sample, lobe);
         if contribution == Vec3::ZERO {
             continue;
         }
