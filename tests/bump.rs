@@ -1,7 +1,7 @@
 //! Bump mapping (notes §1.4: perturbing the shading normal) against the analytic normal of the
 //! height field the map holds: a plane whose height map is a sinusoid shades, at every pixel,
-//! as the surface y = s·h(u) would by its true normal; a sphere with a flat height map shades
-//! exactly as without one.
+//! as the surface y = s·h(u) would by its true normal; a sphere bumped by a sinusoid around its
+//! axis shades as the displaced sphere (R + s·h)·n would; a flat height map changes nothing.
 
 mod common;
 
@@ -117,6 +117,84 @@ fn a_flat_height_map_leaves_a_sphere_as_it_was() {
     assert!(
         changed > 300,
         "{changed} pixels changed by a wavy height map"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_bump_mapped_sphere_shades_by_the_analytic_normal_of_its_displaced_surface() {
+    // Height h(u) = ½ + ½ sin(2π·PERIODS·u) around the sphere (u = φ/2π); the displaced surface
+    // is (R + s·h(φ))·n(φ, θ). Blinn's formula leaves out terms of order s·h/R.
+    let dir = assets("sphere-analytic");
+    let s = 0.05;
+    let scene = common::scene_in(
+        &dir,
+        &format!(
+            r#"Scene(
+                camera: (position: (0.0, 0.0, 5.0), look_at: (0.0, 0.0, 0.0), fov: 30.0),
+                film: (width: 64, height: 64, samples: 1),
+                materials: {{ "b": (kd: (1.0, 1.0, 1.0), bump: Bump(path: "wave.png", scale: {s})) }},
+                objects: [ Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: "b") ],
+                lights: [ Directional(direction: (-0.5, -0.3, -1.0), color: (1.0, 1.0, 1.0)) ],
+            )"#
+        ),
+    );
+    let image = common::render_scene(&scene);
+    let camera = common::TestCamera::new(
+        DVec3::new(0.0, 0.0, 5.0),
+        DVec3::ZERO,
+        DVec3::Y,
+        30.0,
+        64,
+        64,
+    );
+    let to_light = DVec3::new(0.5, 0.3, 1.0).normalize();
+    let tau = std::f64::consts::TAU;
+    let (mut checked, mut varied) = (0, 0.0f64);
+    for y in 0..64 {
+        for x in 0..64 {
+            let d = camera.direction(x, y);
+            let (b, c) = (camera.eye.dot(d), camera.eye.length_squared() - 1.0);
+            let disc = b * b - c;
+            if disc <= 0.0 {
+                continue;
+            }
+            let n = camera.eye + d * (-b - disc.sqrt());
+            // Away from the silhouette and the poles.
+            if n.z < 0.3 || n.y.abs() > 0.8 {
+                continue;
+            }
+            let phi = (-n.z).atan2(n.x).rem_euclid(tau);
+            let theta = n.y.acos();
+            let u = phi / tau;
+            // n(φ, θ) = (cos φ sin θ, cos θ, −sin φ sin θ) and its derivatives.
+            let dn_dphi = DVec3::new(-phi.sin() * theta.sin(), 0.0, -phi.cos() * theta.sin());
+            let dn_dtheta = DVec3::new(
+                phi.cos() * theta.cos(),
+                -theta.sin(),
+                -phi.sin() * theta.cos(),
+            );
+            let h = height(u);
+            let dh_dphi = 0.5 * tau * PERIODS * (tau * PERIODS * u).cos() / tau;
+            let radius = 1.0 + s * h;
+            let along_phi = s * dh_dphi * n + radius * dn_dphi;
+            let along_theta = radius * dn_dtheta;
+            let mut normal = along_phi.cross(along_theta).normalize();
+            if normal.dot(n) < 0.0 {
+                normal = -normal;
+            }
+            let expected = DVec3::splat(normal.dot(to_light).max(0.0));
+            let got = image.get(x, y);
+            let error = common::diff(got, expected);
+            assert!(error < 5e-3, "({x}, {y}) u {u:.4}: {got} vs {expected}");
+            varied = varied.max((expected.x - n.dot(to_light).max(0.0)).abs());
+            checked += 1;
+        }
+    }
+    assert!(checked > 800, "{checked}");
+    assert!(
+        varied > 0.02,
+        "the bumps barely change the shading: {varied}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
