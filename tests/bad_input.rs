@@ -276,8 +276,28 @@ fn paths_that_are_not_regular_files_are_refused_before_reading() {
     let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
     assert!(made.success());
     let scene = scene_with_mesh(&dir, &fifo.display().to_string());
+    // And as a texture: a FIFO and a device.
+    let textured = |name: &str, texture: &str| {
+        let path = dir.join(name);
+        let text = format!(
+            r#"Scene(camera: (position: (0.0, 0.0, 5.0), look_at: (0.0, 0.0, 0.0), fov: 40.0),
+                film: (width: 8, height: 8),
+                materials: {{ "t": (kd: Texture(path: "{texture}")) }},
+                objects: [ Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: "t") ])"#
+        );
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let texture_fifo = textured("texture_fifo.ron", &fifo.display().to_string());
+    let texture_device = textured("texture_device.ron", "/dev/zero");
     let image = dir.join("out.png");
-    for target in [Path::new("/dev/zero"), fifo.as_path(), scene.as_path()] {
+    for target in [
+        Path::new("/dev/zero"),
+        fifo.as_path(),
+        scene.as_path(),
+        texture_fifo.as_path(),
+        texture_device.as_path(),
+    ] {
         let out = render_bounded(target, &image);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{}: {stderr}", target.display());

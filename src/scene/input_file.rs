@@ -19,6 +19,8 @@ pub enum Content {
     /// Text up to a binary payload (a PLY header): no NUL byte in the first 64 KiB before the
     /// payload begins.
     TextHeader,
+    /// Binary data (an image): any bytes.
+    Binary,
 }
 
 /// Reads the whole input file of the given `kind` ("scene", "mesh") at `path`, of at most
@@ -97,6 +99,7 @@ fn check_text(
             let end = find(head, b"end_header").unwrap_or(head.len());
             &head[..end]
         }
+        Content::Binary => return Ok(()),
     };
     // UTF-16 text is full of NUL bytes; its readers decode it.
     if super::text_encoding::has_utf16_bom(text) {

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 
 use super::error::{InputError, InputErrorKind};
+use super::input_file::{Content, read_input_file};
 use super::mesh_file::available_memory;
 use crate::shade::Texture;
 
@@ -70,18 +71,13 @@ fn read_texture_with_digest(
     path: &Path,
     usage: TextureUse,
 ) -> Result<(Texture, [u8; 16]), InputError> {
-    let size = std::fs::metadata(path)
-        .map_err(|e| texture_error(path, format!("cannot open texture: {e}")))?
-        .len();
-    if size > MAX_TEXTURE_FILE_BYTES {
-        return Err(InputError::new(
-            InputErrorKind::Limit,
-            path,
-            format!("texture file is {size} bytes; the limit is {MAX_TEXTURE_FILE_BYTES}"),
-        ));
-    }
-    let bytes = std::fs::read(path)
-        .map_err(|e| texture_error(path, format!("cannot read texture: {e}")))?;
+    let bytes = read_input_file(
+        path,
+        "texture",
+        MAX_TEXTURE_FILE_BYTES,
+        InputErrorKind::Unreadable,
+        Content::Binary,
+    )?;
     let reader = || {
         image::ImageReader::new(std::io::Cursor::new(&bytes))
             .with_guessed_format()
