@@ -1,6 +1,7 @@
 //! Turning parsed scene records into a [`Scene`]: every value checked, with a message that names
 //! the field, the value and where it is in the file.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -63,6 +64,8 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, InputError> {
 struct Objects {
     spheres: Vec<Sphere>,
     meshes: Vec<Mesh>,
+    /// For each mesh, its place in `objects` (a mesh split by material has several meshes).
+    mesh_objects: Vec<usize>,
     warnings: Vec<String>,
 }
 
@@ -175,6 +178,7 @@ impl<'a> Validator<'a> {
         let Objects {
             spheres,
             meshes,
+            mesh_objects,
             mut warnings,
         } = self.objects(
             &d.objects,
@@ -185,7 +189,11 @@ impl<'a> Validator<'a> {
             lights.push(self.light(i, light)?);
         }
         warnings.extend(lights_inside_objects(
-            &lights, &spheres, &meshes, &d.objects,
+            &lights,
+            &spheres,
+            &meshes,
+            &mesh_objects,
+            &d.objects,
         ));
         Ok(Scene {
             path: self.path.to_path_buf(),
@@ -225,6 +233,7 @@ impl<'a> Validator<'a> {
     ) -> Result<Objects, InputError> {
         let mut spheres = Vec::new();
         let mut meshes = Vec::new();
+        let mut mesh_objects = Vec::new();
         let mut warnings = Vec::new();
         for (i, object) in objects.iter().enumerate() {
             let field = format!(".objects[{i}]");
@@ -264,6 +273,7 @@ impl<'a> Validator<'a> {
                     if material.is_some() {
                         self.check_uvs(&field, path, &mut mesh, &table)?;
                         meshes.push(mesh);
+                        mesh_objects.push(i);
                         continue;
                     }
                     let file = self.base.join(path);
@@ -290,6 +300,7 @@ impl<'a> Validator<'a> {
                     for mut part in split_by_material(mesh, &parts) {
                         self.check_uvs(&field, path, &mut part, &table)?;
                         meshes.push(part);
+                        mesh_objects.push(i);
                     }
                 }
             }
@@ -302,6 +313,7 @@ impl<'a> Validator<'a> {
         Ok(Objects {
             spheres,
             meshes,
+            mesh_objects,
             warnings,
         })
     }
@@ -749,21 +761,34 @@ fn lights_inside_objects(
     lights: &[Light],
     spheres: &[Sphere],
     meshes: &[Mesh],
+    mesh_objects: &[usize],
     objects: &[ObjectDescription],
 ) -> Vec<String> {
-    // Each sphere and mesh with its place in `objects` and what to call it.
-    let mut sphere_names = Vec::new();
-    let mut mesh_names = Vec::new();
-    for (i, object) in objects.iter().enumerate() {
-        match object {
-            ObjectDescription::Sphere { .. } => {
-                sphere_names.push(format!("objects[{i}] (a sphere)"))
-            }
-            ObjectDescription::Mesh { path, .. } => {
-                mesh_names.push(format!("objects[{i}] (the closed mesh `{path}`)"))
-            }
+    // Each sphere and mesh object with what to call it; a mesh split by material is tested
+    // whole, its parts joined again.
+    let sphere_names: Vec<String> = objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| matches!(o, ObjectDescription::Sphere { .. }))
+        .map(|(i, _)| format!("objects[{i}] (a sphere)"))
+        .collect();
+    let mut parts_by_object: Vec<(usize, Vec<&Mesh>)> = Vec::new();
+    for (mesh, &object) in meshes.iter().zip(mesh_objects) {
+        match parts_by_object.last_mut() {
+            Some((last, parts)) if *last == object => parts.push(mesh),
+            _ => parts_by_object.push((object, vec![mesh])),
         }
     }
+    let whole_meshes: Vec<(Cow<Mesh>, String)> = parts_by_object
+        .into_iter()
+        .map(|(object, parts)| {
+            let ObjectDescription::Mesh { path, .. } = &objects[object] else {
+                unreachable!("meshes come from Mesh objects")
+            };
+            let name = format!("objects[{object}] (the closed mesh `{path}`)");
+            (joined(&parts), name)
+        })
+        .collect();
     let mut warnings = Vec::new();
     for (i, light) in lights.iter().enumerate() {
         let (Light::Point { position, .. } | Light::Spot { position, .. }) = *light else {
@@ -773,10 +798,7 @@ fn lights_inside_objects(
             .iter()
             .zip(&sphere_names)
             .filter(|(s, _)| (position - s.center).length() < s.radius);
-        let in_meshes = meshes
-            .iter()
-            .zip(&mesh_names)
-            .filter(|(m, _)| m.encloses(position));
+        let in_meshes = whole_meshes.iter().filter(|(m, _)| m.encloses(position));
         let inside: Vec<&str> = in_spheres
             .map(|(_, n)| n.as_str())
             .chain(in_meshes.map(|(_, n)| n.as_str()))
@@ -789,6 +811,23 @@ fn lights_inside_objects(
         }
     }
     warnings
+}
+
+/// The positions and faces of `parts` as one mesh (all `encloses` needs); the one part itself
+/// when there is one.
+fn joined<'a>(parts: &[&'a Mesh]) -> Cow<'a, Mesh> {
+    if let [only] = parts {
+        return Cow::Borrowed(*only);
+    }
+    let mut whole = Mesh::default();
+    for part in parts {
+        let base = whole.positions.len() as u32;
+        whole.positions.extend(&part.positions);
+        whole
+            .faces
+            .extend(part.faces.iter().map(|f| f.map(|i| base + i)));
+    }
+    Cow::Owned(whole)
 }
 
 /// Checks an image size and sample count against the documented limits; on failure names the
