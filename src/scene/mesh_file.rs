@@ -135,10 +135,12 @@ fn parse_obj_with(path: &Path, bytes: &[u8], materials: bool) -> Result<MeshData
         ignore_lines: true,
     };
     // tobj splits the faces into a model per `usemtl` only for names its material list holds:
-    // it is given the names themselves as a library, and phongrt reads the real ones.
-    let for_tobj = format!("mtllib {NAMES_LIBRARY}\n{}", scan.text);
+    // it is given the names themselves as a library, and phongrt reads the real ones. (The
+    // line naming that library is read ahead of the text, not copied in front of it.)
+    let names_line = format!("mtllib {NAMES_LIBRARY}\n");
+    let mut for_tobj = std::io::Read::chain(names_line.as_bytes(), scan.text.as_bytes());
     let names = &scan.names;
-    let (models, _) = tobj::load_obj_buf(&mut Cursor::new(for_tobj), &options, |p| {
+    let (models, _) = tobj::load_obj_buf(&mut for_tobj, &options, |p| {
         if p != Path::new(NAMES_LIBRARY) {
             return Err(tobj::LoadError::OpenFileFailed);
         }
@@ -201,10 +203,8 @@ fn scan_obj_materials<'a>(
     let mut libraries = Vec::new();
     let mut unnamed_lines = Vec::new();
     for (i, line) in text.lines().enumerate() {
-        let trimmed = line.trim();
-        let (keyword, rest) = match trimmed.split_once(char::is_whitespace) {
-            Some((k, r)) => (k, r.trim()),
-            None => (trimmed, ""),
+        let Some((keyword, rest)) = mtl::split_keyword(line.trim()) else {
+            continue;
         };
         let at = Location {
             line: i + 1,

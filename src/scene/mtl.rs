@@ -236,8 +236,9 @@ fn map_file(rest: &str) -> Option<&str> {
         .filter(|w| !w.starts_with('-'))
 }
 
-/// The keyword of a statement line and the rest, trimmed; `None` for a blank line.
-fn split_keyword(line: &str) -> Option<(&str, &str)> {
+/// The keyword of a statement line (trimmed at the start) and the rest, trimmed; `None` for a
+/// blank line. OBJ lines are split the same way.
+pub(super) fn split_keyword(line: &str) -> Option<(&str, &str)> {
     let keyword = line.split_whitespace().next()?;
     Some((keyword, line[keyword.len()..].trim()))
 }
