@@ -10,21 +10,10 @@ use crate::scene::{InputError, InputErrorKind};
 /// Reads an EXR image that is part of a larger one: its pixels (its data window), where it lies
 /// (the display window's size and its first row) and its text attributes.
 pub fn read_exr_part(path: &Path) -> Result<(Image, ExrPart), InputError> {
-    let fail = |e: exr::error::Error| {
-        InputError::new(
-            InputErrorKind::Unreadable,
-            path,
-            format!("cannot read EXR image: {e}"),
-        )
-    };
-    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(fail)?;
-    let header = meta.headers.first().ok_or_else(|| {
-        InputError::new(InputErrorKind::Unreadable, path, "EXR file has no image")
-    })?;
-    let display = header.shared_attributes.display_window.size;
-    let first_row = header.own_attributes.layer_position.y();
-    let attributes = header
-        .own_attributes
+    let exr = read_exr_layer(path)?;
+    let display = exr.attributes.display_window.size;
+    let layer = &exr.layer_data.attributes;
+    let attributes = layer
         .other
         .iter()
         .filter_map(|(name, value)| match value {
@@ -34,33 +23,47 @@ pub fn read_exr_part(path: &Path) -> Result<(Image, ExrPart), InputError> {
             _ => None,
         })
         .collect();
-    let image = read_exr(path)?;
     let part = ExrPart {
         display: (display.width() as u32, display.height() as u32),
-        first_row: first_row.max(0) as u32,
+        first_row: layer.layer_position.y().max(0) as u32,
         attributes,
     };
-    Ok((image, part))
+    Ok((exr.layer_data.channel_data.pixels, part))
 }
 
 /// Reads the first RGB(A) layer of an EXR file as a linear image.
 pub fn read_exr(path: &Path) -> Result<Image, InputError> {
-    let result = exr::prelude::read_first_rgba_layer_from_file(
+    read_exr_layer(path).map(|exr| exr.layer_data.channel_data.pixels)
+}
+
+/// The first RGB(A) layer of an EXR file, as exr's image with the file's and the layer's
+/// attributes.
+type ExrLayer =
+    exr::image::Image<exr::image::Layer<exr::image::SpecificChannels<Image, RgbaChannels>>>;
+
+/// The channels exr finds for an RGB(A) layer.
+type RgbaChannels = (
+    exr::meta::attribute::ChannelDescription,
+    exr::meta::attribute::ChannelDescription,
+    exr::meta::attribute::ChannelDescription,
+    Option<exr::meta::attribute::ChannelDescription>,
+);
+
+fn read_exr_layer(path: &Path) -> Result<ExrLayer, InputError> {
+    exr::prelude::read_first_rgba_layer_from_file(
         path,
         |resolution, _| Image::new(resolution.width() as u32, resolution.height() as u32),
         |image: &mut Image, position, (r, g, b, _a): (f32, f32, f32, f32)| {
             image.set(position.x() as u32, position.y() as u32, Vec3::new(r, g, b));
         },
-    );
-    result
-        .map(|i| i.layer_data.channel_data.pixels)
-        .map_err(|e| {
-            InputError::new(
-                InputErrorKind::Unreadable,
-                path,
-                format!("cannot read EXR image: {e}"),
-            )
-        })
+    )
+    .map_err(|e| {
+        InputError::new(
+            InputErrorKind::Unreadable,
+            path,
+            format!("cannot read EXR image: {e}"),
+        )
+    })
 }
 
 /// Reads an image for comparison: linear EXR, or PNG decoded from sRGB to linear.

@@ -537,11 +537,23 @@ impl<'a> Validator<'a> {
             "bump scale",
             bump.scale.unwrap_or(1.0),
         )?;
-        let file = self.base.join(&bump.path);
-        match self.textures.load(&file, TextureUse::Data) {
-            Ok(i) => Ok((i, scale as f32)),
-            Err(e) => Err(self.error(&field, format!("bump map `{}`: {}", bump.path, e.message))),
-        }
+        let texture = self.texture(&field, "bump map", &bump.path, TextureUse::Data)?;
+        Ok((texture, scale as f32))
+    }
+
+    /// The texture at `path` (relative to the scene) for `usage`; an error at `field`, naming
+    /// it as `what`, when it cannot be read.
+    fn texture(
+        &mut self,
+        field: &str,
+        what: &str,
+        path: &str,
+        usage: TextureUse,
+    ) -> Result<u32, InputError> {
+        let file = self.base.join(path);
+        self.textures
+            .load(&file, usage)
+            .map_err(|e| self.error(field, format!("{what} `{path}`: {}", e.message)))
     }
 
     /// A material's color `name` at `field`: a constant (black when left out), or a texture,
@@ -558,14 +570,8 @@ impl<'a> Validator<'a> {
             None => Ok(Vec3::ZERO),
             Some(ColorDescription::Rgb(t)) => self.color(&field, name, *t),
             Some(ColorDescription::Texture(TextureDescription { path })) => {
-                let file = self.base.join(path);
-                match self.textures.load(&file, TextureUse::Color) {
-                    Ok(i) => {
-                        *map = Some(i);
-                        Ok(Vec3::ZERO)
-                    }
-                    Err(e) => Err(self.error(&field, format!("texture `{path}`: {}", e.message))),
-                }
+                *map = Some(self.texture(&field, "texture", path, TextureUse::Color)?);
+                Ok(Vec3::ZERO)
             }
         }
     }
