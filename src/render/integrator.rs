@@ -360,7 +360,7 @@ impl<K: Kernels> Integrator<'_, K> {
 /// `n`: u = φ/2π with φ = atan2(−z, x) in [0, 2π) (around +y), v = 1 − θ/π with θ = acos(y)
 /// (v = 1 at the top pole). The same as Mitsuba's sphere turned so that its z axis is +y.
 #[inline(always)]
-pub fn sphere_uv(n: Vec3) -> glam::Vec2 {
+fn sphere_uv(n: Vec3) -> glam::Vec2 {
     let phi = libm::atan2f(-n.z, n.x);
     let u = if phi < 0.0 {
         phi + std::f32::consts::TAU
@@ -412,16 +412,23 @@ fn triangle_tangents(vertices: [Vec3; 3], uvs: [glam::Vec2; 3]) -> [Vec3; 2] {
 }
 
 /// [`sphere_uv`] and the tangents ∂p/∂u, ∂p/∂v of a sphere of `radius` at outward unit normal
-/// `n` (p = r·(cos φ sin θ, cos θ, −sin φ sin θ), u = φ/2π, v = 1 − θ/π).
+/// `n`: with n = (cos φ sin θ, cos θ, −sin φ sin θ), u = φ/2π and v = 1 − θ/π, ∂p/∂φ =
+/// r·(n_z, 0, −n_x) and ∂p/∂θ = r·(n_x n_y / sin θ, −sin θ, n_z n_y / sin θ), sin θ = |(n_x, n_z)|.
+/// Zero at the poles, where the parameterization has no tangents.
 #[inline(always)]
 fn sphere_uv_and_tangents(n: Vec3, radius: f32) -> (glam::Vec2, [Vec3; 2]) {
     let uv = sphere_uv(n);
-    let (tau, pi) = (std::f32::consts::TAU, std::f32::consts::PI);
-    let phi = uv.x * tau;
-    let theta = (1.0 - uv.y) * pi;
-    let (sin_phi, cos_phi) = (libm::sinf(phi), libm::cosf(phi));
-    let (sin_theta, cos_theta) = (libm::sinf(theta), libm::cosf(theta));
-    let dp_dphi = radius * Vec3::new(-sin_phi * sin_theta, 0.0, -cos_phi * sin_theta);
-    let dp_dtheta = radius * Vec3::new(cos_phi * cos_theta, -sin_theta, -sin_phi * cos_theta);
-    (uv, [tau * dp_dphi, -pi * dp_dtheta])
+    let sin_theta = glam::Vec2::new(n.x, n.z).length();
+    if sin_theta == 0.0 {
+        return (uv, [Vec3::ZERO; 2]);
+    }
+    let dp_dphi = radius * Vec3::new(n.z, 0.0, -n.x);
+    let dp_dtheta = radius * Vec3::new(n.x * n.y / sin_theta, -sin_theta, n.z * n.y / sin_theta);
+    (
+        uv,
+        [
+            std::f32::consts::TAU * dp_dphi,
+            -std::f32::consts::PI * dp_dtheta,
+        ],
+    )
 }
