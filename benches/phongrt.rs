@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
 use phongrt::PreparedScene;
-use phongrt::geometry::{Geometry, Ray};
+use phongrt::geometry::{Geometry, PACKET, Ray};
 use phongrt::render::{Camera, RenderOptions};
 use phongrt::scene::Scene;
 use phongrt::shade::{Falloff, Light, Material, SpotCone, shade};
@@ -37,13 +37,13 @@ fn frames(c: &mut Criterion) {
 }
 
 /// The 102 400-triangle torus of `big_mesh` alone (without its sphere) and a camera ray
-/// through every pixel center.
+/// through every pixel center, 8 × 8 block after block (each block's 64 rays in a row).
 fn big_mesh() -> (Geometry, Vec<Ray>) {
     let scene = Scene::load(&root().join("scenes/big_mesh.ron")).unwrap();
     let geometry = Geometry::build(&[], &scene.meshes);
     let camera = Camera::perspective(&scene.camera, 320, 240);
-    let rays = (0..240)
-        .flat_map(|y| (0..320).map(move |x| (x, y)))
+    let rays = (0..30 * 40)
+        .flat_map(|block| (0..64).map(move |i| (block % 40 * 8 + i % 8, block / 40 * 8 + i / 8)))
         .map(|(x, y)| camera.ray(x as f32 + 0.5, y as f32 + 0.5))
         .collect();
     (geometry, rays)
@@ -66,6 +66,17 @@ fn traversal(c: &mut Criterion) {
             rays.iter()
                 .filter(|r| geometry.closest_hit(r).is_some())
                 .count()
+        })
+    });
+    group.bench_function("closest_hit_camera_ray_packets", |b| {
+        let mut hits = vec![None; PACKET];
+        b.iter(|| {
+            let mut found = 0;
+            for block in rays.chunks(PACKET) {
+                geometry.packet_hits(block, &mut hits[..block.len()]);
+                found += hits.iter().filter(|h| h.is_some()).count();
+            }
+            found
         })
     });
     group.throughput(criterion::Throughput::Elements(shadow_rays.len() as u64));

@@ -13,6 +13,7 @@ mod bundle;
 mod frustum;
 mod mesh;
 mod offset;
+mod packet;
 mod queries;
 mod ray;
 mod sphere;
@@ -24,12 +25,14 @@ pub use bundle::{BUNDLE_PRIMITIVES, Bundle};
 pub use frustum::Frustum;
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
 pub use offset::{offset_ray_origin, shadow_terminator_origin};
+pub use packet::{
+    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, PACKET, lanes_box_hits_portable,
+    lanes_triangle_portable,
+};
 pub use queries::{Geometry, Hit, HitKind};
 pub use ray::Ray;
 pub use sphere::Sphere;
 pub use triangle::{PackedTriangle, RayShear, Triangle};
-#[cfg(target_arch = "x86_64")]
-pub(crate) use wide::wide_node_hits_avx2;
 pub use wide::{WideBvh, WideNode, WideRay, wide_node_hits_portable};
 
 /// A deterministic xorshift generator of numbers in [−1, 1], for the geometry tests.

@@ -186,7 +186,6 @@ impl Geometry {
     #[inline(always)]
     pub(crate) fn closest_hit_with<K: Kernels>(&self, kernels: K, ray: &Ray) -> Option<Hit> {
         let mut best: Option<Hit> = None;
-        let mut tmax = ray.tmax;
         if let Some(triangles) = &self.triangles {
             let mut test = NearestTriangle {
                 packed: &self.packed,
@@ -196,21 +195,69 @@ impl Geometry {
             };
             triangles.closest(kernels, ray, &mut test);
             best = test.best;
-            if let Some(h) = best {
-                tmax = h.t;
+        }
+        self.nearest_sphere_after(kernels, ray, best)
+    }
+
+    /// The nearest hit along `ray`: `best` (the nearest triangle hit, if any) or a sphere
+    /// before it.
+    #[inline(always)]
+    fn nearest_sphere_after<K: Kernels>(
+        &self,
+        kernels: K,
+        ray: &Ray,
+        best: Option<Hit>,
+    ) -> Option<Hit> {
+        let Some(spheres) = &self.spheres else {
+            return best;
+        };
+        let query = Ray {
+            tmax: best.map_or(ray.tmax, |h| h.t),
+            ..*ray
+        };
+        let mut test = NearestSphere {
+            spheres: &spheres.primitives,
+            ray,
+            best,
+        };
+        spheres.closest(kernels, &query, &mut test);
+        test.best
+    }
+
+    /// The nearest hits of `rays` (at most [`super::PACKET`] camera rays, one block's) into `out`: the
+    /// distances [`Geometry::closest_hit`] finds, with the triangles traced as one packet (see
+    /// the `packet` module for which of two triangles at exactly the same distance is hit).
+    pub fn packet_hits(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
+        struct Work<'a>(&'a Geometry, &'a [Ray], &'a mut [Option<Hit>]);
+        impl SimdWork for Work<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run<K: Kernels>(self, kernels: K) {
+                self.0.packet_hits_with(kernels, self.1, self.2)
             }
         }
-        if let Some(spheres) = &self.spheres {
-            let query = Ray { tmax, ..*ray };
-            let mut test = NearestSphere {
-                spheres: &spheres.primitives,
-                ray,
-                best,
-            };
-            spheres.closest(kernels, &query, &mut test);
-            best = test.best;
+        self.simd.dispatch(Work(self, rays, out))
+    }
+
+    /// [`Geometry::packet_hits`] with `kernels`, compiled where it is called.
+    #[inline(always)]
+    pub(crate) fn packet_hits_with<K: Kernels>(
+        &self,
+        kernels: K,
+        rays: &[Ray],
+        out: &mut [Option<Hit>],
+    ) {
+        match &self.triangles {
+            Some(triangles) => {
+                super::packet::closest_triangles(kernels, triangles, &self.packed, rays, out)
+            }
+            None => out.fill(None),
         }
-        best
+        if self.spheres.is_some() {
+            for i in 0..rays.len() {
+                out[i] = self.nearest_sphere_after(kernels, &rays[i], out[i]);
+            }
+        }
     }
 
     /// [`Geometry::occluded`] with `kernels`, compiled where it is called.

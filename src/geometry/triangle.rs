@@ -18,9 +18,9 @@ use super::Ray;
 /// `a[kx] − sx·a[kz]`, `a[ky] − sy·a[kz]` and `sz·a[kz]`, without indexing by axis per vertex.
 #[derive(Clone, Copy, Debug)]
 pub struct RayShear {
-    row_x: Vec3,
-    row_y: Vec3,
-    row_z: Vec3,
+    pub(super) row_x: Vec3,
+    pub(super) row_y: Vec3,
+    pub(super) row_z: Vec3,
 }
 
 impl RayShear {
@@ -82,9 +82,9 @@ pub struct TriangleHit {
 /// three edge functions) at once in one SIMD register.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PackedTriangle {
-    x: Vec3A,
-    y: Vec3A,
-    z: Vec3A,
+    pub(super) x: Vec3A,
+    pub(super) y: Vec3A,
+    pub(super) z: Vec3A,
 }
 
 impl From<&Triangle> for PackedTriangle {

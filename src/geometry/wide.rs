@@ -18,9 +18,9 @@ use super::accel::PrimitiveTest;
 use crate::simd::Kernels;
 
 /// A child slot with nothing in it.
-const EMPTY: u32 = u32::MAX;
+pub(super) const EMPTY: u32 = u32::MAX;
 /// Set in a child slot that holds a leaf: `LEAF | first << 4 | count`.
-const LEAF: u32 = 1 << 31;
+pub(super) const LEAF: u32 = 1 << 31;
 
 /// Eight child boxes, one array per plane (`min[axis][child]`), and what each child is.
 #[derive(Clone, Copy, Debug)]
@@ -31,13 +31,13 @@ pub struct WideNode {
     /// The children's upper planes, by axis.
     pub max: [[f32; 8]; 3],
     /// Each child: a node index, a leaf (`LEAF | first << 4 | count`), or `EMPTY`.
-    child: [u32; 8],
+    pub(super) child: [u32; 8],
 }
 
 /// A BVH of [`WideNode`]s; node 0 is the root.
 #[derive(Clone, Debug, Default)]
 pub struct WideBvh {
-    nodes: Vec<WideNode>,
+    pub(super) nodes: Vec<WideNode>,
 }
 
 impl WideBvh {
@@ -162,43 +162,9 @@ pub fn wide_node_hits_portable(node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]
     (mask, near)
 }
 
-/// [`wide_node_hits_portable`] for all eight children at once in AVX2 registers.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-pub fn wide_node_hits_avx2(node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
-    use std::arch::x86_64::*;
-
-    let load = |plane: &[f32; 8]| crate::simd::from_lanes(*plane);
-    let mut entry = [_mm256_setzero_ps(); 3];
-    let mut exit = [_mm256_setzero_ps(); 3];
-    for axis in 0..3 {
-        let (first, second) = if ray.negative[axis] {
-            (&node.max[axis], &node.min[axis])
-        } else {
-            (&node.min[axis], &node.max[axis])
-        };
-        let origin = _mm256_set1_ps(ray.origin[axis]);
-        let inverse = _mm256_set1_ps(ray.inverse[axis]);
-        entry[axis] = _mm256_mul_ps(_mm256_sub_ps(load(first), origin), inverse);
-        exit[axis] = _mm256_mul_ps(_mm256_sub_ps(load(second), origin), inverse);
-    }
-    // `_mm256_max_ps(a, b)` is `a > b ? a : b`, as in the portable test.
-    let enter = _mm256_max_ps(
-        _mm256_max_ps(_mm256_max_ps(entry[0], entry[1]), entry[2]),
-        _mm256_set1_ps(ray.tmin),
-    );
-    let leave = _mm256_min_ps(
-        _mm256_min_ps(_mm256_min_ps(exit[0], exit[1]), exit[2]),
-        _mm256_set1_ps(ray.tmax),
-    );
-    let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(enter, leave)) as u32;
-    (mask, crate::simd::to_lanes(enter))
-}
-
 /// A traversal stack: the first entries in an array, cheap to set up for every ray, the rest (a
 /// deep tree, seldom) in a vector that allocates only when it is used.
-struct Stack<E> {
+pub(super) struct Stack<E> {
     near: [E; 32],
     far: Vec<E>,
     len: usize,
@@ -206,7 +172,7 @@ struct Stack<E> {
 
 impl<E: Copy> Stack<E> {
     #[inline(always)]
-    fn new(first: E) -> Self {
+    pub(super) fn new(first: E) -> Self {
         Self {
             near: [first; 32],
             far: Vec::new(),
@@ -215,7 +181,7 @@ impl<E: Copy> Stack<E> {
     }
 
     #[inline(always)]
-    fn push(&mut self, e: E) {
+    pub(super) fn push(&mut self, e: E) {
         if self.len < 32 {
             self.near[self.len] = e;
         } else {
@@ -225,7 +191,7 @@ impl<E: Copy> Stack<E> {
     }
 
     #[inline(always)]
-    fn pop(&mut self) -> Option<E> {
+    pub(super) fn pop(&mut self) -> Option<E> {
         if self.len == 0 {
             return None;
         }
@@ -249,9 +215,22 @@ pub fn closest<K: Kernels>(
     offset: usize,
     test: &mut impl PrimitiveTest,
 ) -> Option<f32> {
+    closest_below(kernels, bvh, 0, ray, offset, test)
+}
+
+/// [`closest`] in the subtree under `start` (a child slot's contents: a node index or a leaf).
+#[inline(always)]
+pub(super) fn closest_below<K: Kernels>(
+    kernels: K,
+    bvh: &WideBvh,
+    start: u32,
+    ray: &WideRay,
+    offset: usize,
+    test: &mut impl PrimitiveTest,
+) -> Option<f32> {
     let mut query = *ray;
     let mut found = false;
-    let mut stack = Stack::new((0u32, f32::NEG_INFINITY));
+    let mut stack = Stack::new((start, f32::NEG_INFINITY));
     while let Some((child, entry)) = stack.pop() {
         if entry > query.tmax {
             continue;

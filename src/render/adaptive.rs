@@ -166,10 +166,15 @@ pub(super) fn center_tile<K: Kernels>(
     );
     let mut border_edges = Vec::new();
     let bundles = TileBundles::new(integrator, tile);
+    let mut centers = Vec::with_capacity(tile.pixel_count());
     for (x, y) in tile.pixels() {
+        centers.push(integrator.camera.ray(x as f32 + 0.5, y as f32 + 0.5));
+    }
+    let mut hits = vec![None; centers.len()];
+    bundles.hits(integrator, tile, &centers, &mut hits);
+    for (i, (x, y)) in tile.pixels().enumerate() {
         let bundle = bundles.at(x, y);
-        let ray = integrator.camera.ray(x as f32 + 0.5, y as f32 + 0.5);
-        let (color, object) = integrator.trace_object(&ray, bundle, &mut rays);
+        let (color, object) = integrator.color_of(&centers[i], hits[i], &mut rays);
         pixels.push(color);
         objects.push(object);
         let outer_sides = [

@@ -1,10 +1,12 @@
-//! The camera-ray bundles of a tile: one per 8 × 8 block of pixels it covers, so that a block
-//! whose rays can meet only a few primitives tests those directly (see
-//! [`crate::geometry::Bundle`]). Blocks are fixed on the film, whatever the tile size, so a
-//! pixel's rays never depend on how the image was cut into tiles.
+//! The camera rays of a tile, block by block: one bundle per 8 × 8 block of pixels it covers,
+//! so that a block whose rays can meet only a few primitives tests those directly (see
+//! [`crate::geometry::Bundle`]), and the rays of every other block traced as one packet (see
+//! [`crate::geometry::Geometry::packet_hits`]). Blocks are fixed on the film, whatever the tile
+//! size, and neither path's hit depends on the other rays traced with it, so a pixel's rays
+//! never depend on how the image was cut into tiles.
 
 use super::{Integrator, Tile};
-use crate::geometry::Bundle;
+use crate::geometry::{Bundle, Hit, PACKET, Ray};
 use crate::simd::Kernels;
 
 /// Edge of a block in pixels.
@@ -51,5 +53,55 @@ impl TileBundles {
     pub(super) fn at(&self, x: u32, y: u32) -> Option<&Bundle> {
         let (column, row) = (x / BLOCK - self.first_column, y / BLOCK - self.first_row);
         self.bundles[(row * self.columns + column) as usize].as_ref()
+    }
+
+    /// The nearest hits of `rays`, one per pixel of `tile` in [`Tile::pixels`] order, into
+    /// `hits`: block by block, by the block's bundle or as one packet.
+    #[inline(always)]
+    pub(super) fn hits<K: Kernels>(
+        &self,
+        integrator: &Integrator<K>,
+        tile: &Tile,
+        rays: &[Ray],
+        hits: &mut [Option<Hit>],
+    ) {
+        let geometry = integrator.geometry;
+        let kernels = integrator.kernels();
+        let mut block_rays = [Ray::new(glam::Vec3::ZERO, glam::Vec3::Z, 0.0); PACKET];
+        let mut block_hits = [None; PACKET];
+        let mut at = [0usize; PACKET];
+        let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
+        let mut y0 = tile.y;
+        while y0 < y_end {
+            let y1 = ((y0 / BLOCK + 1) * BLOCK).min(y_end);
+            let mut x0 = tile.x;
+            while x0 < x_end {
+                let x1 = ((x0 / BLOCK + 1) * BLOCK).min(x_end);
+                let mut n = 0;
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        let i = ((y - tile.y) * tile.width + (x - tile.x)) as usize;
+                        (block_rays[n], at[n]) = (rays[i], i);
+                        n += 1;
+                    }
+                }
+                match self.at(x0, y0) {
+                    Some(bundle) => {
+                        for k in 0..n {
+                            block_hits[k] =
+                                geometry.camera_ray_hit_with(kernels, &block_rays[k], Some(bundle));
+                        }
+                    }
+                    None => {
+                        geometry.packet_hits_with(kernels, &block_rays[..n], &mut block_hits[..n])
+                    }
+                }
+                for k in 0..n {
+                    hits[at[k]] = block_hits[k];
+                }
+                x0 = x1;
+            }
+            y0 = y1;
+        }
     }
 }

@@ -114,6 +114,12 @@ impl<'a> Integrator<'a> {
 }
 
 impl<K: Kernels> Integrator<'_, K> {
+    /// The kernels of its instruction set level.
+    #[inline(always)]
+    pub fn kernels(&self) -> K {
+        self.kernels
+    }
+
     /// The color seen along `ray` and which object it hit: 0 for none, then spheres (by BVH
     /// position) and meshes (by scene position) numbered from 1. A camera ray of a [`Bundle`]
     /// tests only the bundle's primitives (the same hit, see
@@ -125,8 +131,15 @@ impl<K: Kernels> Integrator<'_, K> {
         bundle: Option<&Bundle>,
         counts: &mut RayCounts,
     ) -> (Vec3, u32) {
-        counts.camera += 1;
         let hit = self.geometry.camera_ray_hit_with(self.kernels, ray, bundle);
+        self.color_of(ray, hit, counts)
+    }
+
+    /// The color seen along the camera ray `ray` whose nearest hit is `hit`, and which object
+    /// that is (see [`Integrator::trace_object`]).
+    #[inline(always)]
+    pub fn color_of(&self, ray: &Ray, hit: Option<Hit>, counts: &mut RayCounts) -> (Vec3, u32) {
+        counts.camera += 1;
         let Some(hit) = hit else {
             return (self.scene.background, 0);
         };

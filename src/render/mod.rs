@@ -281,24 +281,34 @@ impl Integrator<'_> {
     }
 }
 
-/// `film.samples` uniform samples per pixel.
+/// `film.samples` uniform samples per pixel: each sample index for the whole tile at once, so
+/// that each block's rays of that index are traced together.
 #[inline(always)]
 fn uniform_tile<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> TileResult {
     let samples = integrator.scene.film.samples;
-    let mut rays = RayCounts::default();
-    let mut pixels = Vec::with_capacity(tile.pixel_count());
+    let mut counts = RayCounts::default();
+    let n = tile.pixel_count();
     let bundles = TileBundles::new(integrator, tile);
-    for (x, y) in tile.pixels() {
-        let bundle = bundles.at(x, y);
-        // A loop rather than `Iterator::sum` over a closure, which would not be inlined into
-        // the tile's instruction set level.
-        let mut sum = Vec3::ZERO;
-        for s in 0..samples {
-            sum += sample(integrator, x, y, s, bundle, &mut rays);
+    let mut sums = vec![Vec3::ZERO; n];
+    let mut rays = Vec::with_capacity(n);
+    let mut hits = vec![None; n];
+    for s in 0..samples {
+        rays.clear();
+        for (x, y) in tile.pixels() {
+            let (u, v) = sampler::sample_offset(x, y, s, samples);
+            rays.push(integrator.camera.ray(x as f32 + u, y as f32 + v));
         }
-        pixels.push(sum * (1.0 / samples as f32));
+        bundles.hits(integrator, tile, &rays, &mut hits);
+        for i in 0..n {
+            sums[i] += integrator.color_of(&rays[i], hits[i], &mut counts).0;
+        }
     }
-    TileResult::pixels(pixels, rays, 0)
+    let scale = 1.0 / samples as f32;
+    let mut pixels = sums;
+    for p in &mut pixels {
+        *p *= scale;
+    }
+    TileResult::pixels(pixels, counts, 0)
 }
 
 /// Sample `index` of `film.samples` in pixel (`x`, `y`): the color along its camera ray.

@@ -30,7 +30,10 @@
 
 #![allow(unsafe_code)]
 
-use crate::geometry::{WideNode, WideRay};
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
+use crate::geometry::{BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, WideNode, WideRay};
 
 /// An instruction set level of the traversal kernels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
@@ -160,6 +163,21 @@ pub trait Kernels: Copy {
     /// The children of a [`WideNode`] that `ray` enters (a bit each) and where it enters them,
     /// as [`crate::geometry::wide_node_hits_portable`] computes them, bit for bit.
     fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]);
+
+    /// Which of eight rays (a bit each) meet one box within their intervals
+    /// ([`crate::geometry::lanes_box_hits_portable`]).
+    fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes) -> u32;
+
+    /// The watertight test of one triangle for eight rays, keeping the nearer hits
+    /// ([`crate::geometry::lanes_triangle_portable`]).
+    fn lanes_triangle(
+        self,
+        rays: &LaneTriangleRays,
+        vertices: &[[f32; 3]; 3],
+        index: u32,
+        active: u32,
+        best: &mut LaneHits,
+    ) -> u32;
 }
 
 /// The portable kernels.
@@ -170,6 +188,23 @@ impl Kernels for Portable {
     #[inline(always)]
     fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
         crate::geometry::wide_node_hits_portable(node, ray)
+    }
+
+    #[inline(always)]
+    fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes) -> u32 {
+        crate::geometry::lanes_box_hits_portable(rays, planes)
+    }
+
+    #[inline(always)]
+    fn lanes_triangle(
+        self,
+        rays: &LaneTriangleRays,
+        vertices: &[[f32; 3]; 3],
+        index: u32,
+        active: u32,
+        best: &mut LaneHits,
+    ) -> u32 {
+        crate::geometry::lanes_triangle_portable(rays, vertices, index, active, best)
     }
 }
 
@@ -196,7 +231,26 @@ macro_rules! avx2_kernels {
             #[inline(always)]
             fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
                 // SAFETY: a value of this type exists only on a CPU with AVX2 (see the type).
-                unsafe { crate::geometry::wide_node_hits_avx2(node, ray) }
+                unsafe { avx2::wide_node_hits_avx2(node, ray) }
+            }
+
+            #[inline(always)]
+            fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes) -> u32 {
+                // SAFETY: as for `wide_node_hits`.
+                unsafe { avx2::lanes_box_hits_avx2(rays, planes) }
+            }
+
+            #[inline(always)]
+            fn lanes_triangle(
+                self,
+                rays: &LaneTriangleRays,
+                vertices: &[[f32; 3]; 3],
+                index: u32,
+                active: u32,
+                best: &mut LaneHits,
+            ) -> u32 {
+                // SAFETY: as for `wide_node_hits`.
+                unsafe { avx2::lanes_triangle_avx2(rays, vertices, index, active, best) }
             }
         }
     )*};

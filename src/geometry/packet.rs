@@ -1,0 +1,820 @@
+//! Closest triangle hits of a packet of up to [`PACKET`] rays at once: the camera rays of one
+//! 8 × 8 block traverse the triangles' wide BVH together, eight rays to a SIMD register.
+//!
+//! A packet visits each node once for all its rays. Every child box is tested against the rays
+//! that entered the node, eight at a time, each lane with the single-ray slab test's own
+//! arithmetic, and a child is entered with the rays that hit it, the nearest child (by its
+//! nearest entry) first. A leaf tests each of its triangles against all those rays at once, each
+//! lane with the watertight test's arithmetic. A subtree that at most [`SINGLE_RAYS`] rays
+//! enter is traversed by them one by one, since eight lanes for one ray would waste the
+//! register. The work is plain loops over eight lanes, which the compiler turns into AVX2 or
+//! SSE2 code at the tile's instruction set level.
+//!
+//! Each ray finds the single-ray traversal's nearest distance: every box above the triangle it
+//! hits contains the hit (bounds are padded), so the ray enters all of them whatever else the
+//! packet has found. Between triangles hit at exactly the same distance the lower BVH position
+//! wins, which makes a ray's hit independent of the other rays in its packet and of the order
+//! the packet visits nodes in (the single-ray traversal keeps the first it meets instead).
+
+use super::accel::{Accel, PrimitiveTest};
+use super::wide::{self, EMPTY, LEAF, Stack, WideBvh, WideNode, WideRay};
+use super::{Hit, HitKind, PackedTriangle, Ray, RayShear, Triangle};
+use crate::simd::Kernels;
+
+/// The most rays in a packet.
+pub const PACKET: usize = 64;
+/// Rays per group: one AVX2 register of f32.
+const LANES: usize = 8;
+/// Groups of a packet.
+const GROUPS: usize = PACKET / LANES;
+/// Subtrees entered by at most this many rays of a packet are traversed ray by ray.
+const SINGLE_RAYS: u32 = 2;
+
+/// One f32 per ray of a group.
+pub type Lanes = [f32; LANES];
+
+/// Eight rays of one direction octant, component by component, and the nearest hit each has
+/// found so far.
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+struct Group {
+    origin: [Lanes; 3],
+    inverse: [Lanes; 3],
+    tmin: Lanes,
+    /// The rows of each ray's watertight shear: `rows[row][axis][lane]`.
+    rows: [[Lanes; 3]; 3],
+    /// The nearest hits so far.
+    best: LaneHits,
+}
+
+impl Group {
+    const EMPTY: Group = Group {
+        origin: [[0.0; LANES]; 3],
+        inverse: [[0.0; LANES]; 3],
+        tmin: [0.0; LANES],
+        rows: [[[0.0; LANES]; 3]; 3],
+        best: LaneHits {
+            t: [0.0; LANES],
+            b1: [0.0; LANES],
+            b2: [0.0; LANES],
+            index: [0; LANES],
+            found: [0; LANES],
+        },
+    };
+
+    /// Lane `l` holds `ray`, whose node-test form is `wide`.
+    #[inline(always)]
+    fn set(&mut self, l: usize, ray: &Ray, wide: &WideRay) {
+        let shear = ray.shear();
+        for axis in 0..3 {
+            self.origin[axis][l] = wide.origin[axis];
+            self.inverse[axis][l] = wide.inverse[axis];
+        }
+        for (row, r) in [shear.row_x, shear.row_y, shear.row_z].iter().enumerate() {
+            self.rows[row][0][l] = r.x;
+            self.rows[row][1][l] = r.y;
+            self.rows[row][2][l] = r.z;
+        }
+        self.tmin[l] = ray.tmin;
+        self.best.t[l] = ray.tmax;
+    }
+
+    /// Which lanes meet child `c`'s box before their nearest hit (a bit per lane, inactive
+    /// lanes included), for rays of the octant `negative`: the single-ray node test, lane by
+    /// lane.
+    #[inline(always)]
+    fn child_hits<K: Kernels>(
+        &self,
+        kernels: K,
+        node: &WideNode,
+        c: usize,
+        negative: [bool; 3],
+    ) -> u32 {
+        let mut planes = BoxPlanes {
+            first: [0.0; 3],
+            second: [0.0; 3],
+        };
+        for (axis, &negative) in negative.iter().enumerate() {
+            (planes.first[axis], planes.second[axis]) = if negative {
+                (node.max[axis][c], node.min[axis][c])
+            } else {
+                (node.min[axis][c], node.max[axis][c])
+            };
+        }
+        kernels.lanes_box_hits(&self.rays(), &planes)
+    }
+
+    /// The node-test view of the eight rays.
+    #[inline(always)]
+    fn rays(&self) -> LaneRays<'_> {
+        LaneRays {
+            origin: &self.origin,
+            inverse: &self.inverse,
+            tmin: &self.tmin,
+            tmax: &self.best.t,
+        }
+    }
+
+    /// Tests the triangle at BVH position `index` against the lanes in `active` and keeps it
+    /// where it is nearer than the hit so far (or as near, with a lower position). Returns the
+    /// lanes whose edge functions came out exactly zero: those need the scalar test's f64
+    /// recomputation.
+    #[inline(always)]
+    fn test_triangle<K: Kernels>(
+        &mut self,
+        kernels: K,
+        triangle: &PackedTriangle,
+        index: u32,
+        active: u32,
+    ) -> u32 {
+        let vertices = [
+            triangle.x.to_array(),
+            triangle.y.to_array(),
+            triangle.z.to_array(),
+        ];
+        let rays = LaneTriangleRays {
+            origin: &self.origin,
+            rows: &self.rows,
+            tmin: &self.tmin,
+        };
+        kernels.lanes_triangle(&rays, &vertices, index, active, &mut self.best)
+    }
+
+    /// The scalar test of the triangle at `index` for lane `l`, with the same rule for equal
+    /// distances as [`Group::test_triangle`]; the distance it found, or infinity.
+    #[inline(always)]
+    fn offer(
+        &mut self,
+        l: usize,
+        ray: &Ray,
+        shear: &RayShear,
+        triangle: &PackedTriangle,
+        index: u32,
+    ) -> f32 {
+        // `intersect` keeps only distances below `tmax`; one step up admits an equal one.
+        let query = Ray {
+            tmax: self.best.t[l].next_up(),
+            ..*ray
+        };
+        let Some(h) = triangle.intersect(&query, shear) else {
+            return f32::INFINITY;
+        };
+        let found = self.best.found[l] != 0;
+        if h.t < self.best.t[l] || (h.t == self.best.t[l] && found && index < self.best.index[l]) {
+            self.best.t[l] = h.t;
+            self.best.b1[l] = h.b1;
+            self.best.b2[l] = h.b2;
+            self.best.index[l] = index;
+            self.best.found[l] = u32::MAX;
+        }
+        h.t
+    }
+}
+
+/// Eight rays as the box test sees them, component by component.
+#[derive(Clone, Copy)]
+pub struct LaneRays<'a> {
+    /// Origins.
+    pub origin: &'a [Lanes; 3],
+    /// Inverse directions.
+    pub inverse: &'a [Lanes; 3],
+    /// Interval starts.
+    pub tmin: &'a Lanes,
+    /// Interval ends.
+    pub tmax: &'a Lanes,
+}
+
+/// A box's planes in the order rays of one direction octant meet them.
+#[derive(Clone, Copy, Debug)]
+pub struct BoxPlanes {
+    /// The plane met first on each axis.
+    pub first: [f32; 3],
+    /// The plane met second.
+    pub second: [f32; 3],
+}
+
+/// Eight rays as the triangle test sees them: origins, the rows of their watertight shears
+/// (`rows[row][axis][lane]`) and the starts of their intervals.
+#[derive(Clone, Copy)]
+pub struct LaneTriangleRays<'a> {
+    /// Origins.
+    pub origin: &'a [Lanes; 3],
+    /// Shear rows.
+    pub rows: &'a [[Lanes; 3]; 3],
+    /// Interval starts.
+    pub tmin: &'a Lanes,
+}
+
+/// The nearest triangle hits of eight rays so far.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+pub struct LaneHits {
+    /// Distances (the rays' `tmax` where nothing is found yet).
+    pub t: Lanes,
+    /// Weights of vertex 1.
+    pub b1: Lanes,
+    /// Weights of vertex 2.
+    pub b2: Lanes,
+    /// BVH positions.
+    pub index: [u32; LANES],
+    /// All ones where a hit is found.
+    pub found: [u32; LANES],
+}
+
+/// The portable box test of eight rays: [`crate::geometry::wide_node_hits_portable`]'s
+/// arithmetic with the rays in the lanes instead of the boxes.
+#[inline(always)]
+pub fn lanes_box_hits_portable(rays: &LaneRays, planes: &BoxPlanes) -> u32 {
+    let max = |a: f32, b: f32| if a > b { a } else { b };
+    let min = |a: f32, b: f32| if a < b { a } else { b };
+    let mut mask = 0;
+    for l in 0..LANES {
+        let mut entry = [0.0f32; 3];
+        let mut exit = [0.0f32; 3];
+        for axis in 0..3 {
+            entry[axis] = (planes.first[axis] - rays.origin[axis][l]) * rays.inverse[axis][l];
+            exit[axis] = (planes.second[axis] - rays.origin[axis][l]) * rays.inverse[axis][l];
+        }
+        let enter = max(max(max(entry[0], entry[1]), entry[2]), rays.tmin[l]);
+        let leave = min(min(min(exit[0], exit[1]), exit[2]), rays.tmax[l]);
+        mask |= ((enter <= leave) as u32) << l;
+    }
+    mask
+}
+
+/// The portable watertight test of one triangle (`vertices[axis][vertex]`, at BVH position
+/// `index`) for the lanes in `active` of eight rays: [`PackedTriangle::intersect`]'s arithmetic
+/// in its order, lane by lane. A hit replaces the lane's in `best` when it lies in the ray's
+/// interval and is nearer, or as near with a lower position. Returns the active lanes with an
+/// edge function exactly zero, which need the scalar test's f64 recomputation.
+#[inline(always)]
+pub fn lanes_triangle_portable(
+    rays: &LaneTriangleRays,
+    vertices: &[[f32; 3]; 3],
+    index: u32,
+    active: u32,
+    best: &mut LaneHits,
+) -> u32 {
+    let mut zeros = 0;
+    for l in 0..LANES {
+        let mut p = [[0.0f32; 3]; 3];
+        for axis in 0..3 {
+            for v in 0..3 {
+                p[axis][v] = vertices[axis][v] - rays.origin[axis][l];
+            }
+        }
+        let rows = rays.rows;
+        let sheared = |row: usize, v: usize| {
+            rows[row][0][l] * p[0][v] + rows[row][1][l] * p[1][v] + rows[row][2][l] * p[2][v]
+        };
+        let xs = [sheared(0, 0), sheared(0, 1), sheared(0, 2)];
+        let ys = [sheared(1, 0), sheared(1, 1), sheared(1, 2)];
+        let u = xs[2] * ys[1] - ys[2] * xs[1];
+        let v = xs[0] * ys[2] - ys[0] * xs[2];
+        let w = xs[1] * ys[0] - ys[1] * xs[0];
+        let zero = (u == 0.0) | (v == 0.0) | (w == 0.0);
+        let outside = ((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0));
+        let det = u + v + w;
+        let zs = [sheared(2, 0), sheared(2, 1), sheared(2, 2)];
+        let t_scaled = u * zs[0] + v * zs[1] + w * zs[2];
+        let inv_det = 1.0 / det;
+        let t = t_scaled * inv_det;
+        let lane = (active >> l) & 1 != 0;
+        let nearer =
+            (t < best.t[l]) | ((t == best.t[l]) & (best.found[l] != 0) & (index < best.index[l]));
+        let take = lane & !zero & !outside & (det != 0.0) & (t > rays.tmin[l]) & nearer;
+        if take {
+            best.t[l] = t;
+            best.b1[l] = v * inv_det;
+            best.b2[l] = w * inv_det;
+            best.index[l] = index;
+            best.found[l] = u32::MAX;
+        }
+        zeros |= ((lane & zero) as u32) << l;
+    }
+    zeros
+}
+
+/// The box all of a packet's rays lie in, for a conservative test of all eight children of a
+/// node at once before the rays are: the interval of each origin and inverse direction
+/// component over the rays. Rounding is monotonic, so the interval products bound every ray's
+/// own slab distances.
+#[derive(Clone, Copy)]
+struct Bounds {
+    origin: [[f32; 2]; 3],
+    inverse: [[f32; 2]; 3],
+    tmin: f32,
+}
+
+impl Bounds {
+    /// The bounds of `rays`, or `None` when a direction component is zero (an infinite
+    /// inverse, whose products with zero are NaN).
+    #[inline(always)]
+    fn new(rays: &[WideRay]) -> Option<Self> {
+        let mut b = Bounds {
+            origin: [[f32::INFINITY, f32::NEG_INFINITY]; 3],
+            inverse: [[f32::INFINITY, f32::NEG_INFINITY]; 3],
+            tmin: f32::INFINITY,
+        };
+        for ray in rays {
+            for axis in 0..3 {
+                let (o, i) = (ray.origin[axis], ray.inverse[axis]);
+                if !i.is_finite() || !o.is_finite() {
+                    return None;
+                }
+                b.origin[axis] = [b.origin[axis][0].min(o), b.origin[axis][1].max(o)];
+                b.inverse[axis] = [b.inverse[axis][0].min(i), b.inverse[axis][1].max(i)];
+            }
+            b.tmin = b.tmin.min(ray.tmin);
+        }
+        Some(b)
+    }
+
+    /// The children of `node` (a bit each) that some ray of the packet, of octant `negative`,
+    /// may meet before `tmax`, and a lower bound of where each is entered (the key that orders
+    /// them).
+    #[inline(always)]
+    fn children(&self, node: &WideNode, negative: [bool; 3], tmax: f32) -> (u32, [f32; 8]) {
+        let mut lower = [self.tmin; 8];
+        let mut upper = [tmax; 8];
+        for (axis, &negative) in negative.iter().enumerate() {
+            let (near, far) = if negative {
+                (&node.max[axis], &node.min[axis])
+            } else {
+                (&node.min[axis], &node.max[axis])
+            };
+            let [o0, o1] = self.origin[axis];
+            let [i0, i1] = self.inverse[axis];
+            for c in 0..8 {
+                let (a, b) = (near[c] - o1, near[c] - o0);
+                let entry = (a * i0).min(a * i1).min(b * i0).min(b * i1);
+                let (a, b) = (far[c] - o1, far[c] - o0);
+                let exit = (a * i0).max(a * i1).max(b * i0).max(b * i1);
+                lower[c] = lower[c].max(entry);
+                upper[c] = upper[c].min(exit);
+            }
+        }
+        let mut mask = 0;
+        for c in 0..8 {
+            mask |= ((lower[c] <= upper[c]) as u32) << c;
+        }
+        (mask, lower)
+    }
+}
+
+/// The rays of a packet (one direction octant) and what they have found.
+struct Packet<'a> {
+    rays: &'a [Ray],
+    packed: &'a [PackedTriangle],
+    negative: [bool; 3],
+    bounds: Option<Bounds>,
+    groups: [Group; GROUPS],
+}
+
+/// One ray of a packet traversing a subtree alone: [`Group::offer`] for each triangle.
+struct SingleRay<'p, 'a> {
+    group: &'p mut Group,
+    lane: usize,
+    ray: &'a Ray,
+    shear: RayShear,
+    packed: &'a [PackedTriangle],
+}
+
+impl PrimitiveTest for SingleRay<'_, '_> {
+    #[inline(always)]
+    fn distance(&mut self, _: f32, position: usize) -> f32 {
+        let triangle = &self.packed[position];
+        self.group
+            .offer(self.lane, self.ray, &self.shear, triangle, position as u32)
+    }
+}
+
+impl Packet<'_> {
+    /// The rays in `mask` traverse the subtree under `start` one by one.
+    #[inline(always)]
+    fn single_rays<K: Kernels>(
+        &mut self,
+        kernels: K,
+        bvh: &WideBvh,
+        start: u32,
+        mask: u64,
+        offset: usize,
+    ) {
+        let mut rest = mask;
+        while rest != 0 {
+            let i = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let (g, l) = (i / LANES, i % LANES);
+            let ray = &self.rays[i];
+            let mut query = WideRay::new(ray);
+            query.tmax = self.groups[g].best.t[l];
+            let mut test = SingleRay {
+                group: &mut self.groups[g],
+                lane: l,
+                ray,
+                shear: ray.shear(),
+                packed: self.packed,
+            };
+            wide::closest_below(kernels, bvh, start, &query, offset, &mut test);
+        }
+    }
+
+    /// The rays in `mask` test the triangles of `leaf`.
+    #[inline(always)]
+    fn leaf<K: Kernels>(&mut self, kernels: K, leaf: u32, mask: u64, offset: usize) {
+        let first = ((leaf & !LEAF) >> 4) as usize;
+        for k in first..first + (leaf & 0xf) as usize {
+            let position = offset + k;
+            let triangle = &self.packed[position];
+            for g in 0..GROUPS {
+                let active = (mask >> (g * LANES)) as u32 & 0xff;
+                if active == 0 {
+                    continue;
+                }
+                let mut zero =
+                    self.groups[g].test_triangle(kernels, triangle, position as u32, active);
+                while zero != 0 {
+                    let l = zero.trailing_zeros() as usize;
+                    zero &= zero - 1;
+                    let ray = &self.rays[g * LANES + l];
+                    self.groups[g].offer(l, ray, &ray.shear(), triangle, position as u32);
+                }
+            }
+        }
+    }
+
+    /// The largest nearest-hit distance among the rays in `mask`.
+    #[inline(always)]
+    fn farthest(&self, mask: u64) -> f32 {
+        let mut far = [f32::NEG_INFINITY; LANES];
+        for g in 0..GROUPS {
+            if (mask >> (g * LANES)) as u32 & 0xff == 0 {
+                continue;
+            }
+            for (f, &t) in far.iter_mut().zip(&self.groups[g].best.t) {
+                *f = if t > *f { t } else { *f };
+            }
+        }
+        let mut out = f32::NEG_INFINITY;
+        for f in far {
+            out = if f > out { f } else { out };
+        }
+        out
+    }
+
+    /// The rays in `mask` traverse `bvh` (whose leaves start at `offset`).
+    #[inline(always)]
+    fn traverse<K: Kernels>(&mut self, kernels: K, bvh: &WideBvh, mask: u64, offset: usize) {
+        let mut stack = Stack::new((0u32, mask));
+        while let Some((child, mask)) = stack.pop() {
+            if mask.count_ones() <= SINGLE_RAYS {
+                self.single_rays(kernels, bvh, child, mask, offset);
+                continue;
+            }
+            if child & LEAF != 0 {
+                self.leaf(kernels, child, mask, offset);
+                continue;
+            }
+            let node = &bvh.nodes[child as usize];
+            let (candidates, keys) = match &self.bounds {
+                Some(bounds) => bounds.children(node, self.negative, self.farthest(mask)),
+                None => (0xff, [0.0; 8]),
+            };
+            let mut masks = [0u64; 8];
+            let mut rest = candidates;
+            while rest != 0 {
+                let c = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                if node.child[c] == EMPTY {
+                    continue;
+                }
+                for g in 0..GROUPS {
+                    let active = (mask >> (g * LANES)) as u32 & 0xff;
+                    if active == 0 {
+                        continue;
+                    }
+                    let hit = self.groups[g].child_hits(kernels, node, c, self.negative) & active;
+                    masks[c] |= (hit as u64) << (g * LANES);
+                }
+            }
+            // The children entered, farthest first, so that the nearest is on top.
+            let mut order = [0usize; 8];
+            let mut count = 0;
+            for c in 0..8 {
+                if masks[c] == 0 {
+                    continue;
+                }
+                let mut at = count;
+                while at > 0 && keys[order[at - 1]] < keys[c] {
+                    order[at] = order[at - 1];
+                    at -= 1;
+                }
+                order[at] = c;
+                count += 1;
+            }
+            for &c in &order[..count] {
+                stack.push((node.child[c], masks[c]));
+            }
+        }
+    }
+}
+
+/// Traces `rays` (at most [`PACKET`], all of the direction octant `negative`) as one packet
+/// and writes their hits to `out`.
+#[inline(always)]
+fn trace_octant<K: Kernels>(
+    kernels: K,
+    accel: &Accel<Triangle>,
+    packed: &[PackedTriangle],
+    rays: &[Ray],
+    wide: &[WideRay],
+    negative: [bool; 3],
+    out: &mut [Option<Hit>],
+) {
+    let mut packet = Packet {
+        rays,
+        packed,
+        negative,
+        bounds: Bounds::new(wide),
+        groups: [Group::EMPTY; GROUPS],
+    };
+    for i in 0..rays.len() {
+        packet.groups[i / LANES].set(i % LANES, &rays[i], &wide[i]);
+    }
+    let all = if rays.len() == PACKET {
+        u64::MAX
+    } else {
+        (1u64 << rays.len()) - 1
+    };
+    match accel.parts.as_slice() {
+        [only] => packet.traverse(kernels, &only.wide, all, only.offset),
+        [first, second] => {
+            // The half the first ray enters first, then the other.
+            let (near, far) = if wide[0].entry(&second.bounds) < wide[0].entry(&first.bounds) {
+                (second, first)
+            } else {
+                (first, second)
+            };
+            packet.traverse(kernels, &near.wide, all, near.offset);
+            packet.traverse(kernels, &far.wide, all, far.offset);
+        }
+        _ => unreachable!("an Accel has one part or two halves"),
+    }
+    for (i, hit) in out.iter_mut().enumerate() {
+        let g = &packet.groups[i / LANES].best;
+        let l = i % LANES;
+        *hit = if g.found[l] != 0 {
+            Some(Hit {
+                t: g.t[l],
+                kind: HitKind::Triangle {
+                    index: g.index[l],
+                    b1: g.b1[l],
+                    b2: g.b2[l],
+                },
+            })
+        } else {
+            None
+        };
+    }
+}
+
+/// The nearest triangle hit of each of `rays` (at most [`PACKET`]) into `out`: the rays of
+/// each direction octant are traced as one packet through `accel`'s BVHs.
+#[inline(always)]
+pub(super) fn closest_triangles<K: Kernels>(
+    kernels: K,
+    accel: &Accel<Triangle>,
+    packed: &[PackedTriangle],
+    rays: &[Ray],
+    out: &mut [Option<Hit>],
+) {
+    assert!(rays.len() <= PACKET && out.len() == rays.len());
+    if rays.is_empty() {
+        return;
+    }
+    let mut wide = [WideRay::new(&rays[0]); PACKET];
+    let mut octants = [0u8; PACKET];
+    let mut seen = 0u32;
+    for i in 0..rays.len() {
+        wide[i] = WideRay::new(&rays[i]);
+        let [x, y, z] = wide[i].negative;
+        octants[i] = x as u8 | (y as u8) << 1 | (z as u8) << 2;
+        seen |= 1 << octants[i];
+    }
+    if seen.count_ones() == 1 {
+        let negative = wide[0].negative;
+        return trace_octant(
+            kernels,
+            accel,
+            packed,
+            rays,
+            &wide[..rays.len()],
+            negative,
+            out,
+        );
+    }
+    // Rays of several octants (a block straddling an axis direction): a packet for each.
+    let mut subset = [rays[0]; PACKET];
+    let mut subset_wide = [wide[0]; PACKET];
+    let mut subset_hits = [None; PACKET];
+    let mut at = [0usize; PACKET];
+    while seen != 0 {
+        let octant = seen.trailing_zeros() as u8;
+        seen &= seen - 1;
+        let mut n = 0;
+        for i in 0..rays.len() {
+            if octants[i] == octant {
+                (subset[n], subset_wide[n], at[n]) = (rays[i], wide[i], i);
+                n += 1;
+            }
+        }
+        let negative = subset_wide[0].negative;
+        trace_octant(
+            kernels,
+            accel,
+            packed,
+            &subset[..n],
+            &subset_wide[..n],
+            negative,
+            &mut subset_hits[..n],
+        );
+        for k in 0..n {
+            out[at[k]] = subset_hits[k];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::geometry::{Geometry, Mesh, Sphere};
+    use crate::simd::Simd;
+
+    fn mesh(data: crate::scene::mesh_file::MeshData, scale: f32, offset: Vec3) -> Mesh {
+        Mesh {
+            positions: data
+                .positions
+                .iter()
+                .map(|p| p.as_vec3() * scale + offset)
+                .collect(),
+            faces: data.faces,
+            ..Mesh::default()
+        }
+    }
+
+    /// Rays in a view of [`check_view`]: 61 × 43, the last blocks cut short.
+    const VIEW_RAYS: usize = 61 * 43;
+
+    /// Packets of the 8 × 8 blocks of a 64 × 48 view from `eye` towards `target`, each ray
+    /// compared with its single-ray traversal at every instruction set level, and every level's
+    /// packet hits with the portable level's, bit for bit. Returns the hits counted over the
+    /// levels.
+    fn check_view(geometry: &Geometry, eye: Vec3, target: Vec3, fov: f32) -> usize {
+        let forward = (target - eye).normalize();
+        let right = forward.cross(Vec3::Y).normalize();
+        let up = right.cross(forward);
+        let mut hits = 0;
+        let mut portable: Vec<Option<Hit>> = Vec::new();
+        for simd in Simd::supported() {
+            let mut level_hits = Vec::new();
+            let g = geometry.clone().with_simd(simd);
+            for by in 0..6 {
+                for bx in 0..8 {
+                    // A ragged block at the right and bottom edges, as tiles can cut one.
+                    let (w, h) = (if bx == 7 { 5 } else { 8 }, if by == 5 { 3 } else { 8 });
+                    let rays: Vec<Ray> = (0..h)
+                        .flat_map(|y| (0..w).map(move |x| (x, y)))
+                        .map(|(x, y)| {
+                            let px = (bx * 8 + x) as f32 + 0.5;
+                            let py = (by * 8 + y) as f32 + 0.5;
+                            // Off center, so that blocks straddle the view axis and hold
+                            // rays of two or four direction octants.
+                            let d = forward
+                                + fov * (px / 32.0 - 0.93) * right
+                                + fov * (1.05 - py / 24.0) * 0.75 * up;
+                            Ray::new(eye, d.normalize(), f32::INFINITY)
+                        })
+                        .collect();
+                    let mut out = vec![None; rays.len()];
+                    g.packet_hits(&rays, &mut out);
+                    for (ray, packet) in rays.iter().zip(&out) {
+                        let single = g.closest_hit(ray);
+                        assert_eq!(
+                            packet.map(|h| h.t),
+                            single.map(|h| h.t),
+                            "{:?}: {ray:?}",
+                            simd.level()
+                        );
+                        hits += single.is_some() as usize;
+                    }
+                    level_hits.extend(out);
+                }
+            }
+            if simd == Simd::PORTABLE {
+                portable = level_hits;
+            } else {
+                assert!(
+                    level_hits == portable,
+                    "{:?} differs from portable",
+                    simd.level()
+                );
+            }
+        }
+        hits
+    }
+
+    #[test]
+    fn packets_find_the_single_ray_hits_on_a_torus_and_spheres() {
+        // 20 000 triangles (one BVH) and 40 000 (two halves), with spheres in front.
+        for (major, minor) in [(200, 50), (200, 100)] {
+            let torus = crate::scene::procedural::torus(1.0, 0.35, major, minor);
+            let spheres = [Sphere {
+                center: Vec3::new(0.3, 0.2, 1.0),
+                radius: 0.2,
+                material: 0,
+            }];
+            let g = Geometry::build(&spheres, &[mesh(torus, 1.0, Vec3::ZERO)]);
+            let hits = check_view(&g, Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 0.6);
+            assert!(hits > 2000, "{hits} hits");
+        }
+    }
+
+    #[test]
+    fn packets_inside_a_closed_cube_never_leak_at_any_scale_or_offset() {
+        // From the center towards a corner, so rays run through edges and the vertex; tiny,
+        // huge and far-off cubes.
+        for (scale, offset) in [
+            (1.0, Vec3::ZERO),
+            (1e-4, Vec3::ZERO),
+            (1e4, Vec3::ZERO),
+            (1.0, Vec3::new(1e5, -2e5, 3e5)),
+        ] {
+            let g = Geometry::build(
+                &[],
+                &[mesh(crate::scene::procedural::cube(), scale, offset)],
+            );
+            let hits = check_view(&g, offset, offset + Vec3::ONE * scale, 1.0);
+            assert_eq!(
+                hits,
+                VIEW_RAYS * Simd::supported().len(),
+                "scale {scale}, offset {offset}"
+            );
+        }
+    }
+
+    #[test]
+    fn equal_distances_go_to_the_lower_position_whatever_the_packet() {
+        // Two coincident copies of every face: each ray meets two triangles at the same
+        // distance, and its packet hit is the copy with the lower BVH position, alone or with
+        // the others.
+        let data = crate::scene::procedural::torus(1.0, 0.35, 40, 20);
+        let mut twice = data.clone();
+        let n = data.positions.len() as u32;
+        twice.positions.extend(data.positions.iter().copied());
+        twice
+            .faces
+            .extend(data.faces.iter().map(|f| f.map(|i| i + n)));
+        let g = Geometry::build(&[], &[mesh(twice, 1.0, Vec3::ZERO)]);
+        let hits = check_view(&g, Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 0.6);
+        assert!(hits > 1000);
+        let eye = Vec3::new(0.0, 1.5, 3.0);
+        let rays: Vec<Ray> = (0..64)
+            .map(|i| {
+                let d = Vec3::new(
+                    (i % 8) as f32 * 0.02 - 0.08,
+                    (i / 8) as f32 * 0.02 - 0.5,
+                    -1.0,
+                );
+                Ray::new(eye, d.normalize(), f32::INFINITY)
+            })
+            .collect();
+        let mut all = vec![None; 64];
+        g.packet_hits(&rays, &mut all);
+        let mut tied = 0;
+        for (i, ray) in rays.iter().enumerate() {
+            let mut alone = [None];
+            g.packet_hits(std::slice::from_ref(ray), &mut alone);
+            assert_eq!(all[i], alone[0]);
+            let Some(Hit {
+                t,
+                kind: HitKind::Triangle { index, .. },
+            }) = all[i]
+            else {
+                continue;
+            };
+            // No triangle below the chosen position is hit at the same distance.
+            for lower in 0..index {
+                let (triangle, _) = g.triangle(lower);
+                let h = triangle.intersect(ray, &ray.shear());
+                assert!(
+                    h.is_none_or(|h| h.t != t),
+                    "ray {i}: {lower} < {index} at {t}"
+                );
+            }
+            tied += 1;
+        }
+        assert!(tied > 30, "{tied} rays hit");
+    }
+}

@@ -1,0 +1,183 @@
+//! The AVX2 kernels: the node test of one ray against eight boxes, and the box and triangle
+//! tests of eight rays at once, each computing exactly the bits of its portable version in
+//! `crate::geometry`.
+//!
+//! They are `#[inline(always)]` functions without `#[target_feature]` (which would forbid
+//! forced inlining): each is inlined into a function compiled for AVX2 (`run_avx2` or
+//! `run_avx512`), where the intrinsics compile to single instructions. A `#[target_feature]`
+//! function of their size was left out of line in the tile loop, a call per node.
+//!
+//! # Safety
+//!
+//! Each may be called only on a CPU with AVX2: its callers are the kernels of [`super::Avx2`]
+//! and [`super::Avx512`], whose values exist only on such CPUs.
+
+use std::arch::x86_64::*;
+
+use super::{from_lanes, to_lanes};
+use crate::geometry::{BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, WideNode, WideRay};
+
+/// [`crate::geometry::wide_node_hits_portable`] for all eight children at once in AVX2 registers.
+#[inline(always)]
+pub(super) unsafe fn wide_node_hits_avx2(node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
+    // SAFETY: the caller proves the CPU has AVX2 (see the module).
+    unsafe {
+        let load = |plane: &[f32; 8]| from_lanes(*plane);
+        let mut entry = [_mm256_setzero_ps(); 3];
+        let mut exit = [_mm256_setzero_ps(); 3];
+        for axis in 0..3 {
+            let (first, second) = if ray.negative[axis] {
+                (&node.max[axis], &node.min[axis])
+            } else {
+                (&node.min[axis], &node.max[axis])
+            };
+            let origin = _mm256_set1_ps(ray.origin[axis]);
+            let inverse = _mm256_set1_ps(ray.inverse[axis]);
+            entry[axis] = _mm256_mul_ps(_mm256_sub_ps(load(first), origin), inverse);
+            exit[axis] = _mm256_mul_ps(_mm256_sub_ps(load(second), origin), inverse);
+        }
+        // `_mm256_max_ps(a, b)` is `a > b ? a : b`, as in the portable test.
+        let enter = _mm256_max_ps(
+            _mm256_max_ps(_mm256_max_ps(entry[0], entry[1]), entry[2]),
+            _mm256_set1_ps(ray.tmin),
+        );
+        let leave = _mm256_min_ps(
+            _mm256_min_ps(_mm256_min_ps(exit[0], exit[1]), exit[2]),
+            _mm256_set1_ps(ray.tmax),
+        );
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(enter, leave)) as u32;
+        (mask, to_lanes(enter))
+    }
+}
+
+/// [`crate::geometry::lanes_box_hits_portable`] in AVX2 registers.
+#[inline(always)]
+pub(super) unsafe fn lanes_box_hits_avx2(rays: &LaneRays, planes: &BoxPlanes) -> u32 {
+    // SAFETY: the caller proves the CPU has AVX2 (see the module).
+    unsafe {
+        let load = |lanes: &Lanes| from_lanes(*lanes);
+        let mut entry = [_mm256_setzero_ps(); 3];
+        let mut exit = [_mm256_setzero_ps(); 3];
+        for axis in 0..3 {
+            let origin = load(&rays.origin[axis]);
+            let inverse = load(&rays.inverse[axis]);
+            let first = _mm256_set1_ps(planes.first[axis]);
+            let second = _mm256_set1_ps(planes.second[axis]);
+            entry[axis] = _mm256_mul_ps(_mm256_sub_ps(first, origin), inverse);
+            exit[axis] = _mm256_mul_ps(_mm256_sub_ps(second, origin), inverse);
+        }
+        // `_mm256_max_ps(a, b)` is `a > b ? a : b`, as in the portable test.
+        let enter = _mm256_max_ps(
+            _mm256_max_ps(_mm256_max_ps(entry[0], entry[1]), entry[2]),
+            load(rays.tmin),
+        );
+        let leave = _mm256_min_ps(
+            _mm256_min_ps(_mm256_min_ps(exit[0], exit[1]), exit[2]),
+            load(rays.tmax),
+        );
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(enter, leave)) as u32
+    }
+}
+
+/// [`crate::geometry::lanes_triangle_portable`] in AVX2 registers.
+#[inline(always)]
+pub(super) unsafe fn lanes_triangle_avx2(
+    rays: &LaneTriangleRays,
+    vertices: &[[f32; 3]; 3],
+    index: u32,
+    active: u32,
+    best: &mut LaneHits,
+) -> u32 {
+    // SAFETY: the caller proves the CPU has AVX2 (see the module).
+    unsafe {
+        let load = |lanes: &Lanes| from_lanes(*lanes);
+        let load_u32 =
+            |lanes: &[u32; 8]| _mm256_castps_si256(from_lanes(lanes.map(f32::from_bits)));
+        let zero = _mm256_setzero_ps();
+        // Vertices relative to the origins: p[axis][vertex].
+        let mut p = [[zero; 3]; 3];
+        for axis in 0..3 {
+            let o = load(&rays.origin[axis]);
+            for v in 0..3 {
+                p[axis][v] = _mm256_sub_ps(_mm256_set1_ps(vertices[axis][v]), o);
+            }
+        }
+        let row = |r: usize| {
+            [
+                load(&rays.rows[r][0]),
+                load(&rays.rows[r][1]),
+                load(&rays.rows[r][2]),
+            ]
+        };
+        let sheared = |r: &[__m256; 3], v: usize| {
+            _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(r[0], p[0][v]), _mm256_mul_ps(r[1], p[1][v])),
+                _mm256_mul_ps(r[2], p[2][v]),
+            )
+        };
+        let (rx, ry) = (row(0), row(1));
+        let xs = [sheared(&rx, 0), sheared(&rx, 1), sheared(&rx, 2)];
+        let ys = [sheared(&ry, 0), sheared(&ry, 1), sheared(&ry, 2)];
+        let edge = |a: usize, b: usize| {
+            _mm256_sub_ps(_mm256_mul_ps(xs[a], ys[b]), _mm256_mul_ps(ys[a], xs[b]))
+        };
+        let (u, v, w) = (edge(2, 1), edge(0, 2), edge(1, 0));
+        let eq = |a| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, zero);
+        let lt = |a| _mm256_cmp_ps::<_CMP_LT_OQ>(a, zero);
+        let gt = |a| _mm256_cmp_ps::<_CMP_GT_OQ>(a, zero);
+        let any_zero = _mm256_or_ps(_mm256_or_ps(eq(u), eq(v)), eq(w));
+        let any_negative = _mm256_or_ps(_mm256_or_ps(lt(u), lt(v)), lt(w));
+        let any_positive = _mm256_or_ps(_mm256_or_ps(gt(u), gt(v)), gt(w));
+        let det = _mm256_add_ps(_mm256_add_ps(u, v), w);
+        let rz = row(2);
+        let zs = [sheared(&rz, 0), sheared(&rz, 1), sheared(&rz, 2)];
+        let t_scaled = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(u, zs[0]), _mm256_mul_ps(v, zs[1])),
+            _mm256_mul_ps(w, zs[2]),
+        );
+        let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+        let t = _mm256_mul_ps(t_scaled, inv_det);
+        // The active lanes, as all-ones masks.
+        let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let lane = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+            _mm256_and_si256(_mm256_set1_epi32(active as i32), bit),
+            bit,
+        ));
+        let best_t = load(&best.t);
+        let best_index = load_u32(&best.index);
+        // Positions are below 2³¹, so a signed comparison orders them.
+        let lower = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+            best_index,
+            _mm256_set1_epi32(index as i32),
+        ));
+        let found = _mm256_castsi256_ps(load_u32(&best.found));
+        let nearer = _mm256_or_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(t, best_t),
+            _mm256_and_ps(
+                _mm256_and_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(t, best_t), found),
+                lower,
+            ),
+        );
+        let rejected = _mm256_or_ps(
+            _mm256_or_ps(any_zero, _mm256_and_ps(any_negative, any_positive)),
+            eq(det),
+        );
+        let take = _mm256_andnot_ps(
+            rejected,
+            _mm256_and_ps(
+                _mm256_and_ps(lane, nearer),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(t, load(rays.tmin)),
+            ),
+        );
+        if _mm256_movemask_ps(take) != 0 {
+            let blend = |new: __m256, old: __m256| _mm256_blendv_ps(old, new, take);
+            best.t = to_lanes(blend(t, best_t));
+            best.b1 = to_lanes(blend(_mm256_mul_ps(v, inv_det), load(&best.b1)));
+            best.b2 = to_lanes(blend(_mm256_mul_ps(w, inv_det), load(&best.b2)));
+            let index = _mm256_castsi256_ps(_mm256_set1_epi32(index as i32));
+            best.index = to_lanes(blend(index, _mm256_castsi256_ps(best_index))).map(f32::to_bits);
+            best.found = to_lanes(_mm256_or_ps(found, take)).map(f32::to_bits);
+        }
+        _mm256_movemask_ps(_mm256_and_ps(any_zero, lane)) as u32
+    }
+}
