@@ -179,19 +179,70 @@ impl Geometry {
                 }
             }
         }
-        if let Some(spheres) = &self.spheres {
-            for &id in bundle.spheres.as_slice() {
-                let t = spheres.primitives[id as usize].intersect(&Ray { tmax, ..*ray });
-                if t < tmax {
-                    tmax = t;
-                    best = Some(Hit {
-                        t,
-                        kind: HitKind::Sphere(id),
-                    });
-                }
+        self.nearest_bundle_sphere(ray, bundle, best)
+    }
+
+    /// The nearest hit along `ray`, a ray of `bundle`'s frustum: `best` (its nearest triangle
+    /// hit, if any) or one of the bundle's spheres before it.
+    #[inline(always)]
+    fn nearest_bundle_sphere(&self, ray: &Ray, bundle: &Bundle, best: Option<Hit>) -> Option<Hit> {
+        let Some(spheres) = &self.spheres else {
+            return best;
+        };
+        let mut best = best;
+        let mut tmax = best.map_or(ray.tmax, |h| h.t);
+        for &id in bundle.spheres.as_slice() {
+            let t = spheres.primitives[id as usize].intersect(&Ray { tmax, ..*ray });
+            if t < tmax {
+                tmax = t;
+                best = Some(Hit {
+                    t,
+                    kind: HitKind::Sphere(id),
+                });
             }
         }
         best
+    }
+
+    /// The nearest hits of `rays` (at most [`super::PACKET`], rays of `bundle`'s frustum) into
+    /// `out`: the distances [`Geometry::closest_hit`] finds, with the bundle's triangles tested
+    /// against eight rays at once (the packet's rule for equal distances), then its spheres ray
+    /// by ray.
+    pub fn bundle_hits(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
+        struct Work<'a>(&'a Geometry, &'a [Ray], &'a Bundle, &'a mut [Option<Hit>]);
+        impl SimdWork for Work<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run<K: Kernels>(self, kernels: K) {
+                self.0.bundle_hits_with(kernels, self.1, self.2, self.3)
+            }
+        }
+        self.simd().dispatch(Work(self, rays, bundle, out))
+    }
+
+    /// [`Geometry::bundle_hits`] with `kernels`, compiled where it is called.
+    #[inline(always)]
+    pub(crate) fn bundle_hits_with<K: Kernels>(
+        &self,
+        kernels: K,
+        rays: &[Ray],
+        bundle: &Bundle,
+        out: &mut [Option<Hit>],
+    ) {
+        if bundle.triangles.len > 0 {
+            super::packet::bundle_triangles(
+                kernels,
+                &self.packed,
+                bundle.triangles.as_slice(),
+                rays,
+                out,
+            );
+        } else {
+            out.fill(None);
+        }
+        for i in 0..rays.len() {
+            out[i] = self.nearest_bundle_sphere(&rays[i], bundle, out[i]);
+        }
     }
 }
 
@@ -269,9 +320,21 @@ mod tests {
                 let Some(bundle) = g.bundle(&frustum) else {
                     continue;
                 };
-                for ray in rays {
-                    assert_eq!(g.closest_hit_in_bundle(&ray, &bundle), g.closest_hit(&ray));
+                for ray in &rays {
+                    assert_eq!(g.closest_hit_in_bundle(ray, &bundle), g.closest_hit(ray));
                     bundled_rays += 1;
+                }
+                // Eight rays at a time: the same distances, at every level.
+                for simd in crate::simd::Simd::supported() {
+                    let g = g.clone().with_simd(simd);
+                    for block in rays.chunks(super::super::PACKET) {
+                        let mut hits = vec![None; block.len()];
+                        g.bundle_hits(block, &bundle, &mut hits);
+                        for (ray, hit) in block.iter().zip(&hits) {
+                            let single = g.closest_hit(ray);
+                            assert_eq!(hit.map(|h| h.t), single.map(|h| h.t), "{ray:?}");
+                        }
+                    }
                 }
             }
         }
@@ -300,6 +363,15 @@ mod tests {
         let mut bundled = 0;
         for (frustum, rays) in blocks(direction) {
             let bundle = g.bundle(&frustum).expect("12 triangles fit a bundle");
+            for block in rays.chunks(super::super::PACKET) {
+                let mut hits = vec![None; block.len()];
+                g.bundle_hits(block, &bundle, &mut hits);
+                for (ray, hit) in block.iter().zip(&hits) {
+                    let traversed = g.closest_hit(ray).map(|h| h.t);
+                    assert!(hit.is_some(), "a packet ray leaks out of the cube: {ray:?}");
+                    assert_eq!(hit.map(|h| h.t), traversed);
+                }
+            }
             for ray in rays {
                 let (direct, traversed) =
                     (g.closest_hit_in_bundle(&ray, &bundle), g.closest_hit(&ray));

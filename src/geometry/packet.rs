@@ -389,7 +389,60 @@ impl PrimitiveTest for SingleRay<'_, '_> {
     }
 }
 
-impl Packet<'_> {
+impl<'a> Packet<'a> {
+    /// A packet of `rays` (at most [`PACKET`], of octant `negative`), whose node-test forms are
+    /// `wide`, that have found nothing yet.
+    #[inline(always)]
+    fn new(
+        rays: &'a [Ray],
+        wide: &[WideRay],
+        packed: &'a [PackedTriangle],
+        negative: [bool; 3],
+    ) -> Self {
+        let mut packet = Packet {
+            rays,
+            packed,
+            negative,
+            bounds: Bounds::new(wide),
+            groups: [Group::EMPTY; GROUPS],
+        };
+        for i in 0..rays.len() {
+            packet.groups[i / LANES].set(i % LANES, &rays[i], &wide[i]);
+        }
+        packet
+    }
+
+    /// The mask of all its rays.
+    #[inline(always)]
+    fn all(&self) -> u64 {
+        if self.rays.len() == PACKET {
+            u64::MAX
+        } else {
+            (1u64 << self.rays.len()) - 1
+        }
+    }
+
+    /// The nearest hit each ray found.
+    #[inline(always)]
+    fn write_hits(&self, out: &mut [Option<Hit>]) {
+        for (i, hit) in out.iter_mut().enumerate() {
+            let g = &self.groups[i / LANES].best;
+            let l = i % LANES;
+            *hit = if g.found[l] != 0 {
+                Some(Hit {
+                    t: g.t[l],
+                    kind: HitKind::Triangle {
+                        index: g.index[l],
+                        b1: g.b1[l],
+                        b2: g.b2[l],
+                    },
+                })
+            } else {
+                None
+            };
+        }
+    }
+
     /// The rays in `mask` traverse the subtree under `start` one by one.
     #[inline(always)]
     fn single_rays<K: Kernels>(
@@ -424,21 +477,25 @@ impl Packet<'_> {
     fn leaf<K: Kernels>(&mut self, kernels: K, leaf: u32, mask: u64, offset: usize) {
         let first = ((leaf & !LEAF) >> 4) as usize;
         for k in first..first + (leaf & 0xf) as usize {
-            let position = offset + k;
-            let triangle = &self.packed[position];
-            for g in 0..GROUPS {
-                let active = (mask >> (g * LANES)) as u32 & 0xff;
-                if active == 0 {
-                    continue;
-                }
-                let mut zero =
-                    self.groups[g].test_triangle(kernels, triangle, position as u32, active);
-                while zero != 0 {
-                    let l = zero.trailing_zeros() as usize;
-                    zero &= zero - 1;
-                    let ray = &self.rays[g * LANES + l];
-                    self.groups[g].offer(l, ray, &ray.shear(), triangle, position as u32);
-                }
+            self.triangle(kernels, offset + k, mask);
+        }
+    }
+
+    /// The rays in `mask` test the triangle at BVH position `position`.
+    #[inline(always)]
+    fn triangle<K: Kernels>(&mut self, kernels: K, position: usize, mask: u64) {
+        let triangle = &self.packed[position];
+        for g in 0..GROUPS {
+            let active = (mask >> (g * LANES)) as u32 & 0xff;
+            if active == 0 {
+                continue;
+            }
+            let mut zero = self.groups[g].test_triangle(kernels, triangle, position as u32, active);
+            while zero != 0 {
+                let l = zero.trailing_zeros() as usize;
+                zero &= zero - 1;
+                let ray = &self.rays[g * LANES + l];
+                self.groups[g].offer(l, ray, &ray.shear(), triangle, position as u32);
             }
         }
     }
@@ -531,21 +588,8 @@ fn trace_octant<K: Kernels>(
     negative: [bool; 3],
     out: &mut [Option<Hit>],
 ) {
-    let mut packet = Packet {
-        rays,
-        packed,
-        negative,
-        bounds: Bounds::new(wide),
-        groups: [Group::EMPTY; GROUPS],
-    };
-    for i in 0..rays.len() {
-        packet.groups[i / LANES].set(i % LANES, &rays[i], &wide[i]);
-    }
-    let all = if rays.len() == PACKET {
-        u64::MAX
-    } else {
-        (1u64 << rays.len()) - 1
-    };
+    let mut packet = Packet::new(rays, wide, packed, negative);
+    let all = packet.all();
     match accel.parts.as_slice() {
         [only] => packet.traverse(kernels, &only.wide, all, only.offset),
         [first, second] => {
@@ -560,22 +604,34 @@ fn trace_octant<K: Kernels>(
         }
         _ => unreachable!("an Accel has one part or two halves"),
     }
-    for (i, hit) in out.iter_mut().enumerate() {
-        let g = &packet.groups[i / LANES].best;
-        let l = i % LANES;
-        *hit = if g.found[l] != 0 {
-            Some(Hit {
-                t: g.t[l],
-                kind: HitKind::Triangle {
-                    index: g.index[l],
-                    b1: g.b1[l],
-                    b2: g.b2[l],
-                },
-            })
-        } else {
-            None
-        };
+    packet.write_hits(out);
+}
+
+/// The nearest hit of each of `rays` (at most [`PACKET`]) among the triangles at BVH positions
+/// `positions` (a bundle's, which holds every triangle the rays can hit), into `out`: each
+/// triangle tested against eight rays at once, with the packet's rule for equal distances.
+#[inline(always)]
+pub(super) fn bundle_triangles<K: Kernels>(
+    kernels: K,
+    packed: &[PackedTriangle],
+    positions: &[u32],
+    rays: &[Ray],
+    out: &mut [Option<Hit>],
+) {
+    assert!(rays.len() <= PACKET && out.len() == rays.len());
+    if rays.is_empty() {
+        return;
     }
+    let mut wide = [WideRay::new(&rays[0]); PACKET];
+    for i in 1..rays.len() {
+        wide[i] = WideRay::new(&rays[i]);
+    }
+    let mut packet = Packet::new(rays, &wide[..rays.len()], packed, [false; 3]);
+    let all = packet.all();
+    for &position in positions {
+        packet.triangle(kernels, position as usize, all);
+    }
+    packet.write_hits(out);
 }
 
 /// The nearest triangle hit of each of `rays` (at most [`PACKET`]) into `out`: the rays of

@@ -86,12 +86,12 @@ impl TileBundles {
                     }
                 }
                 match self.at(x0, y0) {
-                    Some(bundle) => {
-                        for k in 0..n {
-                            block_hits[k] =
-                                geometry.camera_ray_hit_with(kernels, &block_rays[k], Some(bundle));
-                        }
-                    }
+                    Some(bundle) => geometry.bundle_hits_with(
+                        kernels,
+                        &block_rays[..n],
+                        bundle,
+                        &mut block_hits[..n],
+                    ),
                     None => {
                         geometry.packet_hits_with(kernels, &block_rays[..n], &mut block_hits[..n])
                     }
