@@ -188,7 +188,9 @@ impl<P> Accel<P> {
                     (first, second, b)
                 };
                 visit(near, &mut query);
-                if far_entry < query.tmax {
+                // Also at an entry equal to the hit: a triangle there at the same distance
+                // with a lower position would win.
+                if far_entry <= query.tmax {
                     visit(far, &mut query);
                 }
             }

@@ -4,10 +4,10 @@
 //!
 //! A ray's hit always lies inside the boxes of every BVH node above the primitive it hits, and
 //! inside the frustum, so the primitives whose boxes the frustum may touch include every one a
-//! ray of the bundle can hit: the direct tests find the same nearest hit as a traversal. (Only
-//! the choice between two primitives hit at exactly the same distance can differ: the one
-//! tested first wins, in the order the frustum traversal found them, which depends only on the
-//! bundle, never on tiles or threads.)
+//! ray of the bundle can hit: the direct tests find the same nearest hit as a traversal. Between
+//! triangles at exactly the same distance both take the one with the lower BVH position (and a
+//! sphere wins over a triangle only when it is nearer), so the choice does not depend on the
+//! order of the tests either.
 
 use obvhs::Boundable;
 
@@ -17,6 +17,10 @@ use crate::simd::{Kernels, SimdWork};
 /// The most primitives a bundle's rays test directly: a rejected triangle or sphere costs a
 /// fraction of a CWBVH node visit, so direct tests pay even for a few dozen primitives.
 pub const BUNDLE_PRIMITIVES: usize = 32;
+
+/// Bundles with fewer triangles than this test them ray by ray: setting up eight rays a
+/// register costs more than a few scalar tests.
+const BUNDLE_LANE_TRIANGLES: usize = 4;
 
 /// Nodes a frustum traversal visits before it gives up: a bundle that meets more of a BVH than
 /// this has more primitives than [`BUNDLE_PRIMITIVES`] in all but contrived cases.
@@ -165,8 +169,13 @@ impl Geometry {
         if bundle.triangles.len > 0 {
             let shear = ray.shear();
             for &id in bundle.triangles.as_slice() {
-                let query = Ray { tmax, ..*ray };
-                if let Some(h) = self.packed[id as usize].intersect(&query, &shear) {
+                let query = Ray {
+                    tmax: if best.is_some() { tmax.next_up() } else { tmax },
+                    ..*ray
+                };
+                if let Some(h) = self.packed[id as usize].intersect(&query, &shear)
+                    && super::queries::nearer_triangle(h.t, id, best)
+                {
                     tmax = h.t;
                     best = Some(Hit {
                         t: h.t,
@@ -229,6 +238,12 @@ impl Geometry {
         bundle: &Bundle,
         out: &mut [Option<Hit>],
     ) {
+        if rays.len() < super::packet::FEWEST_RAYS || bundle.triangles.len < BUNDLE_LANE_TRIANGLES {
+            for i in 0..rays.len() {
+                out[i] = self.test_bundle(&rays[i], bundle);
+            }
+            return;
+        }
         if bundle.triangles.len > 0 {
             super::packet::bundle_triangles(
                 kernels,

@@ -13,8 +13,8 @@
 //! Each ray finds the single-ray traversal's nearest distance: every box above the triangle it
 //! hits contains the hit (bounds are padded), so the ray enters all of them whatever else the
 //! packet has found. Between triangles hit at exactly the same distance the lower BVH position
-//! wins, which makes a ray's hit independent of the other rays in its packet and of the order
-//! the packet visits nodes in (the single-ray traversal keeps the first it meets instead).
+//! wins, as in the single-ray traversal, so a ray's hit is the same whichever way it is traced
+//! and whichever rays it is traced with.
 
 use super::accel::{Accel, PrimitiveTest};
 use super::wide::{self, EMPTY, LEAF, Stack, WideBvh, WideNode, WideRay};
@@ -27,6 +27,9 @@ pub const PACKET: usize = 64;
 const LANES: usize = 8;
 /// Groups of a packet.
 const GROUPS: usize = PACKET / LANES;
+/// Fewer rays than this are traced one by one: a packet's node tests cost about as much for
+/// one ray as for eight.
+pub(super) const FEWEST_RAYS: usize = 6;
 /// Subtrees entered by at most this many rays of a packet are traversed ray by ray.
 const SINGLE_RAYS: u32 = 2;
 
@@ -62,13 +65,17 @@ impl Group {
         },
     };
 
-    /// Lane `l` holds `ray`, whose node-test form is `wide`.
+    /// Lane `l` holds `ray`, with its node-test form `wide` when it traverses a BVH.
     #[inline(always)]
-    fn set(&mut self, l: usize, ray: &Ray, wide: &WideRay) {
+    fn set(&mut self, l: usize, ray: &Ray, wide: Option<&WideRay>) {
         let shear = ray.shear();
-        for axis in 0..3 {
-            self.origin[axis][l] = wide.origin[axis];
-            self.inverse[axis][l] = wide.inverse[axis];
+        for (axis, o) in ray.origin.to_array().into_iter().enumerate() {
+            self.origin[axis][l] = o;
+        }
+        if let Some(wide) = wide {
+            for axis in 0..3 {
+                self.inverse[axis][l] = wide.inverse[axis];
+            }
         }
         for (row, r) in [shear.row_x, shear.row_y, shear.row_z].iter().enumerate() {
             self.rows[row][0][l] = r.x;
@@ -390,12 +397,12 @@ impl PrimitiveTest for SingleRay<'_, '_> {
 }
 
 impl<'a> Packet<'a> {
-    /// A packet of `rays` (at most [`PACKET`], of octant `negative`), whose node-test forms are
-    /// `wide`, that have found nothing yet.
+    /// A packet of `rays` (at most [`PACKET`]) that have found nothing yet: rays of octant
+    /// `negative` whose node-test forms are `wide` when they traverse a BVH.
     #[inline(always)]
     fn new(
         rays: &'a [Ray],
-        wide: &[WideRay],
+        wide: Option<&[WideRay]>,
         packed: &'a [PackedTriangle],
         negative: [bool; 3],
     ) -> Self {
@@ -403,11 +410,12 @@ impl<'a> Packet<'a> {
             rays,
             packed,
             negative,
-            bounds: Bounds::new(wide),
+            bounds: wide.and_then(Bounds::new),
             groups: [Group::EMPTY; GROUPS],
         };
         for i in 0..rays.len() {
-            packet.groups[i / LANES].set(i % LANES, &rays[i], &wide[i]);
+            let wide = wide.map(|w| &w[i]);
+            packet.groups[i / LANES].set(i % LANES, &rays[i], wide);
         }
         packet
     }
@@ -588,7 +596,7 @@ fn trace_octant<K: Kernels>(
     negative: [bool; 3],
     out: &mut [Option<Hit>],
 ) {
-    let mut packet = Packet::new(rays, wide, packed, negative);
+    let mut packet = Packet::new(rays, Some(wide), packed, negative);
     let all = packet.all();
     match accel.parts.as_slice() {
         [only] => packet.traverse(kernels, &only.wide, all, only.offset),
@@ -622,11 +630,7 @@ pub(super) fn bundle_triangles<K: Kernels>(
     if rays.is_empty() {
         return;
     }
-    let mut wide = [WideRay::new(&rays[0]); PACKET];
-    for i in 1..rays.len() {
-        wide[i] = WideRay::new(&rays[i]);
-    }
-    let mut packet = Packet::new(rays, &wide[..rays.len()], packed, [false; 3]);
+    let mut packet = Packet::new(rays, None, packed, [false; 3]);
     let all = packet.all();
     for &position in positions {
         packet.triangle(kernels, position as usize, all);

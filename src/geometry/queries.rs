@@ -224,9 +224,9 @@ impl Geometry {
         test.best
     }
 
-    /// The nearest hits of `rays` (at most [`super::PACKET`] camera rays, one block's) into `out`: the
-    /// distances [`Geometry::closest_hit`] finds, with the triangles traced as one packet (see
-    /// the `packet` module for which of two triangles at exactly the same distance is hit).
+    /// The nearest hits of `rays` (at most [`super::PACKET`] camera rays, one block's) into
+    /// `out`: the hits [`Geometry::closest_hit`] finds, with the triangles traced as one packet
+    /// (a few rays are traced one by one).
     pub fn packet_hits(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
         struct Work<'a>(&'a Geometry, &'a [Ray], &'a mut [Option<Hit>]);
         impl SimdWork for Work<'_> {
@@ -247,6 +247,12 @@ impl Geometry {
         rays: &[Ray],
         out: &mut [Option<Hit>],
     ) {
+        if rays.len() < super::packet::FEWEST_RAYS {
+            for i in 0..rays.len() {
+                out[i] = self.closest_hit_with(kernels, &rays[i]);
+            }
+            return;
+        }
         match &self.triangles {
             Some(triangles) => {
                 super::packet::closest_triangles(kernels, triangles, &self.packed, rays, out)
@@ -284,6 +290,23 @@ impl Geometry {
     }
 }
 
+/// Whether a triangle hit at distance `t` and BVH position `index` replaces `best`: when it is
+/// nearer, or as near with a lower position. That makes the nearest hit the same whatever order
+/// the triangles are tested in (one ray's traversal, a bundle, a packet).
+#[inline(always)]
+pub(super) fn nearer_triangle(t: f32, index: u32, best: Option<Hit>) -> bool {
+    match best {
+        None => true,
+        Some(Hit {
+            t: best_t,
+            kind: HitKind::Triangle {
+                index: best_index, ..
+            },
+        }) => t < best_t || (t == best_t && index < best_index),
+        Some(Hit { t: best_t, .. }) => t < best_t,
+    }
+}
+
 /// The nearest triangle hit so far along `ray`.
 struct NearestTriangle<'a> {
     packed: &'a [PackedTriangle],
@@ -295,17 +318,28 @@ struct NearestTriangle<'a> {
 impl PrimitiveTest for NearestTriangle<'_> {
     #[inline(always)]
     fn distance(&mut self, tmax: f32, position: usize) -> f32 {
-        let query = Ray { tmax, ..*self.ray };
+        // Once a hit is found, one step above it, so that a triangle at the same distance is
+        // seen too.
+        let query = Ray {
+            tmax: if self.best.is_some() {
+                tmax.next_up()
+            } else {
+                tmax
+            },
+            ..*self.ray
+        };
         match self.packed[position].intersect(&query, &self.shear) {
             Some(h) => {
-                self.best = Some(Hit {
-                    t: h.t,
-                    kind: HitKind::Triangle {
-                        index: position as u32,
-                        b1: h.b1,
-                        b2: h.b2,
-                    },
-                });
+                if nearer_triangle(h.t, position as u32, self.best) {
+                    self.best = Some(Hit {
+                        t: h.t,
+                        kind: HitKind::Triangle {
+                            index: position as u32,
+                            b1: h.b1,
+                            b2: h.b2,
+                        },
+                    });
+                }
                 h.t
             }
             None => f32::INFINITY,
