@@ -1,5 +1,6 @@
-//! Criterion benchmarks (`cargo bench`): a whole frame of every scene in scenes/, closest-hit and
-//! any-hit traversal alone on the 102 400-triangle torus, and the Phong shader alone. Nothing
+//! Criterion benchmarks (`cargo bench`): a whole frame of every scene in scenes/, closest-hit
+//! (ray by ray and in packets of 8 × 8 blocks) and any-hit traversal alone on the
+//! 102 400-triangle torus, and the Phong shader alone. Nothing
 //! here runs under `cargo test`.
 
 use std::hint::black_box;
@@ -37,16 +38,29 @@ fn frames(c: &mut Criterion) {
 }
 
 /// The 102 400-triangle torus of `big_mesh` alone (without its sphere) and a camera ray
-/// through every pixel center, 8 × 8 block after block (each block's 64 rays in a row).
+/// through every pixel center of a 320 × 240 film, 8 × 8 block after block (each block's 64
+/// rays in a row).
 fn big_mesh() -> (Geometry, Vec<Ray>) {
     let scene = Scene::load(&root().join("scenes/big_mesh.ron")).unwrap();
     let geometry = Geometry::build(&[], &scene.meshes);
-    let camera = Camera::perspective(&scene.camera, 320, 240);
-    let rays = (0..30 * 40)
-        .flat_map(|block| (0..64).map(move |i| (block % 40 * 8 + i % 8, block / 40 * 8 + i / 8)))
-        .map(|(x, y)| camera.ray(x as f32 + 0.5, y as f32 + 0.5))
-        .collect();
+    let rays = block_rays(
+        &Camera::perspective(&scene.camera, 320, 240),
+        (0, 0),
+        (40, 30),
+    );
     (geometry, rays)
+}
+
+/// Camera rays through the pixel centers of `blocks` (columns, rows) 8 × 8 blocks from block
+/// `first`, block after block.
+fn block_rays(camera: &Camera, first: (u32, u32), blocks: (u32, u32)) -> Vec<Ray> {
+    (0..blocks.0 * blocks.1)
+        .flat_map(|b| {
+            let (bx, by) = (first.0 + b % blocks.0, first.1 + b / blocks.0);
+            (0..64).map(move |i| (bx * 8 + i % 8, by * 8 + i / 8))
+        })
+        .map(|(x, y)| camera.ray(x as f32 + 0.5, y as f32 + 0.5))
+        .collect()
 }
 
 fn traversal(c: &mut Criterion) {
@@ -73,6 +87,30 @@ fn traversal(c: &mut Criterion) {
         b.iter(|| {
             let mut found = 0;
             for block in rays.chunks(PACKET) {
+                geometry.packet_hits(block, &mut hits[..block.len()]);
+                found += hits.iter().filter(|h| h.is_some()).count();
+            }
+            found
+        })
+    });
+    // The same 76 800 rays as dense as in a 1920 × 1080 frame: the 320 × 240 pixels at its
+    // center.
+    let scene = Scene::load(&root().join("scenes/big_mesh.ron")).unwrap();
+    let camera = Camera::perspective(&scene.camera, 1920, 1080);
+    let dense = block_rays(&camera, (100, 52), (40, 30));
+    group.bench_function("closest_hit_camera_rays_1080p_density", |b| {
+        b.iter(|| {
+            dense
+                .iter()
+                .filter(|r| geometry.closest_hit(r).is_some())
+                .count()
+        })
+    });
+    group.bench_function("closest_hit_camera_ray_packets_1080p_density", |b| {
+        let mut hits = vec![None; PACKET];
+        b.iter(|| {
+            let mut found = 0;
+            for block in dense.chunks(PACKET) {
                 geometry.packet_hits(block, &mut hits[..block.len()]);
                 found += hits.iter().filter(|h| h.is_some()).count();
             }
