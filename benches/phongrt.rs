@@ -75,48 +75,34 @@ fn traversal(c: &mut Criterion) {
     let mut group = c.benchmark_group("traversal_102k_triangles");
     group.sample_size(20);
     group.throughput(criterion::Throughput::Elements(rays.len() as u64));
-    group.bench_function("closest_hit_camera_rays", |b| {
-        b.iter(|| {
-            rays.iter()
-                .filter(|r| geometry.closest_hit(r).is_some())
-                .count()
-        })
-    });
-    group.bench_function("closest_hit_camera_ray_packets", |b| {
-        let mut hits = vec![None; PACKET];
-        b.iter(|| {
-            let mut found = 0;
-            for block in rays.chunks(PACKET) {
-                geometry.packet_hits(block, &mut hits[..block.len()]);
-                found += hits.iter().filter(|h| h.is_some()).count();
-            }
-            found
-        })
-    });
     // The same 76 800 rays as dense as in a 1920 × 1080 frame: the 320 × 240 pixels at its
     // center.
     let scene = Scene::load(&root().join("scenes/big_mesh.ron")).unwrap();
-    let camera = Camera::perspective(&scene.camera, 1920, 1080);
-    let dense = block_rays(&camera, (100, 52), (40, 30));
-    group.bench_function("closest_hit_camera_rays_1080p_density", |b| {
-        b.iter(|| {
-            dense
-                .iter()
-                .filter(|r| geometry.closest_hit(r).is_some())
-                .count()
-        })
-    });
-    group.bench_function("closest_hit_camera_ray_packets_1080p_density", |b| {
-        let mut hits = vec![None; PACKET];
-        b.iter(|| {
-            let mut found = 0;
-            for block in dense.chunks(PACKET) {
-                geometry.packet_hits(block, &mut hits[..block.len()]);
-                found += hits.iter().filter(|h| h.is_some()).count();
-            }
-            found
-        })
-    });
+    let dense = block_rays(
+        &Camera::perspective(&scene.camera, 1920, 1080),
+        (100, 52),
+        (40, 30),
+    );
+    for (suffix, rays) in [("", &rays), ("_1080p_density", &dense)] {
+        group.bench_function(format!("closest_hit_camera_rays{suffix}"), |b| {
+            b.iter(|| {
+                rays.iter()
+                    .filter(|r| geometry.closest_hit(r).is_some())
+                    .count()
+            })
+        });
+        group.bench_function(format!("closest_hit_camera_ray_packets{suffix}"), |b| {
+            let mut hits = vec![None; PACKET];
+            b.iter(|| {
+                let mut found = 0;
+                for block in rays.chunks(PACKET) {
+                    geometry.packet_hits(block, &mut hits[..block.len()]);
+                    found += hits.iter().filter(|h| h.is_some()).count();
+                }
+                found
+            })
+        });
+    }
     group.throughput(criterion::Throughput::Elements(shadow_rays.len() as u64));
     group.bench_function("any_hit_shadow_rays", |b| {
         b.iter(|| shadow_rays.iter().filter(|r| geometry.occluded(r)).count())

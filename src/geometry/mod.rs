@@ -5,8 +5,10 @@
 //! puts each kind of primitive in its own CWBVH (two for very large sets, see [`Accel`]) so that
 //! a scene without meshes never touches the triangle path and one without spheres never touches
 //! the sphere path. [`Geometry::bundle`] finds the few primitives a block of camera rays can
-//! meet (through a [`Frustum`]), which those rays then test without traversing. The queries run
-//! at the instruction set level chosen once at run time ([`crate::simd`]).
+//! meet (through a [`Frustum`]), which those rays then test without traversing
+//! ([`Geometry::bundle_hits`]); the rays of other blocks traverse the BVHs together as a packet
+//! ([`Geometry::packet_hits`]). All three ways find the same hit for a ray. The queries run at
+//! the instruction set level chosen once at run time ([`crate::simd`]).
 
 mod accel;
 mod bundle;
