@@ -30,8 +30,27 @@ const GROUPS: usize = PACKET / LANES;
 /// Fewer rays than this are traced one by one: a packet's node tests cost about as much for
 /// one ray as for eight.
 pub(super) const FEWEST_RAYS: usize = 6;
-/// Subtrees entered by at most this many rays of a packet are traversed ray by ray.
+/// Subtrees entered by at most this many rays of a packet, or by fewer than this many rays per
+/// group they occupy, are traversed ray by ray (see [`scattered`]).
 const SINGLE_RAYS: u32 = 2;
+/// See [`SINGLE_RAYS`].
+const RAYS_PER_GROUP: u32 = 3;
+
+/// Whether the rays in `mask` are too few, or too spread over the groups, for a packet: a node
+/// costs a packet one box test per group and child, and a single ray one test of all eight
+/// children, so a packet pays only where a group holds several of the rays.
+#[inline(always)]
+fn scattered(mask: u64) -> bool {
+    let rays = mask.count_ones();
+    if rays <= SINGLE_RAYS {
+        return true;
+    }
+    let mut groups = 0;
+    for g in 0..GROUPS {
+        groups += ((mask >> (g * LANES)) & 0xff != 0) as u32;
+    }
+    rays < RAYS_PER_GROUP * groups
+}
 
 /// One f32 per ray of a group.
 pub type Lanes = [f32; LANES];
@@ -532,7 +551,7 @@ impl<'a> Packet<'a> {
     fn traverse<K: Kernels>(&mut self, kernels: K, bvh: &WideBvh, mask: u64, offset: usize) {
         let mut stack = Stack::new((0u32, mask));
         while let Some((child, mask)) = stack.pop() {
-            if mask.count_ones() <= SINGLE_RAYS {
+            if scattered(mask) {
                 self.single_rays(kernels, bvh, child, mask, offset);
                 continue;
             }
