@@ -1,14 +1,16 @@
 //! Closest triangle hits of a packet of up to [`PACKET`] rays at once: the camera rays of one
 //! 8 × 8 block traverse the triangles' wide BVH together, eight rays to a SIMD register.
 //!
-//! A packet visits each node once for all its rays. Every child box is tested against the rays
-//! that entered the node, eight at a time, each lane with the single-ray slab test's own
-//! arithmetic, and a child is entered with the rays that hit it, the nearest child (by its
-//! nearest entry) first. A leaf tests each of its triangles against all those rays at once, each
-//! lane with the watertight test's arithmetic. A subtree that at most [`SINGLE_RAYS`] rays
-//! enter is traversed by them one by one, since eight lanes for one ray would waste the
-//! register. The work is plain loops over eight lanes, which the compiler turns into AVX2 or
-//! SSE2 code at the tile's instruction set level.
+//! The rays of a block are split by direction octant, and each octant's rays go as one packet.
+//! A packet visits each node once for all its rays. All eight child boxes are first tested
+//! against the packet's interval bounds (the ranges of its rays' origins and inverse
+//! directions, which also give the order children are entered in, nearest first); each child
+//! that passes is tested against the rays that entered the node, eight at a time, each lane with
+//! the single-ray slab test's own arithmetic, and entered with the rays that hit it. A leaf tests
+//! each of its triangles against all those rays at once, each lane with the watertight test's
+//! arithmetic. A subtree whose rays are few or scattered over the groups of eight (see
+//! [`scattered`]) is traversed by them one by one. The eight-lane tests are [`Kernels`]: AVX2
+//! in `crate::simd`, and here portable loops that compute the same bits.
 //!
 //! Each ray finds the single-ray traversal's nearest distance: every box above the triangle it
 //! hits contains the hit (bounds are padded), so the ray enters all of them whatever else the
