@@ -85,13 +85,12 @@ fn off_center_pixels_follow_the_formula() {
     for y in 0..h {
         for x in 0..w {
             let d = camera.direction(x, y);
-            let o = camera.eye;
-            let b = o.dot(d);
-            let disc = b * b - (o.length_squared() - 1.0);
+            let Some((p, disc)) = common::unit_sphere_hit(camera.eye, d) else {
+                continue;
+            };
             if disc < 0.02 {
-                continue; // off the sphere, or too close to its silhouette to call
+                continue; // too close to the silhouette to call
             }
-            let p = o + (-b - disc.sqrt()) * d;
             let n = p.normalize();
             let v = -d;
             let to_light = light - p;

@@ -153,13 +153,9 @@ fn a_bump_mapped_sphere_shades_by_the_analytic_normal_of_its_displaced_surface()
     let (mut checked, mut varied) = (0, 0.0f64);
     for y in 0..64 {
         for x in 0..64 {
-            let d = camera.direction(x, y);
-            let (b, c) = (camera.eye.dot(d), camera.eye.length_squared() - 1.0);
-            let disc = b * b - c;
-            if disc <= 0.0 {
+            let Some((n, _)) = common::unit_sphere_hit(camera.eye, camera.direction(x, y)) else {
                 continue;
-            }
-            let n = camera.eye + d * (-b - disc.sqrt());
+            };
             // Away from the silhouette and the poles.
             if n.z < 0.3 || n.y.abs() > 0.8 {
                 continue;

@@ -125,14 +125,9 @@ fn a_textured_sphere_is_mapped_by_latitude_and_longitude() {
     let mut checked = 0;
     for y in 0..48 {
         for x in 0..48 {
-            let d = camera.direction(x, y);
-            // |e + t d|² = 1.
-            let (b, c) = (camera.eye.dot(d), camera.eye.length_squared() - 1.0);
-            let disc = b * b - c;
-            if disc <= 0.0 {
+            let Some((n, _)) = common::unit_sphere_hit(camera.eye, camera.direction(x, y)) else {
                 continue;
-            }
-            let n = camera.eye + d * (-b - disc.sqrt());
+            };
             // Away from the silhouette and the poles, where u is ill-conditioned.
             if n.z < 0.3 || n.y.abs() > 0.9 {
                 continue;

@@ -50,6 +50,15 @@ pub fn render_text(text: &str) -> Image {
     render_scene(&scene_from(text))
 }
 
+/// Where the ray from `eye` along the unit direction `d` first meets the unit sphere at the
+/// origin (`|eye + t d|² = 1`), and the discriminant `b² − c` of that equation, which shrinks to
+/// zero at the silhouette; `None` when the ray misses or grazes it.
+pub fn unit_sphere_hit(eye: DVec3, d: DVec3) -> Option<(DVec3, f64)> {
+    let (b, c) = (eye.dot(d), eye.length_squared() - 1.0);
+    let disc = b * b - c;
+    (disc > 0.0).then(|| (eye + d * (-b - disc.sqrt()), disc))
+}
+
 /// An f64 pinhole camera written independently of the renderer's, from the documented
 /// conventions: horizontal fov, pixel (0, 0) top-left, image +x = forward × up.
 pub struct TestCamera {
