@@ -107,6 +107,31 @@ impl Group {
         self.best.t[l] = ray.tmax;
     }
 
+    /// Lane `l`'s ray in node-test form, from the octant `negative` of the packet it traverses
+    /// a BVH in, with the nearest hit so far as the end of its interval.
+    #[inline(always)]
+    fn wide_ray(&self, l: usize, negative: [bool; 3]) -> WideRay {
+        WideRay {
+            origin: [self.origin[0][l], self.origin[1][l], self.origin[2][l]],
+            inverse: [self.inverse[0][l], self.inverse[1][l], self.inverse[2][l]],
+            negative,
+            tmin: self.tmin[l],
+            tmax: self.best.t[l],
+        }
+    }
+
+    /// Lane `l`'s watertight shear, from its rows.
+    #[inline(always)]
+    fn shear(&self, l: usize) -> RayShear {
+        let row =
+            |r: usize| glam::Vec3::new(self.rows[r][0][l], self.rows[r][1][l], self.rows[r][2][l]);
+        RayShear {
+            row_x: row(0),
+            row_y: row(1),
+            row_z: row(2),
+        }
+    }
+
     /// Which lanes meet child `c`'s box before their nearest hit (a bit per lane, inactive
     /// lanes included), for rays of the octant `negative`: the single-ray node test, lane by
     /// lane.
@@ -488,13 +513,12 @@ impl<'a> Packet<'a> {
             rest &= rest - 1;
             let (g, l) = (i / LANES, i % LANES);
             let ray = &self.rays[i];
-            let mut query = WideRay::new(ray);
-            query.tmax = self.groups[g].best.t[l];
+            let query = self.groups[g].wide_ray(l, self.negative);
             let mut test = SingleRay {
+                shear: self.groups[g].shear(l),
                 group: &mut self.groups[g],
                 lane: l,
                 ray,
-                shear: ray.shear(),
                 packed: self.packed,
             };
             wide::closest_below(kernels, bvh, start, &query, offset, &mut test);
@@ -524,7 +548,8 @@ impl<'a> Packet<'a> {
                 let l = zero.trailing_zeros() as usize;
                 zero &= zero - 1;
                 let ray = &self.rays[g * LANES + l];
-                self.groups[g].offer(l, ray, &ray.shear(), triangle, position as u32);
+                let shear = self.groups[g].shear(l);
+                self.groups[g].offer(l, ray, &shear, triangle, position as u32);
             }
         }
     }
