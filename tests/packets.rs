@@ -2,12 +2,14 @@
 //! of every scene in scenes/ and scenes/hard/ (the film's own camera, pixel centers and four
 //! jittered samples per pixel), traced as a packet at every supported instruction set level,
 //! against `closest_hit` ray by ray: the same hits, bit for bit, and where two triangles are
-//! met at exactly the same distance, the one with the lower BVH position.
+//! met at exactly the same distance, the one with the lower BVH position. Packets of shadow
+//! rays, from each block's hits towards each light, answer `occluded` ray by ray.
 
 mod common;
 
+use glam::Vec3;
 use phongrt::PreparedScene;
-use phongrt::geometry::{Hit, HitKind, PACKET, Ray};
+use phongrt::geometry::{Geometry, Hit, HitKind, PACKET, Ray, offset_ray_origin};
 use phongrt::render::Camera;
 use phongrt::simd::Simd;
 
@@ -78,4 +80,108 @@ fn packets_find_the_single_ray_hits_of_every_scene() {
     assert!(rays_checked > 100_000);
     // The rule for equal distances is exercised: rays through shared edges of closed meshes.
     assert!(ties > 50, "{ties} ties");
+}
+
+/// The shadow ray from `hit` of `ray` towards `light`, as the renderer aims it: from the hit
+/// point lifted off the surface on the light's side, ending just short of a point light.
+fn shadow_ray(
+    geometry: &Geometry,
+    ray: &Ray,
+    hit: &Hit,
+    light: &phongrt::shade::Light,
+) -> Option<Ray> {
+    let (point, normal, magnitude) = match hit.kind {
+        HitKind::Sphere(index) => {
+            let (point, normal) = geometry.sphere(index).surface_point(ray.at(hit.t));
+            (point, normal, 0.0)
+        }
+        HitKind::Triangle { index, b1, b2 } => {
+            let (triangle, _) = geometry.triangle(index);
+            let [a, b, c] = triangle.vertices;
+            let magnitude = a.abs().max(b.abs()).max(c.abs()).max_element();
+            (
+                triangle.point(b1, b2),
+                triangle.normal().normalize(),
+                magnitude,
+            )
+        }
+    };
+    let (direction, distance) = light.direction_from(point)?;
+    let side = if normal.dot(direction) >= 0.0 {
+        normal
+    } else {
+        -normal
+    };
+    let tmax = if distance.is_finite() {
+        distance * (1.0 - 1.0 / 65_536.0)
+    } else {
+        distance
+    };
+    Some(Ray::new(
+        offset_ray_origin(point, side, magnitude),
+        direction,
+        tmax,
+    ))
+}
+
+#[test]
+fn shadow_packets_answer_the_single_ray_occlusion_of_every_scene() {
+    let mut files = common::files_with_extension("scenes", "ron");
+    files.extend(common::files_with_extension("scenes/hard", "ron"));
+    let (mut occluded, mut lit) = (0usize, 0usize);
+    for file in &files {
+        let prepared = PreparedScene::load(file).unwrap_or_else(|e| panic!("{e}"));
+        let film = prepared.scene().film;
+        let (width, height) = (film.width.min(96), film.height.min(64));
+        let camera = Camera::perspective(&prepared.scene().camera, width, height);
+        // Directional, point and spot lights of the scene, and a point light at the eye
+        // (shadow rays back along the camera rays).
+        let mut lights = prepared.scene().lights.clone();
+        lights.push(phongrt::shade::Light::Point {
+            position: prepared.scene().camera.position,
+            color: Vec3::ONE,
+            falloff: phongrt::shade::Falloff::None,
+        });
+        for simd in Simd::supported() {
+            let scene = prepared.clone().with_simd(simd);
+            let geometry = scene.geometry();
+            for (dx, dy) in [(0.5, 0.5), (0.0, 0.0)] {
+                for by in (0..height).step_by(8) {
+                    for bx in (0..width).step_by(8) {
+                        let rays: Vec<Ray> = (by..(by + 8).min(height))
+                            .flat_map(|y| (bx..(bx + 8).min(width)).map(move |x| (x, y)))
+                            .map(|(x, y)| camera.ray(x as f32 + dx, y as f32 + dy))
+                            .collect();
+                        let mut hits = vec![None; rays.len()];
+                        geometry.packet_hits(&rays, &mut hits);
+                        for light in &lights {
+                            let shadow: Vec<Ray> = rays
+                                .iter()
+                                .zip(&hits)
+                                .filter_map(|(ray, hit)| {
+                                    shadow_ray(geometry, ray, hit.as_ref()?, light)
+                                })
+                                .collect();
+                            let mut answers = vec![false; shadow.len()];
+                            geometry.packet_occluded(&shadow, &mut answers);
+                            for (ray, &answer) in shadow.iter().zip(&answers) {
+                                assert_eq!(
+                                    answer,
+                                    geometry.occluded(ray),
+                                    "{}: {ray:?}",
+                                    file.display()
+                                );
+                                *if answer { &mut occluded } else { &mut lit } += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{occluded} shadow rays occluded, {lit} lit");
+    assert!(
+        occluded > 20_000 && lit > 20_000,
+        "{occluded} occluded, {lit} lit"
+    );
 }

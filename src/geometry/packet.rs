@@ -415,13 +415,48 @@ impl Bounds {
     }
 }
 
+/// What a packet's rays look for and answer: their nearest hits (`Option<Hit>`) or, for
+/// shadow rays, whether anything lies along them (`bool`).
+pub(super) trait Answer: Copy {
+    /// Whether a ray is done at its first hit (it retires from the packet).
+    const ANY: bool;
+    /// A ray's answer from the lanes of its group.
+    fn of(hits: &LaneHits, lane: usize) -> Self;
+}
+
+impl Answer for Option<Hit> {
+    const ANY: bool = false;
+    #[inline(always)]
+    fn of(hits: &LaneHits, l: usize) -> Self {
+        (hits.found[l] != 0).then_some(Hit {
+            t: hits.t[l],
+            kind: HitKind::Triangle {
+                index: hits.index[l],
+                b1: hits.b1[l],
+                b2: hits.b2[l],
+            },
+        })
+    }
+}
+
+impl Answer for bool {
+    const ANY: bool = true;
+    #[inline(always)]
+    fn of(hits: &LaneHits, l: usize) -> Self {
+        hits.found[l] != 0
+    }
+}
+
 /// The rays of a packet (one direction octant) and what they have found.
-struct Packet<'a> {
+struct Packet<'a, A> {
     rays: &'a [Ray],
     packed: &'a [PackedTriangle],
     negative: [bool; 3],
     bounds: Option<Bounds>,
     groups: [Group; GROUPS],
+    /// The rays still looking: any-hit rays retire at their first hit.
+    live: u64,
+    answer: std::marker::PhantomData<A>,
 }
 
 /// One ray of a packet traversing a subtree alone: [`Group::offer`] for each triangle.
@@ -442,7 +477,7 @@ impl PrimitiveTest for SingleRay<'_, '_> {
     }
 }
 
-impl<'a> Packet<'a> {
+impl<'a, A: Answer> Packet<'a, A> {
     /// A packet of `rays` (at most [`PACKET`]) that have found nothing yet: rays of octant
     /// `negative` whose node-test forms are `wide` when they traverse a BVH.
     #[inline(always)]
@@ -458,11 +493,14 @@ impl<'a> Packet<'a> {
             negative,
             bounds: wide.and_then(Bounds::new),
             groups: [Group::EMPTY; GROUPS],
+            live: 0,
+            answer: std::marker::PhantomData,
         };
         for i in 0..rays.len() {
             let wide = wide.map(|w| &w[i]);
             packet.groups[i / LANES].set(i % LANES, &rays[i], wide);
         }
+        packet.live = packet.all();
         packet
     }
 
@@ -476,24 +514,24 @@ impl<'a> Packet<'a> {
         }
     }
 
-    /// The nearest hit each ray found.
+    /// Each ray's answer.
     #[inline(always)]
-    fn write_hits(&self, out: &mut [Option<Hit>]) {
-        for (i, hit) in out.iter_mut().enumerate() {
-            let g = &self.groups[i / LANES].best;
-            let l = i % LANES;
-            *hit = if g.found[l] != 0 {
-                Some(Hit {
-                    t: g.t[l],
-                    kind: HitKind::Triangle {
-                        index: g.index[l],
-                        b1: g.b1[l],
-                        b2: g.b2[l],
-                    },
-                })
-            } else {
-                None
-            };
+    fn write(&self, out: &mut [A]) {
+        for (i, answer) in out.iter_mut().enumerate() {
+            *answer = A::of(&self.groups[i / LANES].best, i % LANES);
+        }
+    }
+
+    /// Any-hit rays of group `g` among `lanes` that found a hit retire: their interval ends
+    /// below every box and triangle, and they leave the live rays.
+    #[inline(always)]
+    fn retire(&mut self, g: usize, lanes: u32) {
+        let group = &mut self.groups[g];
+        for l in 0..LANES {
+            if (lanes >> l) & 1 != 0 && group.best.found[l] != 0 {
+                group.best.t[l] = f32::NEG_INFINITY;
+                self.live &= !(1u64 << (g * LANES + l));
+            }
         }
     }
 
@@ -521,7 +559,12 @@ impl<'a> Packet<'a> {
                 ray,
                 packed: self.packed,
             };
-            wide::closest_below(kernels, bvh, start, &query, offset, &mut test);
+            if A::ANY {
+                wide::any_below(kernels, bvh, start, &query, offset, &mut test);
+                self.retire(g, 1 << l);
+            } else {
+                wide::closest_below(kernels, bvh, start, &query, offset, &mut test);
+            }
         }
     }
 
@@ -530,6 +573,10 @@ impl<'a> Packet<'a> {
     fn leaf<K: Kernels>(&mut self, kernels: K, leaf: u32, mask: u64, offset: usize) {
         let first = ((leaf & !LEAF) >> 4) as usize;
         for k in first..first + (leaf & 0xf) as usize {
+            let mask = if A::ANY { mask & self.live } else { mask };
+            if mask == 0 {
+                return;
+            }
             self.triangle(kernels, offset + k, mask);
         }
     }
@@ -550,6 +597,9 @@ impl<'a> Packet<'a> {
                 let ray = &self.rays[g * LANES + l];
                 let shear = self.groups[g].shear(l);
                 self.groups[g].offer(l, ray, &shear, triangle, position as u32);
+            }
+            if A::ANY {
+                self.retire(g, active);
             }
         }
     }
@@ -578,6 +628,10 @@ impl<'a> Packet<'a> {
     fn traverse<K: Kernels>(&mut self, kernels: K, bvh: &WideBvh, mask: u64, offset: usize) {
         let mut stack = Stack::new((0u32, mask));
         while let Some((child, mask)) = stack.pop() {
+            let mask = if A::ANY { mask & self.live } else { mask };
+            if mask == 0 {
+                continue;
+            }
             if scattered(mask) {
                 self.single_rays(kernels, bvh, child, mask, offset);
                 continue;
@@ -631,16 +685,16 @@ impl<'a> Packet<'a> {
 }
 
 /// Traces `rays` (at most [`PACKET`], all of the direction octant `negative`) as one packet
-/// and writes their hits to `out`.
+/// and writes their answers to `out`.
 #[inline(always)]
-fn trace_octant<K: Kernels>(
+fn trace_octant<K: Kernels, A: Answer>(
     kernels: K,
     accel: &Accel<Triangle>,
     packed: &[PackedTriangle],
     rays: &[Ray],
     wide: &[WideRay],
     negative: [bool; 3],
-    out: &mut [Option<Hit>],
+    out: &mut [A],
 ) {
     let mut packet = Packet::new(rays, Some(wide), packed, negative);
     let all = packet.all();
@@ -658,7 +712,7 @@ fn trace_octant<K: Kernels>(
         }
         _ => unreachable!("an Accel has one part or two halves"),
     }
-    packet.write_hits(out);
+    packet.write(out);
 }
 
 /// The nearest hit of each of `rays` (at most [`PACKET`]) among the triangles at BVH positions
@@ -681,18 +735,19 @@ pub(super) fn bundle_triangles<K: Kernels>(
     for &position in positions {
         packet.triangle(kernels, position as usize, all);
     }
-    packet.write_hits(out);
+    packet.write(out);
 }
 
-/// The nearest triangle hit of each of `rays` (at most [`PACKET`]) into `out`: the rays of
-/// each direction octant are traced as one packet through `accel`'s BVHs.
+/// Each of `rays`' (at most [`PACKET`]) answer among the triangles into `out`: its nearest
+/// hit (`Option<Hit>`) or whether a triangle lies along it (`bool`). The rays of each direction
+/// octant are traced as one packet through `accel`'s BVHs.
 #[inline(always)]
-pub(super) fn closest_triangles<K: Kernels>(
+pub(super) fn trace_triangles<K: Kernels, A: Answer>(
     kernels: K,
     accel: &Accel<Triangle>,
     packed: &[PackedTriangle],
     rays: &[Ray],
-    out: &mut [Option<Hit>],
+    out: &mut [A],
 ) {
     assert!(rays.len() <= PACKET && out.len() == rays.len());
     if rays.is_empty() {
@@ -722,7 +777,7 @@ pub(super) fn closest_triangles<K: Kernels>(
     // Rays of several octants (a block straddling an axis direction): a packet for each.
     let mut subset = [rays[0]; PACKET];
     let mut subset_wide = [wide[0]; PACKET];
-    let mut subset_hits = [None; PACKET];
+    let mut subset_answers = [out[0]; PACKET];
     let mut at = [0usize; PACKET];
     while seen != 0 {
         let octant = seen.trailing_zeros() as u8;
@@ -742,10 +797,10 @@ pub(super) fn closest_triangles<K: Kernels>(
             &subset[..n],
             &subset_wide[..n],
             negative,
-            &mut subset_hits[..n],
+            &mut subset_answers[..n],
         );
         for k in 0..n {
-            out[at[k]] = subset_hits[k];
+            out[at[k]] = subset_answers[k];
         }
     }
 }

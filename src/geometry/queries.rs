@@ -255,13 +255,62 @@ impl Geometry {
         }
         match &self.triangles {
             Some(triangles) => {
-                super::packet::closest_triangles(kernels, triangles, &self.packed, rays, out)
+                super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out)
             }
             None => out.fill(None),
         }
         if self.spheres.is_some() {
             for i in 0..rays.len() {
                 out[i] = self.nearest_sphere_after(kernels, &rays[i], out[i]);
+            }
+        }
+    }
+
+    /// Whether anything lies along each of `rays` (at most [`super::PACKET`] shadow rays, one
+    /// block's towards one light), into `out`: what [`Geometry::occluded`] answers, with the
+    /// triangles traced as one packet whose rays retire at their first hit (a few rays are
+    /// traced one by one).
+    pub fn packet_occluded(&self, rays: &[Ray], out: &mut [bool]) {
+        struct Work<'a>(&'a Geometry, &'a [Ray], &'a mut [bool]);
+        impl SimdWork for Work<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run<K: Kernels>(self, kernels: K) {
+                self.0.packet_occluded_with(kernels, self.1, self.2)
+            }
+        }
+        self.simd.dispatch(Work(self, rays, out))
+    }
+
+    /// [`Geometry::packet_occluded`] with `kernels`, compiled where it is called.
+    #[inline(always)]
+    pub(crate) fn packet_occluded_with<K: Kernels>(
+        &self,
+        kernels: K,
+        rays: &[Ray],
+        out: &mut [bool],
+    ) {
+        if rays.len() < super::packet::FEWEST_RAYS {
+            for i in 0..rays.len() {
+                out[i] = self.occluded_with(kernels, &rays[i]);
+            }
+            return;
+        }
+        match &self.triangles {
+            Some(triangles) => {
+                super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out)
+            }
+            None => out.fill(false),
+        }
+        if let Some(spheres) = &self.spheres {
+            for i in 0..rays.len() {
+                if !out[i] {
+                    let mut test = AnySphere {
+                        spheres: &spheres.primitives,
+                        ray: &rays[i],
+                    };
+                    out[i] = spheres.any(kernels, &rays[i], &mut test);
+                }
             }
         }
     }

@@ -310,8 +310,21 @@ pub fn any<K: Kernels>(
     offset: usize,
     test: &mut impl PrimitiveTest,
 ) -> bool {
+    any_below(kernels, bvh, 0, ray, offset, test)
+}
+
+/// [`any`] in the subtree under `start` (a child slot's contents: a node index or a leaf).
+#[inline(always)]
+pub(super) fn any_below<K: Kernels>(
+    kernels: K,
+    bvh: &WideBvh,
+    start: u32,
+    ray: &WideRay,
+    offset: usize,
+    test: &mut impl PrimitiveTest,
+) -> bool {
     let query = *ray;
-    let mut stack = Stack::new(0u32);
+    let mut stack = Stack::new(start);
     while let Some(child) = stack.pop() {
         if child & LEAF != 0 {
             let first = ((child & !LEAF) >> 4) as usize;
