@@ -1,7 +1,7 @@
 //! Criterion benchmarks (`cargo bench`): a whole frame of every scene in scenes/, closest-hit
-//! (ray by ray and in packets of 8 × 8 blocks) and any-hit traversal alone on the
-//! 102 400-triangle torus, and the Phong shader alone. Nothing
-//! here runs under `cargo test`.
+//! (ray by ray and in packets of 8 × 8 blocks) and any-hit traversal (ray by ray and in
+//! packets of a block's shadow rays) alone on the 102 400-triangle torus, and the Phong shader
+//! alone. Nothing here runs under `cargo test`.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -63,18 +63,24 @@ fn block_rays(camera: &Camera, first: (u32, u32), blocks: (u32, u32)) -> Vec<Ray
         .collect()
 }
 
+/// Shadow rays from the hits of each block of `rays` (64 camera rays in a row) towards
+/// `light`, block by block.
+fn shadow_blocks(geometry: &Geometry, rays: &[Ray], light: Vec3) -> Vec<Vec<Ray>> {
+    rays.chunks(PACKET)
+        .map(|block| {
+            block
+                .iter()
+                .filter_map(|r| geometry.closest_hit(r).map(|h| r.at(h.t * 0.9999)))
+                .map(|p| Ray::new(p, (light - p).normalize(), (light - p).length()))
+                .collect()
+        })
+        .collect()
+}
+
 fn traversal(c: &mut Criterion) {
     let (geometry, rays) = big_mesh();
-    // Shadow rays: from each camera hit towards a light above.
-    let light = Vec3::new(2.5, 4.0, -3.5);
-    let shadow_rays: Vec<Ray> = rays
-        .iter()
-        .filter_map(|r| geometry.closest_hit(r).map(|h| r.at(h.t * 0.9999)))
-        .map(|p| Ray::new(p, (light - p).normalize(), (light - p).length()))
-        .collect();
     let mut group = c.benchmark_group("traversal_102k_triangles");
     group.sample_size(20);
-    group.throughput(criterion::Throughput::Elements(rays.len() as u64));
     // The same 76 800 rays as dense as in a 1920 × 1080 frame: the 320 × 240 pixels at its
     // center.
     let scene = Scene::load(&root().join("scenes/big_mesh.ron")).unwrap();
@@ -83,7 +89,10 @@ fn traversal(c: &mut Criterion) {
         (100, 52),
         (40, 30),
     );
+    // Shadow rays: from each camera hit towards a light above.
+    let light = Vec3::new(2.5, 4.0, -3.5);
     for (suffix, rays) in [("", &rays), ("_1080p_density", &dense)] {
+        group.throughput(criterion::Throughput::Elements(rays.len() as u64));
         group.bench_function(format!("closest_hit_camera_rays{suffix}"), |b| {
             b.iter(|| {
                 rays.iter()
@@ -102,11 +111,30 @@ fn traversal(c: &mut Criterion) {
                 found
             })
         });
+        let shadow = shadow_blocks(&geometry, rays, light);
+        let count: usize = shadow.iter().map(Vec::len).sum();
+        group.throughput(criterion::Throughput::Elements(count as u64));
+        group.bench_function(format!("any_hit_shadow_rays{suffix}"), |b| {
+            b.iter(|| {
+                shadow
+                    .iter()
+                    .flatten()
+                    .filter(|r| geometry.occluded(r))
+                    .count()
+            })
+        });
+        group.bench_function(format!("any_hit_shadow_ray_packets{suffix}"), |b| {
+            let mut answers = [false; PACKET];
+            b.iter(|| {
+                let mut occluded = 0;
+                for block in &shadow {
+                    geometry.packet_occluded(block, &mut answers[..block.len()]);
+                    occluded += answers[..block.len()].iter().filter(|&&o| o).count();
+                }
+                occluded
+            })
+        });
     }
-    group.throughput(criterion::Throughput::Elements(shadow_rays.len() as u64));
-    group.bench_function("any_hit_shadow_rays", |b| {
-        b.iter(|| shadow_rays.iter().filter(|r| geometry.occluded(r)).count())
-    });
     group.finish();
 }
 
