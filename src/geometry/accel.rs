@@ -198,6 +198,13 @@ impl<P> Accel<P> {
         }
     }
 
+    /// Whether rays gain from going through it as packets: a packet shares node tests between
+    /// its rays, which pays only where a ray visits more than the root.
+    #[inline(always)]
+    pub(super) fn packets_pay(&self) -> bool {
+        self.parts.len() > 1 || self.parts[0].wide.nodes.len() > 1
+    }
+
     /// Any-hit traversal: whether `test` reports a distance below the ray's `tmax` for some
     /// primitive.
     #[inline(always)]

@@ -226,7 +226,7 @@ impl Geometry {
 
     /// The nearest hits of `rays` (at most [`super::PACKET`] camera rays, one block's) into
     /// `out`: the hits [`Geometry::closest_hit`] finds, with the triangles traced as one packet
-    /// (a few rays are traced one by one).
+    /// (a few rays, and rays through a BVH of one node, are traced one by one).
     pub fn packet_hits(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
         struct Work<'a>(&'a Geometry, &'a [Ray], &'a mut [Option<Hit>]);
         impl SimdWork for Work<'_> {
@@ -247,7 +247,8 @@ impl Geometry {
         rays: &[Ray],
         out: &mut [Option<Hit>],
     ) {
-        if rays.len() < super::packet::FEWEST_RAYS {
+        let packets_pay = self.triangles.as_ref().is_some_and(|t| t.packets_pay());
+        if rays.len() < super::packet::FEWEST_RAYS || !packets_pay {
             for i in 0..rays.len() {
                 out[i] = self.closest_hit_with(kernels, &rays[i]);
             }
@@ -266,10 +267,17 @@ impl Geometry {
         }
     }
 
+    /// Whether shadow rays gain from [`Geometry::packet_occluded`]: where the triangles' BVH
+    /// has more than its root (otherwise each ray is traced alone anyway).
+    #[inline(always)]
+    pub fn shadow_packets_pay(&self) -> bool {
+        self.triangles.as_ref().is_some_and(|t| t.packets_pay())
+    }
+
     /// Whether anything lies along each of `rays` (at most [`super::PACKET`] shadow rays, one
     /// block's towards one light), into `out`: what [`Geometry::occluded`] answers, with the
-    /// triangles traced as one packet whose rays retire at their first hit (a few rays are
-    /// traced one by one).
+    /// triangles traced as one packet whose rays retire at their first hit (a few rays, and
+    /// rays through a BVH of one node, are traced one by one).
     pub fn packet_occluded(&self, rays: &[Ray], out: &mut [bool]) {
         struct Work<'a>(&'a Geometry, &'a [Ray], &'a mut [bool]);
         impl SimdWork for Work<'_> {
@@ -290,7 +298,7 @@ impl Geometry {
         rays: &[Ray],
         out: &mut [bool],
     ) {
-        if rays.len() < super::packet::FEWEST_RAYS {
+        if rays.len() < super::packet::FEWEST_RAYS || !self.shadow_packets_pay() {
             for i in 0..rays.len() {
                 out[i] = self.occluded_with(kernels, &rays[i]);
             }

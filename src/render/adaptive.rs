@@ -170,11 +170,11 @@ pub(super) fn center_tile<K: Kernels>(
     for (x, y) in tile.pixels() {
         centers.push(integrator.camera.ray(x as f32 + 0.5, y as f32 + 0.5));
     }
-    let mut hits = vec![None; centers.len()];
-    bundles.hits(integrator, tile, &centers, &mut hits);
+    let mut colors = vec![(Vec3::ZERO, 0); centers.len()];
+    bundles.colors(integrator, tile, &centers, &mut colors, &mut rays);
     for (i, (x, y)) in tile.pixels().enumerate() {
         let bundle = bundles.at(x, y);
-        let (color, object) = integrator.color_of(&centers[i], hits[i], &mut rays);
+        let (color, object) = colors[i];
         pixels.push(color);
         objects.push(object);
         let outer_sides = [

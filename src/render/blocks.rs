@@ -3,10 +3,14 @@
 //! [`crate::geometry::Bundle`]), and the rays of every other block traced as one packet (see
 //! [`crate::geometry::Geometry::packet_hits`]). Blocks are fixed on the film, whatever the tile
 //! size, and neither path's hit depends on the other rays traced with it, so a pixel's rays
-//! never depend on how the image was cut into tiles.
+//! never depend on how the image was cut into tiles. Each block's hits are then shaded
+//! together, its shadow rays towards each light traced as one packet.
 
-use super::{Integrator, Tile};
-use crate::geometry::{Bundle, Hit, PACKET, Ray};
+use glam::Vec3;
+
+use super::integrator::BlockShading;
+use super::{Integrator, RayCounts, Tile};
+use crate::geometry::{Bundle, PACKET, Ray};
 use crate::simd::Kernels;
 
 /// Edge of a block in pixels.
@@ -55,20 +59,25 @@ impl TileBundles {
         self.bundles[(row * self.columns + column) as usize].as_ref()
     }
 
-    /// The nearest hits of `rays`, one per pixel of `tile` in [`Tile::pixels`] order, into
-    /// `hits`: block by block, by the block's bundle or as one packet.
+    /// The colors seen along `rays`, one per pixel of `tile` in [`Tile::pixels`] order, and
+    /// the objects they hit (see [`Integrator::trace_object`]), into `colors`: block by block,
+    /// the nearest hits by the block's bundle or as one packet, then the block's colors with
+    /// its shadow rays in packets ([`Integrator::block_colors`]).
     #[inline(always)]
-    pub(super) fn hits<K: Kernels>(
+    pub(super) fn colors<K: Kernels>(
         &self,
         integrator: &Integrator<K>,
         tile: &Tile,
         rays: &[Ray],
-        hits: &mut [Option<Hit>],
+        colors: &mut [(Vec3, u32)],
+        counts: &mut RayCounts,
     ) {
         let geometry = integrator.geometry;
         let kernels = integrator.kernels();
-        let mut block_rays = [Ray::new(glam::Vec3::ZERO, glam::Vec3::Z, 0.0); PACKET];
+        let mut shading = BlockShading::default();
+        let mut block_rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET];
         let mut block_hits = [None; PACKET];
+        let mut block_colors = [(Vec3::ZERO, 0); PACKET];
         let mut at = [0usize; PACKET];
         let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
         let mut y0 = tile.y;
@@ -96,8 +105,15 @@ impl TileBundles {
                         geometry.packet_hits_with(kernels, &block_rays[..n], &mut block_hits[..n])
                     }
                 }
+                integrator.block_colors(
+                    &block_rays[..n],
+                    &block_hits[..n],
+                    &mut block_colors[..n],
+                    counts,
+                    &mut shading,
+                );
                 for k in 0..n {
-                    hits[at[k]] = block_hits[k];
+                    colors[at[k]] = block_colors[k];
                 }
                 x0 = x1;
             }

@@ -1,5 +1,8 @@
 //! From a camera ray to a color: the closest hit, the surface there (flat, smooth or Gouraud
-//! normals, facing the viewer), and the shader, with shadow rays for visibility.
+//! normals, facing the viewer), and the shader, with shadow rays for visibility. The rays of a
+//! block are shaded together: the shader's terms are kept while each light's shadow rays from
+//! all the block's hits are traced as one packet, then summed in the shader's order, so a
+//! pixel's color is the one it gets shaded alone.
 
 use glam::Vec3;
 
@@ -8,7 +11,9 @@ use crate::geometry::{
     Bundle, Geometry, Hit, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
-use crate::shade::{Material, ShadingVertex, Visibility, shade, shade_gouraud, shade_oriented};
+use crate::shade::{
+    LightTerm, Material, ShadingTerms, ShadingVertex, shade_gouraud_terms, shade_terms,
+};
 use crate::simd::{Kernels, Portable};
 
 /// Rays traced, for statistics.
@@ -47,19 +52,103 @@ pub(super) struct Integrator<'a, K = Portable> {
     kernels: K,
 }
 
-/// The shader's [`Visibility`] at a surface: shadow rays (a struct rather than a closure, so
-/// that it is compiled at the integrator's instruction set level).
-struct ShadowRays<'a, 's, K> {
-    integrator: &'a Integrator<'s, K>,
-    surface: &'a Surface<'s>,
-    counts: &'a mut RayCounts,
+/// What becomes of a hit's shading terms: summed at once, with a shadow ray per light
+/// ([`Now`]), or kept for the block's shadow packets ([`Later`]).
+trait HitTerms {
+    /// The ambient term.
+    fn ambient(&mut self, color: Vec3);
+    /// A light's term at `surface`.
+    fn light<K: Kernels>(&mut self, integrator: &Integrator<K>, surface: &Surface, term: LightTerm);
 }
 
-impl<K: Kernels> Visibility for ShadowRays<'_, '_, K> {
+/// The shader's [`ShadingTerms`] at one surface (a struct rather than a closure, so that it is
+/// compiled at the integrator's instruction set level).
+struct AtSurface<'a, 's, K, T> {
+    integrator: &'a Integrator<'s, K>,
+    surface: &'a Surface<'s>,
+    terms: &'a mut T,
+}
+
+impl<K: Kernels, T: HitTerms> ShadingTerms for AtSurface<'_, '_, K, T> {
     #[inline(always)]
-    fn visibility(&mut self, _light: usize, direction: Vec3, distance: f32) -> f32 {
-        self.integrator
-            .visibility(self.surface, direction, distance, self.counts)
+    fn ambient(&mut self, color: Vec3) {
+        self.terms.ambient(color);
+    }
+
+    #[inline(always)]
+    fn light(&mut self, term: LightTerm) {
+        self.terms.light(self.integrator, self.surface, term);
+    }
+}
+
+/// The color summed as the terms come, each light's times its shadow ray's visibility.
+struct Now<'c> {
+    color: Vec3,
+    counts: &'c mut RayCounts,
+}
+
+impl HitTerms for Now<'_> {
+    #[inline(always)]
+    fn ambient(&mut self, color: Vec3) {
+        self.color = color;
+    }
+
+    #[inline(always)]
+    fn light<K: Kernels>(&mut self, integrator: &Integrator<K>, surface: &Surface, term: LightTerm) {
+        let v = integrator.visibility(surface, term.direction, term.distance, self.counts);
+        if v > 0.0 {
+            self.color += v * term.contribution;
+        }
+    }
+}
+
+/// A light's term of one ray of a block, waiting for its shadow ray.
+#[derive(Clone, Copy)]
+struct Pending {
+    /// The ray's position in the block.
+    ray: u32,
+    light: u32,
+    shadow: Ray,
+    contribution: Vec3,
+    visible: bool,
+}
+
+/// What shading a block needs besides its rays, kept from block to block of a tile so that
+/// it allocates once.
+#[derive(Default)]
+pub(super) struct BlockShading {
+    /// The block's light terms, ray after ray, each ray's in the lights' order.
+    pending: Vec<Pending>,
+    /// Positions in `pending`, light after light.
+    by_light: Vec<u32>,
+    /// Where each light's positions start in `by_light` (one more entry than lights).
+    starts: Vec<u32>,
+    /// Where the next position of each light goes.
+    cursors: Vec<u32>,
+}
+
+/// One ray's terms into the block: the ambient term as its color, the lights' terms pending.
+struct Later<'b> {
+    ray: usize,
+    colors: &'b mut [(Vec3, u32)],
+    pending: &'b mut Vec<Pending>,
+}
+
+impl HitTerms for Later<'_> {
+    #[inline(always)]
+    fn ambient(&mut self, color: Vec3) {
+        self.colors[self.ray].0 = color;
+    }
+
+    #[inline(always)]
+    fn light<K: Kernels>(&mut self, integrator: &Integrator<K>, surface: &Surface, term: LightTerm) {
+        self.pending.push(Pending {
+            ray: self.ray as u32,
+            light: term.light as u32,
+            shadow: integrator.shadow_ray(surface, term.direction, term.distance),
+            contribution: term.contribution,
+            visible: false,
+        });
     }
 }
 
@@ -145,9 +234,110 @@ impl<K: Kernels> Integrator<'_, K> {
         };
         let color = match self.trace {
             Trace::HitsOnly => Vec3::ONE,
-            Trace::Full | Trace::NoShadowRays => self.shade_hit(ray, hit, counts),
+            Trace::Full | Trace::NoShadowRays => {
+                let mut terms = Now {
+                    color: Vec3::ZERO,
+                    counts,
+                };
+                self.shade_hit(ray, hit, &mut terms);
+                terms.color
+            }
         };
         (color, self.object(hit))
+    }
+
+    /// [`Integrator::color_of`] for each of a block's camera `rays` (at most
+    /// [`crate::geometry::PACKET`]) with their nearest `hits`, into `colors`: the shadow rays
+    /// towards each light from all the block's hits are traced as one packet (where the
+    /// geometry has packets pay, see [`Geometry::shadow_packets_pay`]).
+    #[inline(always)]
+    pub fn block_colors(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<Hit>],
+        colors: &mut [(Vec3, u32)],
+        counts: &mut RayCounts,
+        shading: &mut BlockShading,
+    ) {
+        // Keeping the terms costs about as much per shadow ray as a ray through a BVH of one
+        // node: only where packets can pay.
+        if !self.traces_shadow_rays() || !self.geometry.shadow_packets_pay() {
+            for k in 0..rays.len() {
+                colors[k] = self.color_of(&rays[k], hits[k], counts);
+            }
+            return;
+        }
+        shading.pending.clear();
+        for k in 0..rays.len() {
+            counts.camera += 1;
+            let Some(hit) = hits[k] else {
+                colors[k] = (self.scene.background, 0);
+                continue;
+            };
+            colors[k].1 = self.object(hit);
+            let mut terms = Later {
+                ray: k,
+                colors,
+                pending: &mut shading.pending,
+            };
+            self.shade_hit(&rays[k], hit, &mut terms);
+        }
+        counts.shadow += shading.pending.len() as u64;
+        self.trace_pending(shading);
+        for p in &shading.pending {
+            if p.visible {
+                colors[p.ray as usize].0 += p.contribution;
+            }
+        }
+    }
+
+    /// Traces the pending shadow rays, light by light, each light's as one packet.
+    #[inline(always)]
+    fn trace_pending(&self, shading: &mut BlockShading) {
+        let lights = self.scene.lights.len();
+        let BlockShading {
+            pending,
+            by_light,
+            starts,
+            cursors,
+        } = shading;
+        starts.clear();
+        starts.resize(lights + 1, 0);
+        for p in pending.iter() {
+            starts[p.light as usize + 1] += 1;
+        }
+        for j in 0..lights {
+            starts[j + 1] += starts[j];
+        }
+        by_light.clear();
+        by_light.resize(pending.len(), 0);
+        cursors.clear();
+        cursors.extend_from_slice(&starts[..lights]);
+        for (i, p) in pending.iter().enumerate() {
+            let at = &mut cursors[p.light as usize];
+            by_light[*at as usize] = i as u32;
+            *at += 1;
+        }
+        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); crate::geometry::PACKET];
+        let mut occluded = [false; crate::geometry::PACKET];
+        for j in 0..lights {
+            let positions = &by_light[starts[j] as usize..starts[j + 1] as usize];
+            for (k, &i) in positions.iter().enumerate() {
+                rays[k] = pending[i as usize].shadow;
+            }
+            let n = positions.len();
+            self.geometry
+                .packet_occluded_with(self.kernels, &rays[..n], &mut occluded[..n]);
+            for (k, &i) in positions.iter().enumerate() {
+                pending[i as usize].visible = !occluded[k];
+            }
+        }
+    }
+
+    /// Whether visibility takes shadow rays (the scene has shadows and they are traced).
+    #[inline(always)]
+    fn traces_shadow_rays(&self) -> bool {
+        self.scene.shadows && self.trace == Trace::Full
     }
 
     /// The object number of a hit (see [`Integrator::trace_object`]).
@@ -162,10 +352,9 @@ impl<K: Kernels> Integrator<'_, K> {
         }
     }
 
-    /// The color of a hit: the shader at its surface, with shadow rays for visibility.
+    /// The shader's terms at a hit, into `terms`.
     #[inline(always)]
-    fn shade_hit(&self, ray: &Ray, hit: Hit, counts: &mut RayCounts) -> Vec3 {
-        let scene = self.scene;
+    fn shade_hit<T: HitTerms>(&self, ray: &Ray, hit: Hit, terms: &mut T) {
         let view = -ray.direction;
         let surface = match hit.kind {
             HitKind::Sphere(index) => self.sphere_surface(ray, hit.t, index),
@@ -173,32 +362,51 @@ impl<K: Kernels> Integrator<'_, K> {
         };
         if surface.material.maps.any() {
             let (uv, tangents) = self.parameterization(ray, hit);
-            return self.shade_textured(&surface, view, uv, tangents, counts);
+            return self.shade_textured(&surface, view, uv, tangents, terms);
         }
-        let visibility = ShadowRays {
+        self.shade_surface(&surface, None, view, surface.material, terms);
+    }
+
+    /// The shader's terms at `surface` with shading normal (and u `tangent`) and `material`,
+    /// into `terms`.
+    #[inline(always)]
+    fn shade_surface<T: HitTerms>(
+        &self,
+        surface: &Surface,
+        oriented: Option<(Vec3, Option<Vec3>)>,
+        view: Vec3,
+        material: &Material,
+        terms: &mut T,
+    ) {
+        let scene = self.scene;
+        let mut at = AtSurface {
             integrator: self,
-            surface: &surface,
-            counts,
+            surface,
+            terms,
         };
         match &surface.gouraud {
-            Some((vertices, weights)) => shade_gouraud(
+            Some((vertices, weights)) => shade_gouraud_terms(
                 surface.point,
                 vertices,
                 *weights,
-                surface.material,
+                material,
                 scene.ambient,
                 &scene.lights,
-                visibility,
+                &mut at,
             ),
-            None => shade(
-                surface.point,
-                surface.normal,
-                view,
-                surface.material,
-                scene.ambient,
-                &scene.lights,
-                visibility,
-            ),
+            None => {
+                let (normal, tangent) = oriented.unwrap_or((surface.normal, None));
+                shade_terms(
+                    surface.point,
+                    normal,
+                    tangent,
+                    view,
+                    material,
+                    scene.ambient,
+                    &scene.lights,
+                    &mut at,
+                )
+            }
         }
     }
 
@@ -225,48 +433,22 @@ impl<K: Kernels> Integrator<'_, K> {
     /// texture coordinates `uv` with tangents ∂p/∂u, ∂p/∂v: its own path, so that the code for
     /// other materials stays as it was.
     #[inline(always)]
-    fn shade_textured(
+    fn shade_textured<T: HitTerms>(
         &self,
         surface: &Surface,
         view: Vec3,
         uv: glam::Vec2,
         tangents: [Vec3; 2],
-        counts: &mut RayCounts,
-    ) -> Vec3 {
-        let scene = self.scene;
+        terms: &mut T,
+    ) {
         let (material, normal, tangent) = textured_at(
             surface.material,
-            &scene.textures,
+            &self.scene.textures,
             uv,
             surface.normal,
             tangents,
         );
-        let visibility = ShadowRays {
-            integrator: self,
-            surface,
-            counts,
-        };
-        match &surface.gouraud {
-            Some((vertices, weights)) => shade_gouraud(
-                surface.point,
-                vertices,
-                *weights,
-                &material,
-                scene.ambient,
-                &scene.lights,
-                visibility,
-            ),
-            None => shade_oriented(
-                surface.point,
-                normal,
-                tangent,
-                view,
-                &material,
-                scene.ambient,
-                &scene.lights,
-                visibility,
-            ),
-        }
+        self.shade_surface(surface, Some((normal, tangent)), view, &material, terms);
     }
 
     /// The surface of sphere `index` where `ray` hit it at distance `t`.
@@ -348,10 +530,22 @@ impl<K: Kernels> Integrator<'_, K> {
         distance: f32,
         counts: &mut RayCounts,
     ) -> f32 {
-        if !self.scene.shadows || self.trace != Trace::Full {
+        if !self.traces_shadow_rays() {
             return 1.0;
         }
         counts.shadow += 1;
+        let shadow_ray = self.shadow_ray(surface, direction, distance);
+        if self.geometry.occluded_with(self.kernels, &shadow_ray) {
+            0.0
+        } else {
+            1.0
+        }
+    }
+
+    /// The shadow ray from `surface` towards the light along unit `direction`, `distance` away:
+    /// from its offset origin on the light's side, ending just short of the light.
+    #[inline(always)]
+    fn shadow_ray(&self, surface: &Surface, direction: Vec3, distance: f32) -> Ray {
         let ng = surface.geometric_normal;
         let side = if ng.dot(direction) >= 0.0 { ng } else { -ng };
         let start = offset_ray_origin(surface.shadow_origin, side, surface.magnitude);
@@ -360,12 +554,7 @@ impl<K: Kernels> Integrator<'_, K> {
         } else {
             f32::INFINITY
         };
-        let shadow_ray = Ray::new(start, direction, tmax);
-        if self.geometry.occluded_with(self.kernels, &shadow_ray) {
-            0.0
-        } else {
-            1.0
-        }
+        Ray::new(start, direction, tmax)
     }
 }
 

@@ -291,16 +291,16 @@ fn uniform_tile<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> TileResu
     let bundles = TileBundles::new(integrator, tile);
     let mut sums = vec![Vec3::ZERO; n];
     let mut rays = Vec::with_capacity(n);
-    let mut hits = vec![None; n];
+    let mut colors = vec![(Vec3::ZERO, 0); n];
     for s in 0..samples {
         rays.clear();
         for (x, y) in tile.pixels() {
             let (u, v) = sampler::sample_offset(x, y, s, samples);
             rays.push(integrator.camera.ray(x as f32 + u, y as f32 + v));
         }
-        bundles.hits(integrator, tile, &rays, &mut hits);
+        bundles.colors(integrator, tile, &rays, &mut colors, &mut counts);
         for i in 0..n {
-            sums[i] += integrator.color_of(&rays[i], hits[i], &mut counts).0;
+            sums[i] += colors[i].0;
         }
     }
     let scale = 1.0 / samples as f32;

@@ -145,6 +145,56 @@ impl<F: FnMut(usize, Vec3, f32) -> f32> Visibility for F {
     }
 }
 
+/// One light's share of the Phong sum at a point, before its visibility: what reaches the
+/// point from light `light` if nothing lies along the unit `direction` within `distance`
+/// (infinite for directional lights).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightTerm {
+    /// The light's index in the list.
+    pub light: usize,
+    /// Unit direction towards the light.
+    pub direction: Vec3,
+    /// Distance to the light.
+    pub distance: f32,
+    /// What the light adds when visible.
+    pub contribution: Vec3,
+}
+
+/// Where the shader puts the terms of its sum at one point: first the ambient term, then each
+/// light's [`LightTerm`] in the lights' order, only for lights that would contribute. The
+/// color is the ambient term plus, in that order, each term times its visibility. A front end
+/// that answers visibility later (shadow rays traced together, for many points) records them;
+/// [`shade`] adds each at once with a [`Visibility`].
+pub trait ShadingTerms {
+    /// The ambient term, which needs no visibility.
+    fn ambient(&mut self, color: Vec3);
+    /// One light's term.
+    fn light(&mut self, term: LightTerm);
+}
+
+/// The sum of the terms, each light's times its visibility, as they come.
+struct Summed<V> {
+    color: Vec3,
+    visibility: V,
+}
+
+impl<V: Visibility> ShadingTerms for Summed<V> {
+    #[inline(always)]
+    fn ambient(&mut self, color: Vec3) {
+        self.color = color;
+    }
+
+    #[inline(always)]
+    fn light(&mut self, term: LightTerm) {
+        let v = self
+            .visibility
+            .visibility(term.light, term.direction, term.distance);
+        if v > 0.0 {
+            self.color += v * term.contribution;
+        }
+    }
+}
+
 /// The full Phong formula at `point`: ambient plus every light's contribution, each multiplied by
 /// its `visibility`. `visibility` is only asked about lights that would contribute, so a front
 /// end pays for no shadow ray that cannot change the result.
@@ -158,9 +208,8 @@ pub fn shade(
     lights: &[Light],
     visibility: impl Visibility,
 ) -> Vec3 {
-    let lobe = Isotropic(material.exponent);
-    shade_with(
-        point, normal, view, material, ambient, lights, visibility, lobe,
+    shade_oriented(
+        point, normal, None, view, material, ambient, lights, visibility,
     )
 }
 
@@ -178,28 +227,50 @@ pub fn shade_oriented(
     lights: &[Light],
     visibility: impl Visibility,
 ) -> Vec3 {
-    match Anisotropic::of(material, normal, tangent) {
-        Some(lobe) => shade_with(
-            point, normal, view, material, ambient, lights, visibility, lobe,
-        ),
-        None => shade(point, normal, view, material, ambient, lights, visibility),
-    }
+    let mut sum = Summed {
+        color: Vec3::ZERO,
+        visibility,
+    };
+    shade_terms(
+        point, normal, tangent, view, material, ambient, lights, &mut sum,
+    );
+    sum.color
 }
 
-/// The sum over `lights` with the exponents `lobe` gives.
+/// The terms of [`shade_oriented`]'s sum, into `terms`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn shade_with(
+pub fn shade_terms(
     point: Vec3,
     normal: Vec3,
+    tangent: Option<Vec3>,
     view: Vec3,
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
-    mut visibility: impl Visibility,
+    terms: &mut impl ShadingTerms,
+) {
+    terms.ambient(material.ka * ambient);
+    match Anisotropic::of(material, normal, tangent) {
+        Some(lobe) => light_terms(point, normal, view, material, lights, lobe, terms),
+        None => {
+            let lobe = Isotropic(material.exponent);
+            light_terms(point, normal, view, material, lights, lobe, terms)
+        }
+    }
+}
+
+/// The lights' terms with the exponents `lobe` gives.
+#[inline(always)]
+fn light_terms(
+    point: Vec3,
+    normal: Vec3,
+    view: Vec3,
+    material: &Material,
+    lights: &[Light],
     lobe: impl Exponent,
-) -> Vec3 {
-    let mut color = material.ka * ambient;
+    terms: &mut impl ShadingTerms,
+) {
     for (index, light) in lights.iter().enumerate() {
         let Some(sample) = light.illuminate(point) else {
             continue;
@@ -208,12 +279,13 @@ fn shade_with(
         if contribution == Vec3::ZERO {
             continue;
         }
-        let v = visibility.visibility(index, sample.direction, sample.distance);
-        if v > 0.0 {
-            color += v * contribution;
-        }
+        terms.light(LightTerm {
+            light: index,
+            direction: sample.direction,
+            distance: sample.distance,
+            contribution,
+        });
     }
-    color
 }
 
 /// One vertex of a Gouraud-shaded triangle: where it is, its unit normal (facing the viewer's
@@ -240,9 +312,28 @@ pub fn shade_gouraud(
     material: &Material,
     ambient: Vec3,
     lights: &[Light],
-    mut visibility: impl Visibility,
+    visibility: impl Visibility,
 ) -> Vec3 {
-    let mut color = material.ka * ambient;
+    let mut sum = Summed {
+        color: Vec3::ZERO,
+        visibility,
+    };
+    shade_gouraud_terms(point, vertices, weights, material, ambient, lights, &mut sum);
+    sum.color
+}
+
+/// The terms of [`shade_gouraud`]'s sum, into `terms`.
+#[inline(always)]
+pub fn shade_gouraud_terms(
+    point: Vec3,
+    vertices: &[ShadingVertex; 3],
+    weights: [f32; 3],
+    material: &Material,
+    ambient: Vec3,
+    lights: &[Light],
+    terms: &mut impl ShadingTerms,
+) {
+    terms.ambient(material.ka * ambient);
     for (index, light) in lights.iter().enumerate() {
         let mut contribution = Vec3::ZERO;
         for (vertex, weight) in vertices.iter().zip(weights) {
@@ -256,12 +347,13 @@ pub fn shade_gouraud(
         let Some((direction, distance)) = light.direction_from(point) else {
             continue;
         };
-        let v = visibility.visibility(index, direction, distance);
-        if v > 0.0 {
-            color += v * contribution.max(Vec3::ZERO);
-        }
+        terms.light(LightTerm {
+            light: index,
+            direction,
+            distance,
+            contribution: contribution.max(Vec3::ZERO),
+        });
     }
-    color
 }
 
 #[cfg(test)]
