@@ -11,7 +11,7 @@
 
 use obvhs::Boundable;
 
-use super::{Accel, Frustum, Geometry, Hit, HitKind, Ray};
+use super::{Accel, Frustum, Geometry, Hit, HitKind, PacketLanes, Ray};
 use crate::simd::{Kernels, SimdWork};
 
 /// The most primitives a bundle's rays test directly: a rejected triangle or sphere costs a
@@ -223,7 +223,13 @@ impl Geometry {
             type Output = ();
             #[inline(always)]
             fn run<K: Kernels>(self, kernels: K) {
-                self.0.bundle_hits_with(kernels, self.1, self.2, self.3)
+                self.0.bundle_hits_with(
+                    kernels,
+                    self.1,
+                    self.2,
+                    self.3,
+                    &mut PacketLanes::default(),
+                )
             }
         }
         self.simd().dispatch(Work(self, rays, bundle, out))
@@ -237,6 +243,7 @@ impl Geometry {
         rays: &[Ray],
         bundle: &Bundle,
         out: &mut [Option<Hit>],
+        lanes: &mut PacketLanes,
     ) {
         if rays.len() < super::packet::FEWEST_RAYS || bundle.triangles.len < BUNDLE_LANE_TRIANGLES {
             for i in 0..rays.len() {
@@ -251,6 +258,7 @@ impl Geometry {
                 bundle.triangles.as_slice(),
                 rays,
                 out,
+                lanes,
             );
         } else {
             out.fill(None);

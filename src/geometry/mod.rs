@@ -28,8 +28,8 @@ pub use frustum::Frustum;
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
 pub use offset::{offset_ray_origin, shadow_terminator_origin};
 pub use packet::{
-    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, PACKET, lanes_box_hits_portable,
-    lanes_triangle_portable,
+    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, PACKET, PacketLanes,
+    lanes_box_hits_portable, lanes_triangle_portable,
 };
 pub use queries::{Geometry, Hit, HitKind};
 pub use ray::Ray;

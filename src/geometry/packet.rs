@@ -105,6 +105,7 @@ impl Group {
         }
         self.tmin[l] = ray.tmin;
         self.best.t[l] = ray.tmax;
+        self.best.found[l] = 0;
     }
 
     /// Lane `l`'s ray in node-test form, from the octant `negative` of the packet it traverses
@@ -415,6 +416,16 @@ impl Bounds {
     }
 }
 
+/// The lanes of a packet's groups, kept by the caller from packet to packet: the lanes a
+/// packet uses are set when it is formed, so only the first packet pays for clearing them.
+pub struct PacketLanes([Group; GROUPS]);
+
+impl Default for PacketLanes {
+    fn default() -> Self {
+        Self([Group::EMPTY; GROUPS])
+    }
+}
+
 /// What a packet's rays look for and answer: their nearest hits (`Option<Hit>`) or, for
 /// shadow rays, whether anything lies along them (`bool`).
 pub(super) trait Answer: Copy {
@@ -453,7 +464,7 @@ struct Packet<'a, A> {
     packed: &'a [PackedTriangle],
     negative: [bool; 3],
     bounds: Option<Bounds>,
-    groups: [Group; GROUPS],
+    groups: &'a mut [Group; GROUPS],
     /// The rays still looking: any-hit rays retire at their first hit.
     live: u64,
     answer: std::marker::PhantomData<A>,
@@ -478,21 +489,22 @@ impl PrimitiveTest for SingleRay<'_, '_> {
 }
 
 impl<'a, A: Answer> Packet<'a, A> {
-    /// A packet of `rays` (at most [`PACKET`]) that have found nothing yet: rays of octant
-    /// `negative` whose node-test forms are `wide` when they traverse a BVH.
+    /// A packet of `rays` (at most [`PACKET`]) that have found nothing yet, in `lanes`: rays
+    /// of octant `negative` whose node-test forms are `wide` when they traverse a BVH.
     #[inline(always)]
     fn new(
         rays: &'a [Ray],
         wide: Option<&[WideRay]>,
         packed: &'a [PackedTriangle],
         negative: [bool; 3],
+        lanes: &'a mut PacketLanes,
     ) -> Self {
         let mut packet = Packet {
             rays,
             packed,
             negative,
             bounds: wide.and_then(Bounds::new),
-            groups: [Group::EMPTY; GROUPS],
+            groups: &mut lanes.0,
             live: 0,
             answer: std::marker::PhantomData,
         };
@@ -695,8 +707,9 @@ fn trace_octant<K: Kernels, A: Answer>(
     wide: &[WideRay],
     negative: [bool; 3],
     out: &mut [A],
+    lanes: &mut PacketLanes,
 ) {
-    let mut packet = Packet::new(rays, Some(wide), packed, negative);
+    let mut packet = Packet::new(rays, Some(wide), packed, negative, lanes);
     let all = packet.all();
     match accel.parts.as_slice() {
         [only] => packet.traverse(kernels, &only.wide, all, only.offset),
@@ -725,12 +738,13 @@ pub(super) fn bundle_triangles<K: Kernels>(
     positions: &[u32],
     rays: &[Ray],
     out: &mut [Option<Hit>],
+    lanes: &mut PacketLanes,
 ) {
     assert!(rays.len() <= PACKET && out.len() == rays.len());
     if rays.is_empty() {
         return;
     }
-    let mut packet = Packet::new(rays, None, packed, [false; 3]);
+    let mut packet = Packet::new(rays, None, packed, [false; 3], lanes);
     let all = packet.all();
     for &position in positions {
         packet.triangle(kernels, position as usize, all);
@@ -748,6 +762,7 @@ pub(super) fn trace_triangles<K: Kernels, A: Answer>(
     packed: &[PackedTriangle],
     rays: &[Ray],
     out: &mut [A],
+    lanes: &mut PacketLanes,
 ) {
     assert!(rays.len() <= PACKET && out.len() == rays.len());
     if rays.is_empty() {
@@ -772,6 +787,7 @@ pub(super) fn trace_triangles<K: Kernels, A: Answer>(
             &wide[..rays.len()],
             negative,
             out,
+            lanes,
         );
     }
     // Rays of several octants (a block straddling an axis direction): a packet for each.
@@ -798,6 +814,7 @@ pub(super) fn trace_triangles<K: Kernels, A: Answer>(
             &subset_wide[..n],
             negative,
             &mut subset_answers[..n],
+            lanes,
         );
         for k in 0..n {
             out[at[k]] = subset_answers[k];

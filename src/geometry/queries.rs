@@ -11,7 +11,8 @@ use rayon::prelude::*;
 
 use super::accel::PrimitiveTest;
 use super::{
-    Accel, Mesh, MeshStats, PackedTriangle, Ray, RayShear, Sphere, Triangle, TriangleInfo,
+    Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, Sphere, Triangle,
+    TriangleInfo,
 };
 use crate::simd::{Kernels, Simd, SimdWork};
 
@@ -233,7 +234,8 @@ impl Geometry {
             type Output = ();
             #[inline(always)]
             fn run<K: Kernels>(self, kernels: K) {
-                self.0.packet_hits_with(kernels, self.1, self.2)
+                self.0
+                    .packet_hits_with(kernels, self.1, self.2, &mut PacketLanes::default())
             }
         }
         self.simd.dispatch(Work(self, rays, out))
@@ -246,6 +248,7 @@ impl Geometry {
         kernels: K,
         rays: &[Ray],
         out: &mut [Option<Hit>],
+        lanes: &mut PacketLanes,
     ) {
         let packets_pay = self.triangles.as_ref().is_some_and(|t| t.packets_pay());
         if rays.len() < super::packet::FEWEST_RAYS || !packets_pay {
@@ -256,7 +259,7 @@ impl Geometry {
         }
         match &self.triangles {
             Some(triangles) => {
-                super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out)
+                super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out, lanes)
             }
             None => out.fill(None),
         }
@@ -284,7 +287,8 @@ impl Geometry {
             type Output = ();
             #[inline(always)]
             fn run<K: Kernels>(self, kernels: K) {
-                self.0.packet_occluded_with(kernels, self.1, self.2)
+                self.0
+                    .packet_occluded_with(kernels, self.1, self.2, &mut PacketLanes::default())
             }
         }
         self.simd.dispatch(Work(self, rays, out))
@@ -297,6 +301,7 @@ impl Geometry {
         kernels: K,
         rays: &[Ray],
         out: &mut [bool],
+        lanes: &mut PacketLanes,
     ) {
         if rays.len() < super::packet::FEWEST_RAYS || !self.shadow_packets_pay() {
             for i in 0..rays.len() {
@@ -306,7 +311,7 @@ impl Geometry {
         }
         match &self.triangles {
             Some(triangles) => {
-                super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out)
+                super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out, lanes)
             }
             None => out.fill(false),
         }

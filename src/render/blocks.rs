@@ -10,7 +10,7 @@ use glam::Vec3;
 
 use super::integrator::BlockShading;
 use super::{Integrator, RayCounts, Tile};
-use crate::geometry::{Bundle, PACKET, Ray};
+use crate::geometry::{Bundle, PACKET, PacketLanes, Ray};
 use crate::simd::Kernels;
 
 /// Edge of a block in pixels.
@@ -75,6 +75,7 @@ impl TileBundles {
         let geometry = integrator.geometry;
         let kernels = integrator.kernels();
         let mut shading = BlockShading::default();
+        let mut lanes = PacketLanes::default();
         let mut block_rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET];
         let mut block_hits = [None; PACKET];
         let mut block_colors = [(Vec3::ZERO, 0); PACKET];
@@ -100,10 +101,14 @@ impl TileBundles {
                         &block_rays[..n],
                         bundle,
                         &mut block_hits[..n],
+                        &mut lanes,
                     ),
-                    None => {
-                        geometry.packet_hits_with(kernels, &block_rays[..n], &mut block_hits[..n])
-                    }
+                    None => geometry.packet_hits_with(
+                        kernels,
+                        &block_rays[..n],
+                        &mut block_hits[..n],
+                        &mut lanes,
+                    ),
                 }
                 integrator.block_colors(
                     &block_rays[..n],
@@ -111,6 +116,7 @@ impl TileBundles {
                     &mut block_colors[..n],
                     counts,
                     &mut shading,
+                    &mut lanes,
                 );
                 for k in 0..n {
                     colors[at[k]] = block_colors[k];

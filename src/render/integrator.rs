@@ -8,7 +8,8 @@ use glam::Vec3;
 
 use super::{Camera, RenderOptions, Trace};
 use crate::geometry::{
-    Bundle, Geometry, Hit, HitKind, Ray, Shading, offset_ray_origin, shadow_terminator_origin,
+    Bundle, Geometry, Hit, HitKind, PacketLanes, Ray, Shading, offset_ray_origin,
+    shadow_terminator_origin,
 };
 use crate::scene::Scene;
 use crate::shade::{
@@ -94,7 +95,12 @@ impl HitTerms for Now<'_> {
     }
 
     #[inline(always)]
-    fn light<K: Kernels>(&mut self, integrator: &Integrator<K>, surface: &Surface, term: LightTerm) {
+    fn light<K: Kernels>(
+        &mut self,
+        integrator: &Integrator<K>,
+        surface: &Surface,
+        term: LightTerm,
+    ) {
         let v = integrator.visibility(surface, term.direction, term.distance, self.counts);
         if v > 0.0 {
             self.color += v * term.contribution;
@@ -141,7 +147,12 @@ impl HitTerms for Later<'_> {
     }
 
     #[inline(always)]
-    fn light<K: Kernels>(&mut self, integrator: &Integrator<K>, surface: &Surface, term: LightTerm) {
+    fn light<K: Kernels>(
+        &mut self,
+        integrator: &Integrator<K>,
+        surface: &Surface,
+        term: LightTerm,
+    ) {
         self.pending.push(Pending {
             ray: self.ray as u32,
             light: term.light as u32,
@@ -258,6 +269,7 @@ impl<K: Kernels> Integrator<'_, K> {
         colors: &mut [(Vec3, u32)],
         counts: &mut RayCounts,
         shading: &mut BlockShading,
+        lanes: &mut PacketLanes,
     ) {
         // Keeping the terms costs about as much per shadow ray as a ray through a BVH of one
         // node: only where packets can pay.
@@ -283,7 +295,7 @@ impl<K: Kernels> Integrator<'_, K> {
             self.shade_hit(&rays[k], hit, &mut terms);
         }
         counts.shadow += shading.pending.len() as u64;
-        self.trace_pending(shading);
+        self.trace_pending(shading, lanes);
         for p in &shading.pending {
             if p.visible {
                 colors[p.ray as usize].0 += p.contribution;
@@ -293,7 +305,7 @@ impl<K: Kernels> Integrator<'_, K> {
 
     /// Traces the pending shadow rays, light by light, each light's as one packet.
     #[inline(always)]
-    fn trace_pending(&self, shading: &mut BlockShading) {
+    fn trace_pending(&self, shading: &mut BlockShading, lanes: &mut PacketLanes) {
         let lights = self.scene.lights.len();
         let BlockShading {
             pending,
@@ -327,7 +339,7 @@ impl<K: Kernels> Integrator<'_, K> {
             }
             let n = positions.len();
             self.geometry
-                .packet_occluded_with(self.kernels, &rays[..n], &mut occluded[..n]);
+                .packet_occluded_with(self.kernels, &rays[..n], &mut occluded[..n], lanes);
             for (k, &i) in positions.iter().enumerate() {
                 pending[i as usize].visible = !occluded[k];
             }

@@ -26,7 +26,7 @@ mod texture;
 pub use light::{Falloff, Light, LightSample, SpotCone};
 pub use material::Material;
 pub use phong::{
-    LightTerm, ShadingTerms, ShadingVertex, Visibility, shade, shade_gouraud,
-    shade_gouraud_terms, shade_light, shade_light_oriented, shade_oriented, shade_terms,
+    LightTerm, ShadingTerms, ShadingVertex, Visibility, shade, shade_gouraud, shade_gouraud_terms,
+    shade_light, shade_light_oriented, shade_oriented, shade_terms,
 };
 pub use texture::{ColorMaps, Texture, bumped_normal};

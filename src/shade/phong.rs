@@ -318,7 +318,9 @@ pub fn shade_gouraud(
         color: Vec3::ZERO,
         visibility,
     };
-    shade_gouraud_terms(point, vertices, weights, material, ambient, lights, &mut sum);
+    shade_gouraud_terms(
+        point, vertices, weights, material, ambient, lights, &mut sum,
+    );
     sum.color
 }
 
