@@ -847,8 +847,8 @@ mod tests {
 
     /// Packets of the 8 × 8 blocks of a 64 × 48 view from `eye` towards `target`, each ray
     /// compared with its single-ray traversal at every instruction set level, and every level's
-    /// packet hits with the portable level's, bit for bit. Returns the hits counted over the
-    /// levels.
+    /// packet hits with the portable level's, bit for bit. Returns how many of the rays hit
+    /// something (counted once, whatever the levels this CPU has).
     fn check_view(geometry: &Geometry, eye: Vec3, target: Vec3, fov: f32) -> usize {
         let forward = (target - eye).normalize();
         let right = forward.cross(Vec3::Y).normalize();
@@ -885,7 +885,7 @@ mod tests {
                             "{:?}: {ray:?}",
                             simd.level()
                         );
-                        hits += single.is_some() as usize;
+                        hits += (single.is_some() && simd == Simd::PORTABLE) as usize;
                     }
                     level_hits.extend(out);
                 }
@@ -915,7 +915,7 @@ mod tests {
             }];
             let g = Geometry::build(&spheres, &[mesh(torus, 1.0, Vec3::ZERO)]);
             let hits = check_view(&g, Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 0.6);
-            assert!(hits > 2000, "{hits} hits");
+            assert!(hits > 900, "{hits} hits");
         }
     }
 
@@ -934,11 +934,7 @@ mod tests {
                 &[mesh(crate::scene::procedural::cube(), scale, offset)],
             );
             let hits = check_view(&g, offset, offset + Vec3::ONE * scale, 1.0);
-            assert_eq!(
-                hits,
-                VIEW_RAYS * Simd::supported().len(),
-                "scale {scale}, offset {offset}"
-            );
+            assert_eq!(hits, VIEW_RAYS, "scale {scale}, offset {offset}");
         }
     }
 
@@ -956,7 +952,7 @@ mod tests {
             .extend(data.faces.iter().map(|f| f.map(|i| i + n)));
         let g = Geometry::build(&[], &[mesh(twice, 1.0, Vec3::ZERO)]);
         let hits = check_view(&g, Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 0.6);
-        assert!(hits > 1000);
+        assert!(hits > 300, "{hits} hits");
         let eye = Vec3::new(0.0, 1.5, 3.0);
         let rays: Vec<Ray> = (0..64)
             .map(|i| {

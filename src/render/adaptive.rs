@@ -10,8 +10,10 @@
 
 use glam::Vec3;
 
+use super::integrator::BlockShading;
 use super::tiles::{Runner, Tile};
-use super::{Integrator, RayCounts, RenderError, TileResult, sample};
+use super::{Integrator, RayCounts, RenderError, TileResult, sampler};
+use crate::geometry::{Hit, PACKET, PacketLanes, Ray};
 use crate::image::Image;
 use crate::simd::Kernels;
 
@@ -218,6 +220,7 @@ pub(super) fn refine_tile<K: Kernels>(
     let mut rays = RayCounts::default();
     let mut refined = 0;
     let mut pixels = Vec::with_capacity(tile.pixel_count());
+    let mut samples = PixelSamples::new();
     for (x, y) in tile.pixels() {
         let local = y - pass.first_traced;
         // Rows outside those asked for were traced only for their centers.
@@ -225,12 +228,74 @@ pub(super) fn refine_tile<K: Kernels>(
         if wanted && centers.need_refinement(x as usize, local as usize, pass.threshold) {
             refined += 1;
             let bundle = bundles.and_then(|b| b.at(x, y));
-            pixels.push(refined_pixel(integrator, x, y, bundle, &mut rays));
+            let pixel = (x, y);
+            pixels.push(refined_pixel(
+                integrator,
+                pixel,
+                bundle,
+                &mut rays,
+                &mut samples,
+            ));
         } else {
             pixels.push(centers.image.get(x, local));
         }
     }
     TileResult::pixels(pixels, rays, refined)
+}
+
+/// A refined pixel's samples and what shading them needs, kept from pixel to pixel of a tile.
+struct PixelSamples {
+    rays: [Ray; PACKET],
+    hits: [Option<Hit>; PACKET],
+    colors: [(Vec3, u32); PACKET],
+    shading: BlockShading,
+    lanes: PacketLanes,
+}
+
+impl PixelSamples {
+    fn new() -> Self {
+        Self {
+            rays: [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET],
+            hits: [None; PACKET],
+            colors: [(Vec3::ZERO, 0); PACKET],
+            shading: BlockShading::default(),
+            lanes: PacketLanes::default(),
+        }
+    }
+
+    /// The colors of samples `indices` (at most [`PACKET`]) of `film.samples` in `pixel`: the
+    /// camera rays one by one (by the block's `bundle` where it has one), then shaded together
+    /// with their shadow rays towards each light as one packet.
+    #[inline(always)]
+    fn colors<K: Kernels>(
+        &mut self,
+        integrator: &Integrator<K>,
+        (x, y): (u32, u32),
+        indices: std::ops::Range<u32>,
+        bundle: Option<&crate::geometry::Bundle>,
+        counts: &mut RayCounts,
+    ) -> &[(Vec3, u32)] {
+        let samples = integrator.scene.film.samples;
+        let n = indices.len();
+        for (k, s) in indices.enumerate() {
+            let (u, v) = sampler::sample_offset(x, y, s, samples);
+            self.rays[k] = integrator.camera.ray(x as f32 + u, y as f32 + v);
+            self.hits[k] = integrator.geometry.camera_ray_hit_with(
+                integrator.kernels(),
+                &self.rays[k],
+                bundle,
+            );
+        }
+        integrator.block_colors(
+            &self.rays[..n],
+            &self.hits[..n],
+            &mut self.colors[..n],
+            counts,
+            &mut self.shading,
+            &mut self.lanes,
+        );
+        &self.colors[..n]
+    }
 }
 
 /// A refined pixel: the first half of its `film.samples` stratified samples (at least 2), and
@@ -240,25 +305,33 @@ pub(super) fn refine_tile<K: Kernels>(
 #[inline(always)]
 fn refined_pixel<K: Kernels>(
     integrator: &Integrator<K>,
-    x: u32,
-    y: u32,
+    pixel: (u32, u32),
     bundle: Option<&crate::geometry::Bundle>,
     rays: &mut RayCounts,
+    scratch: &mut PixelSamples,
 ) -> Vec3 {
     let samples = integrator.scene.film.samples;
     let first = (samples / 2).max(2).min(samples);
     let mut sum = Vec3::ZERO;
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for s in 0..first {
-        let color = sample(integrator, x, y, s, bundle, rays);
-        (lo, hi) = (lo.min(color), hi.max(color));
-        sum += color;
+    let mut s = 0;
+    while s < first {
+        let end = first.min(s + PACKET as u32);
+        for &(color, _) in scratch.colors(integrator, pixel, s..end, bundle, rays) {
+            (lo, hi) = (lo.min(color), hi.max(color));
+            sum += color;
+        }
+        s = end;
     }
     if !colors_differ(lo, hi, HIGH_CONTRAST) {
         return sum * (1.0 / first as f32);
     }
-    for s in first..samples {
-        sum += sample(integrator, x, y, s, bundle, rays);
+    while s < samples {
+        let end = samples.min(s + PACKET as u32);
+        for &(color, _) in scratch.colors(integrator, pixel, s..end, bundle, rays) {
+            sum += color;
+        }
+        s = end;
     }
     sum * (1.0 / samples as f32)
 }

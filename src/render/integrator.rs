@@ -646,3 +646,85 @@ fn sphere_uv_and_tangents(n: Vec3, radius: f32) -> (glam::Vec2, [Vec3; 2]) {
         ],
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::PreparedScene;
+    use crate::geometry::PACKET;
+    use crate::simd::Simd;
+
+    /// The blocks of a 64 × 48 view of `scene`, every ray shaded alone ([`Integrator::color_of`])
+    /// and each block's shaded together ([`Integrator::block_colors`]), at every instruction set
+    /// level: the same colors, objects and ray counts. Returns the shadow rays traced.
+    fn compare_blocks(prepared: &PreparedScene) -> u64 {
+        let mut shadow_rays = 0;
+        for simd in Simd::supported() {
+            let prepared = prepared.clone().with_simd(simd);
+            let (scene, geometry) = (prepared.scene(), prepared.geometry());
+            let camera = Camera::perspective(&scene.camera, 64, 48);
+            let options = RenderOptions::default();
+            let integrator = Integrator::new(scene, geometry, camera, &options);
+            let mut shading = BlockShading::default();
+            let mut lanes = PacketLanes::default();
+            for (bx, by) in (0..6).flat_map(|by| (0..8).map(move |bx| (bx * 8, by * 8))) {
+                let rays: Vec<Ray> = (0..PACKET as u32)
+                    .map(|i| camera.ray((bx + i % 8) as f32 + 0.3, (by + i / 8) as f32 + 0.6))
+                    .collect();
+                let hits: Vec<Option<Hit>> = rays.iter().map(|r| geometry.closest_hit(r)).collect();
+                let (mut alone, mut together) = (RayCounts::default(), RayCounts::default());
+                let expected: Vec<(Vec3, u32)> = rays
+                    .iter()
+                    .zip(&hits)
+                    .map(|(ray, hit)| integrator.color_of(ray, *hit, &mut alone))
+                    .collect();
+                let mut colors = vec![(Vec3::ZERO, 0); rays.len()];
+                integrator.block_colors(
+                    &rays,
+                    &hits,
+                    &mut colors,
+                    &mut together,
+                    &mut shading,
+                    &mut lanes,
+                );
+                for (got, want) in colors.iter().zip(&expected) {
+                    assert_eq!(
+                        got.0.to_array().map(f32::to_bits),
+                        want.0.to_array().map(f32::to_bits)
+                    );
+                    assert_eq!(got.1, want.1);
+                }
+                assert_eq!(together, alone);
+                shadow_rays += alone.shadow;
+            }
+        }
+        shadow_rays
+    }
+
+    #[test]
+    fn a_block_shaded_together_gets_the_colors_of_its_rays_shaded_alone() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        let mut deferred = 0;
+        for name in [
+            "meshes",
+            "shading_modes",
+            "spot_shadow",
+            "textured",
+            "bumped",
+            "anisotropic",
+            "big_mesh",
+            "lights",
+            "falloff",
+        ] {
+            let prepared = PreparedScene::load(&root.join(format!("{name}.ron"))).unwrap();
+            let shadow_rays = compare_blocks(&prepared);
+            if prepared.scene().shadows {
+                assert!(shadow_rays > 1000, "{name}: {shadow_rays} shadow rays");
+            }
+            deferred += prepared.geometry().shadow_packets_pay() as u32;
+        }
+        // The terms are kept and traced in packets where the triangles' BVH has more than its
+        // root (big_mesh and meshes among them); elsewhere each ray is shaded alone.
+        assert!(deferred >= 3, "{deferred}");
+    }
+}

@@ -31,7 +31,7 @@ pub use camera::{Camera, Projection};
 pub use integrator::RayCounts;
 pub use tiles::{Tile, tiles};
 
-use crate::geometry::{Bundle, Geometry};
+use crate::geometry::Geometry;
 use crate::image::Image;
 use crate::scene::Scene;
 use crate::simd::{Kernels, SimdWork};
@@ -309,19 +309,4 @@ fn uniform_tile<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> TileResu
         *p *= scale;
     }
     TileResult::pixels(pixels, counts, 0)
-}
-
-/// Sample `index` of `film.samples` in pixel (`x`, `y`): the color along its camera ray.
-#[inline(always)]
-fn sample<K: Kernels>(
-    integrator: &Integrator<K>,
-    x: u32,
-    y: u32,
-    index: u32,
-    bundle: Option<&Bundle>,
-    rays: &mut RayCounts,
-) -> Vec3 {
-    let (u, v) = sampler::sample_offset(x, y, index, integrator.scene.film.samples);
-    let ray = integrator.camera.ray(x as f32 + u, y as f32 + v);
-    integrator.trace_object(&ray, bundle, rays).0
 }
