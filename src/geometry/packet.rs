@@ -696,8 +696,8 @@ impl<'a, A: Answer> Packet<'a, A> {
     }
 }
 
-/// Traces `rays` (at most [`PACKET`], all of the direction octant `negative`) as one packet
-/// and writes their answers to `out`.
+/// Traces `rays` (at most [`PACKET`], all of one direction octant, with node-test forms
+/// `wide`) as one packet and writes their answers to `out`.
 #[inline(always)]
 fn trace_octant<K: Kernels, A: Answer>(
     kernels: K,
@@ -705,10 +705,10 @@ fn trace_octant<K: Kernels, A: Answer>(
     packed: &[PackedTriangle],
     rays: &[Ray],
     wide: &[WideRay],
-    negative: [bool; 3],
     out: &mut [A],
     lanes: &mut PacketLanes,
 ) {
+    let negative = wide[0].negative;
     let mut packet = Packet::new(rays, Some(wide), packed, negative, lanes);
     let all = packet.all();
     match accel.parts.as_slice() {
@@ -778,14 +778,12 @@ pub(super) fn trace_triangles<K: Kernels, A: Answer>(
         seen |= 1 << octants[i];
     }
     if seen.count_ones() == 1 {
-        let negative = wide[0].negative;
         return trace_octant(
             kernels,
             accel,
             packed,
             rays,
             &wide[..rays.len()],
-            negative,
             out,
             lanes,
         );
@@ -805,14 +803,12 @@ pub(super) fn trace_triangles<K: Kernels, A: Answer>(
                 n += 1;
             }
         }
-        let negative = subset_wide[0].negative;
         trace_octant(
             kernels,
             accel,
             packed,
             &subset[..n],
             &subset_wide[..n],
-            negative,
             &mut subset_answers[..n],
             lanes,
         );

@@ -4,7 +4,9 @@
 //! normal, the unit view vector, a [`Material`] and a list of [`Light`]s and returns a linear RGB
 //! radiance, so any front end (the ray tracer in [`crate::render`], the pixel-by-pixel sphere in
 //! [`crate::sphere_demo`]) can reuse it. Shadows enter through a [`Visibility`] supplied by the
-//! caller, which is the only place a front end plugs its own geometry into the formula:
+//! caller, which is the only place a front end plugs its own geometry into the formula; a front
+//! end that answers visibility for many points at once takes the terms of the sum instead
+//! ([`shade_terms`] into a [`ShadingTerms`]) and adds each light's term times its visibility:
 //!
 //! ```text
 //! L = ka ⊙ ambient + Σ_j V_j · s_j · att_j(d_j) · C_j ⊙ ( kd · max(n·l_j, 0) + ks · max(r_j·v, 0)^exponent )

@@ -372,6 +372,61 @@ mod tests {
         )
     }
 
+    /// The terms of a sum as the shader gives them.
+    #[derive(Default)]
+    struct Recorded {
+        ambient: Vec<Vec3>,
+        lights: Vec<LightTerm>,
+    }
+
+    impl ShadingTerms for Recorded {
+        fn ambient(&mut self, color: Vec3) {
+            self.ambient.push(color);
+        }
+        fn light(&mut self, term: LightTerm) {
+            self.lights.push(term);
+        }
+    }
+
+    #[test]
+    fn terms_are_the_ambient_then_each_contributing_light_s_shade_light() {
+        let m = material();
+        let (point, normal, view) = (Vec3::new(0.0, 0.0, 1.0), Vec3::Z, Vec3::new(0.6, 0.0, 0.8));
+        let lights = [
+            Light::Point {
+                position: Vec3::new(1.0, 2.0, 4.0),
+                color: Vec3::new(2.0, 1.0, 1.0),
+                falloff: Falloff::InverseSquare,
+            },
+            // Behind the surface: no term.
+            Light::Directional {
+                direction: Vec3::Z,
+                color: Vec3::ONE,
+            },
+            Light::Directional {
+                direction: Vec3::new(0.0, -0.6, -0.8),
+                color: Vec3::splat(0.5),
+            },
+        ];
+        let ambient = Vec3::new(0.1, 0.2, 0.3);
+        let mut terms = Recorded::default();
+        shade_terms(point, normal, None, view, &m, ambient, &lights, &mut terms);
+        assert_eq!(terms.ambient, [m.ka * ambient]);
+        let indices: Vec<usize> = terms.lights.iter().map(|t| t.light).collect();
+        assert_eq!(indices, [0, 2]);
+        for term in &terms.lights {
+            let sample = lights[term.light].illuminate(point).unwrap();
+            assert_eq!(term.contribution, shade_light(&m, normal, view, &sample));
+            assert_eq!(
+                (term.direction, term.distance),
+                (sample.direction, sample.distance)
+            );
+        }
+        // The point light is (1, 2, 3) away: distance √14.
+        assert!((terms.lights[0].distance - 14f32.sqrt()).abs() < 1e-6);
+        assert!(terms.lights[1].distance.is_infinite());
+    }
+
     #[test]
     fn head_on_light_gives_kd_plus_ks() {
         let light = Light::Point {
