@@ -36,46 +36,66 @@ fn tied(scene: &PreparedScene, ray: &Ray, hit: &Hit) -> bool {
     tied
 }
 
-#[test]
-fn packets_find_the_single_ray_hits_of_every_scene() {
+/// Every scene in scenes/ and scenes/hard/, loaded, with a camera on at most 96 × 64 pixels
+/// of its film's view (so that the big meshes stay quick) and that view's size.
+fn scenes() -> Vec<(std::path::PathBuf, PreparedScene, Camera, (u32, u32))> {
     let mut files = common::files_with_extension("scenes", "ron");
     files.extend(common::files_with_extension("scenes/hard", "ron"));
+    assert!(files.len() >= 15, "{files:?}");
+    files
+        .into_iter()
+        .map(|file| {
+            let prepared = PreparedScene::load(&file).unwrap_or_else(|e| panic!("{e}"));
+            let film = prepared.scene().film;
+            let size = (film.width.min(96), film.height.min(64));
+            let camera = Camera::perspective(&prepared.scene().camera, size.0, size.1);
+            (file, prepared, camera, size)
+        })
+        .collect()
+}
+
+/// The camera rays of each 8 × 8 block of a view of `size` (blocks cut short at its right and
+/// bottom edges), through each pixel at offset `(dx, dy)`.
+fn blocks(camera: &Camera, (width, height): (u32, u32), (dx, dy): (f32, f32)) -> Vec<Vec<Ray>> {
+    let mut blocks = Vec::new();
+    for by in (0..height).step_by(8) {
+        for bx in (0..width).step_by(8) {
+            let rays: Vec<Ray> = (by..(by + 8).min(height))
+                .flat_map(|y| (bx..(bx + 8).min(width)).map(move |x| (x, y)))
+                .map(|(x, y)| camera.ray(x as f32 + dx, y as f32 + dy))
+                .collect();
+            assert!(rays.len() <= PACKET);
+            blocks.push(rays);
+        }
+    }
+    blocks
+}
+
+#[test]
+fn packets_find_the_single_ray_hits_of_every_scene() {
     let (mut rays_checked, mut ties) = (0usize, 0usize);
-    for file in &files {
-        let prepared = PreparedScene::load(file).unwrap_or_else(|e| panic!("{e}"));
-        let film = prepared.scene().film;
-        // At most 96 × 64 pixels of the film's view, so that the big meshes stay quick.
-        let (width, height) = (film.width.min(96), film.height.min(64));
-        let camera = Camera::perspective(&prepared.scene().camera, width, height);
+    for (file, prepared, camera, size) in scenes() {
         let small = prepared.geometry().counts().1 <= 2000;
         for simd in Simd::supported() {
             let scene = prepared.clone().with_simd(simd);
             let geometry = scene.geometry();
-            for (dx, dy) in [(0.5, 0.5), (0.1, 0.3), (0.9, 0.7), (0.25, 0.95), (0.0, 0.0)] {
-                for by in (0..height).step_by(8) {
-                    for bx in (0..width).step_by(8) {
-                        let rays: Vec<Ray> = (by..(by + 8).min(height))
-                            .flat_map(|y| (bx..(bx + 8).min(width)).map(move |x| (x, y)))
-                            .map(|(x, y)| camera.ray(x as f32 + dx, y as f32 + dy))
-                            .collect();
-                        assert!(rays.len() <= PACKET);
-                        let mut hits = vec![None; rays.len()];
-                        geometry.packet_hits(&rays, &mut hits);
-                        for (ray, hit) in rays.iter().zip(&hits) {
-                            let single = geometry.closest_hit(ray);
-                            assert_eq!(*hit, single, "{}: {ray:?}", file.display());
-                            rays_checked += 1;
-                            // The tie check tests every triangle: small meshes, one level.
-                            if small && simd == Simd::PORTABLE {
-                                ties += single.is_some_and(|h| tied(&scene, ray, &h)) as usize;
-                            }
+            for offset in [(0.5, 0.5), (0.1, 0.3), (0.9, 0.7), (0.25, 0.95), (0.0, 0.0)] {
+                for rays in blocks(&camera, size, offset) {
+                    let mut hits = vec![None; rays.len()];
+                    geometry.packet_hits(&rays, &mut hits);
+                    for (ray, hit) in rays.iter().zip(&hits) {
+                        let single = geometry.closest_hit(ray);
+                        assert_eq!(*hit, single, "{}: {ray:?}", file.display());
+                        rays_checked += 1;
+                        // The tie check tests every triangle: small meshes, one level.
+                        if small && simd == Simd::PORTABLE {
+                            ties += single.is_some_and(|h| tied(&scene, ray, &h)) as usize;
                         }
                     }
                 }
             }
         }
     }
-    assert!(files.len() >= 15, "{files:?}");
     eprintln!("{rays_checked} rays, {ties} hit two triangles at the same distance");
     assert!(rays_checked > 100_000);
     // The rule for equal distances is exercised: rays through shared edges of closed meshes.
@@ -126,14 +146,8 @@ fn shadow_ray(
 
 #[test]
 fn shadow_packets_answer_the_single_ray_occlusion_of_every_scene() {
-    let mut files = common::files_with_extension("scenes", "ron");
-    files.extend(common::files_with_extension("scenes/hard", "ron"));
     let (mut occluded, mut lit) = (0usize, 0usize);
-    for file in &files {
-        let prepared = PreparedScene::load(file).unwrap_or_else(|e| panic!("{e}"));
-        let film = prepared.scene().film;
-        let (width, height) = (film.width.min(96), film.height.min(64));
-        let camera = Camera::perspective(&prepared.scene().camera, width, height);
+    for (file, prepared, camera, size) in scenes() {
         // Directional, point and spot lights of the scene, and a point light at the eye
         // (shadow rays back along the camera rays).
         let mut lights = prepared.scene().lights.clone();
@@ -145,34 +159,24 @@ fn shadow_packets_answer_the_single_ray_occlusion_of_every_scene() {
         for simd in Simd::supported() {
             let scene = prepared.clone().with_simd(simd);
             let geometry = scene.geometry();
-            for (dx, dy) in [(0.5, 0.5), (0.0, 0.0)] {
-                for by in (0..height).step_by(8) {
-                    for bx in (0..width).step_by(8) {
-                        let rays: Vec<Ray> = (by..(by + 8).min(height))
-                            .flat_map(|y| (bx..(bx + 8).min(width)).map(move |x| (x, y)))
-                            .map(|(x, y)| camera.ray(x as f32 + dx, y as f32 + dy))
+            for offset in [(0.5, 0.5), (0.0, 0.0)] {
+                for rays in blocks(&camera, size, offset) {
+                    let mut hits = vec![None; rays.len()];
+                    geometry.packet_hits(&rays, &mut hits);
+                    for light in &lights {
+                        let shadow: Vec<Ray> = rays
+                            .iter()
+                            .zip(&hits)
+                            .filter_map(|(ray, hit)| {
+                                shadow_ray(geometry, ray, hit.as_ref()?, light)
+                            })
                             .collect();
-                        let mut hits = vec![None; rays.len()];
-                        geometry.packet_hits(&rays, &mut hits);
-                        for light in &lights {
-                            let shadow: Vec<Ray> = rays
-                                .iter()
-                                .zip(&hits)
-                                .filter_map(|(ray, hit)| {
-                                    shadow_ray(geometry, ray, hit.as_ref()?, light)
-                                })
-                                .collect();
-                            let mut answers = vec![false; shadow.len()];
-                            geometry.packet_occluded(&shadow, &mut answers);
-                            for (ray, &answer) in shadow.iter().zip(&answers) {
-                                assert_eq!(
-                                    answer,
-                                    geometry.occluded(ray),
-                                    "{}: {ray:?}",
-                                    file.display()
-                                );
-                                *if answer { &mut occluded } else { &mut lit } += 1;
-                            }
+                        let mut answers = vec![false; shadow.len()];
+                        geometry.packet_occluded(&shadow, &mut answers);
+                        for (ray, &answer) in shadow.iter().zip(&answers) {
+                            let single = geometry.occluded(ray);
+                            assert_eq!(answer, single, "{}: {ray:?}", file.display());
+                            *if answer { &mut occluded } else { &mut lit } += 1;
                         }
                     }
                 }
