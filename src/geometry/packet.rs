@@ -948,7 +948,7 @@ mod tests {
             .extend(data.faces.iter().map(|f| f.map(|i| i + n)));
         let g = Geometry::build(&[], &[mesh(twice, 1.0, Vec3::ZERO)]);
         let hits = check_view(&g, Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 0.6);
-        assert!(hits > 300, "{hits} hits");
+        assert!(hits > 333, "{hits} hits");
         let eye = Vec3::new(0.0, 1.5, 3.0);
         let rays: Vec<Ray> = (0..64)
             .map(|i| {

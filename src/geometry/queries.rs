@@ -250,19 +250,16 @@ impl Geometry {
         out: &mut [Option<Hit>],
         lanes: &mut PacketLanes,
     ) {
-        let packets_pay = self.triangles.as_ref().is_some_and(|t| t.packets_pay());
-        if rays.len() < super::packet::FEWEST_RAYS || !packets_pay {
-            for i in 0..rays.len() {
-                out[i] = self.closest_hit_with(kernels, &rays[i]);
+        let triangles = match &self.triangles {
+            Some(t) if rays.len() >= super::packet::FEWEST_RAYS && t.packets_pay() => t,
+            _ => {
+                for i in 0..rays.len() {
+                    out[i] = self.closest_hit_with(kernels, &rays[i]);
+                }
+                return;
             }
-            return;
-        }
-        match &self.triangles {
-            Some(triangles) => {
-                super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out, lanes)
-            }
-            None => out.fill(None),
-        }
+        };
+        super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out, lanes);
         if self.spheres.is_some() {
             for i in 0..rays.len() {
                 out[i] = self.nearest_sphere_after(kernels, &rays[i], out[i]);
@@ -270,10 +267,11 @@ impl Geometry {
         }
     }
 
-    /// Whether shadow rays gain from [`Geometry::packet_occluded`]: where the triangles' BVH
-    /// has more than its root (otherwise each ray is traced alone anyway).
+    /// Whether rays gain from [`Geometry::packet_hits`] and [`Geometry::packet_occluded`]:
+    /// where the triangles' BVH has more than its root (otherwise each ray is traced alone
+    /// anyway).
     #[inline(always)]
-    pub fn shadow_packets_pay(&self) -> bool {
+    pub fn packets_pay(&self) -> bool {
         self.triangles.as_ref().is_some_and(|t| t.packets_pay())
     }
 
@@ -303,18 +301,16 @@ impl Geometry {
         out: &mut [bool],
         lanes: &mut PacketLanes,
     ) {
-        if rays.len() < super::packet::FEWEST_RAYS || !self.shadow_packets_pay() {
-            for i in 0..rays.len() {
-                out[i] = self.occluded_with(kernels, &rays[i]);
+        let triangles = match &self.triangles {
+            Some(t) if rays.len() >= super::packet::FEWEST_RAYS && t.packets_pay() => t,
+            _ => {
+                for i in 0..rays.len() {
+                    out[i] = self.occluded_with(kernels, &rays[i]);
+                }
+                return;
             }
-            return;
-        }
-        match &self.triangles {
-            Some(triangles) => {
-                super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out, lanes)
-            }
-            None => out.fill(false),
-        }
+        };
+        super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out, lanes);
         if let Some(spheres) = &self.spheres {
             for i in 0..rays.len() {
                 if !out[i] {
