@@ -11,7 +11,7 @@
 
 use obvhs::Boundable;
 
-use super::{Accel, Frustum, Geometry, Hit, HitKind, PacketLanes, Ray};
+use super::{Accel, Frustum, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_LANES, SphereRays};
 use crate::simd::{Kernels, SimdWork};
 
 /// The most primitives a bundle's rays test directly: a rejected triangle or sphere costs a
@@ -164,6 +164,13 @@ impl Geometry {
     /// [`Geometry::closest_hit_in_bundle`], compiled where it is called.
     #[inline(always)]
     fn test_bundle(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {
+        let best = self.nearest_bundle_triangle(ray, bundle);
+        self.nearest_bundle_sphere(ray, bundle, best)
+    }
+
+    /// The nearest hit along `ray`, a ray of `bundle`'s frustum, among the bundle's triangles.
+    #[inline(always)]
+    fn nearest_bundle_triangle(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         if bundle.triangles.len > 0 {
@@ -188,7 +195,7 @@ impl Geometry {
                 }
             }
         }
-        self.nearest_bundle_sphere(ray, bundle, best)
+        best
     }
 
     /// The nearest hit along `ray`, a ray of `bundle`'s frustum: `best` (its nearest triangle
@@ -213,10 +220,45 @@ impl Geometry {
         best
     }
 
+    /// [`Geometry::nearest_bundle_sphere`] for each of `rays` with its nearest triangle hit in
+    /// `out`, [`SPHERE_LANES`] rays at a time.
+    #[inline(always)]
+    fn nearest_bundle_spheres(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
+        let Some(spheres) = &self.spheres else {
+            return;
+        };
+        if bundle.spheres.len == 0 {
+            return;
+        }
+        let mut start = 0;
+        while start < rays.len() {
+            let end = rays.len().min(start + SPHERE_LANES);
+            let mut lanes = SphereRays::new(&rays[start..end]);
+            for l in 0..end - start {
+                if let Some(h) = out[start + l] {
+                    lanes.tmax[l] = h.t;
+                }
+            }
+            for &id in bundle.spheres.as_slice() {
+                let t = spheres.primitives[id as usize].intersect_lanes(&lanes);
+                for l in 0..end - start {
+                    if t[l] < lanes.tmax[l] {
+                        lanes.tmax[l] = t[l];
+                        out[start + l] = Some(Hit {
+                            t: t[l],
+                            kind: HitKind::Sphere(id),
+                        });
+                    }
+                }
+            }
+            start = end;
+        }
+    }
+
     /// The nearest hits of `rays` (at most [`super::PACKET`], rays of `bundle`'s frustum) into
     /// `out`: the distances [`Geometry::closest_hit`] finds, with the bundle's triangles tested
-    /// against eight rays at once (the packet's rule for equal distances), then its spheres ray
-    /// by ray.
+    /// against eight rays at once (the packet's rule for equal distances), then its spheres
+    /// against [`SPHERE_LANES`] rays at once.
     pub fn bundle_hits(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
         struct Work<'a>(&'a Geometry, &'a [Ray], &'a Bundle, &'a mut [Option<Hit>]);
         impl SimdWork for Work<'_> {
@@ -247,11 +289,9 @@ impl Geometry {
     ) {
         if rays.len() < super::packet::FEWEST_RAYS || bundle.triangles.len < BUNDLE_LANE_TRIANGLES {
             for i in 0..rays.len() {
-                out[i] = self.test_bundle(&rays[i], bundle);
+                out[i] = self.nearest_bundle_triangle(&rays[i], bundle);
             }
-            return;
-        }
-        if bundle.triangles.len > 0 {
+        } else {
             super::packet::bundle_triangles(
                 kernels,
                 &self.packed,
@@ -260,12 +300,8 @@ impl Geometry {
                 out,
                 lanes,
             );
-        } else {
-            out.fill(None);
         }
-        for i in 0..rays.len() {
-            out[i] = self.nearest_bundle_sphere(&rays[i], bundle, out[i]);
-        }
+        self.nearest_bundle_spheres(rays, bundle, out);
     }
 }
 

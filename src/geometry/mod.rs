@@ -33,7 +33,7 @@ pub use packet::{
 };
 pub use queries::{Geometry, Hit, HitKind};
 pub use ray::Ray;
-pub use sphere::Sphere;
+pub use sphere::{SPHERE_LANES, Sphere, SphereRays};
 pub use triangle::{PackedTriangle, RayShear, Triangle};
 pub use wide::{WideBvh, WideNode, WideRay, wide_node_hits_portable};
 

@@ -11,8 +11,8 @@ use rayon::prelude::*;
 
 use super::accel::PrimitiveTest;
 use super::{
-    Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, Sphere, Triangle,
-    TriangleInfo,
+    Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_LANES, Sphere,
+    SphereRays, Triangle, TriangleInfo,
 };
 use crate::simd::{Kernels, Simd, SimdWork};
 
@@ -278,7 +278,8 @@ impl Geometry {
     /// Whether anything lies along each of `rays` (at most [`super::PACKET`] shadow rays, one
     /// block's towards one light), into `out`: what [`Geometry::occluded`] answers, with the
     /// triangles traced as one packet whose rays retire at their first hit (a few rays, and
-    /// rays through a BVH of one node, are traced one by one).
+    /// rays through a BVH of one node, are traced one by one) and up to [`LANE_SPHERES`]
+    /// spheres tested against [`SPHERE_LANES`] rays at once.
     pub fn packet_occluded(&self, rays: &[Ray], out: &mut [bool]) {
         struct Work<'a>(&'a Geometry, &'a [Ray], &'a mut [bool]);
         impl SimdWork for Work<'_> {
@@ -301,51 +302,79 @@ impl Geometry {
         out: &mut [bool],
         lanes: &mut PacketLanes,
     ) {
-        let triangles = match &self.triangles {
-            Some(t) if rays.len() >= super::packet::FEWEST_RAYS && t.packets_pay() => t,
-            _ => {
-                for i in 0..rays.len() {
-                    out[i] = self.occluded_with(kernels, &rays[i]);
-                }
-                return;
+        match &self.triangles {
+            Some(t) if rays.len() >= super::packet::FEWEST_RAYS && t.packets_pay() => {
+                super::packet::trace_triangles(kernels, t, &self.packed, rays, out, lanes);
             }
-        };
-        super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out, lanes);
-        if let Some(spheres) = &self.spheres {
-            for i in 0..rays.len() {
-                if !out[i] {
-                    let mut test = AnySphere {
-                        spheres: &spheres.primitives,
-                        ray: &rays[i],
-                    };
-                    out[i] = spheres.any(kernels, &rays[i], &mut test);
+            Some(t) => {
+                for i in 0..rays.len() {
+                    out[i] = self.any_triangle(kernels, t, &rays[i]);
                 }
+            }
+            None => out.fill(false),
+        }
+        let Some(spheres) = &self.spheres else {
+            return;
+        };
+        if spheres.len() <= LANE_SPHERES {
+            any_sphere_lanes(&spheres.primitives, rays, out);
+            return;
+        }
+        for i in 0..rays.len() {
+            if !out[i] {
+                out[i] = any_sphere(kernels, spheres, &rays[i]);
             }
         }
+    }
+
+    /// Whether shadow rays gain from going through [`Geometry::packet_occluded`] together: where
+    /// the triangles go as packets ([`Geometry::packets_pay`]), or where there are no triangles
+    /// and at most [`LANE_SPHERES`] spheres, each tested against [`SPHERE_LANES`] rays at once.
+    /// (Spheres on a floor of a few triangles gain no more from the lanes than keeping the
+    /// shading terms for them costs.)
+    #[inline(always)]
+    pub fn shadow_packets_pay(&self) -> bool {
+        self.packets_pay()
+            || (self.triangles.is_none()
+                && self
+                    .spheres
+                    .as_ref()
+                    .is_some_and(|s| s.len() <= LANE_SPHERES))
     }
 
     /// [`Geometry::occluded`] with `kernels`, compiled where it is called.
     #[inline(always)]
     pub(crate) fn occluded_with<K: Kernels>(&self, kernels: K, ray: &Ray) -> bool {
-        if let Some(spheres) = &self.spheres {
-            let mut test = AnySphere {
-                spheres: &spheres.primitives,
-                ray,
-            };
-            if spheres.any(kernels, ray, &mut test) {
-                return true;
-            }
+        if let Some(spheres) = &self.spheres
+            && any_sphere(kernels, spheres, ray)
+        {
+            return true;
         }
-        if let Some(triangles) = &self.triangles {
-            let mut test = AnyTriangle {
-                packed: &self.packed,
-                ray,
-                shear: ray.shear(),
-            };
-            return triangles.any(kernels, ray, &mut test);
-        }
-        false
+        self.triangles
+            .as_ref()
+            .is_some_and(|t| self.any_triangle(kernels, t, ray))
     }
+
+    /// Whether one of the `triangles` (this geometry's) lies along `ray`, by its traversal.
+    #[inline(always)]
+    fn any_triangle<K: Kernels>(&self, kernels: K, triangles: &Accel<Triangle>, ray: &Ray) -> bool {
+        let mut test = AnyTriangle {
+            packed: &self.packed,
+            ray,
+            shear: ray.shear(),
+        };
+        triangles.any(kernels, ray, &mut test)
+    }
+}
+
+/// Whether one of `spheres` lies along `ray`, by its traversal.
+#[inline(always)]
+fn any_sphere<K: Kernels>(kernels: K, spheres: &Accel<Sphere>, ray: &Ray) -> bool {
+    let mut test = AnySphere {
+        spheres: &spheres.primitives,
+        ray,
+    };
+    spheres.any(kernels, ray, &mut test)
 }
 
 /// Whether a triangle hit at distance `t` and BVH position `index` replaces `best`: when it is
@@ -362,6 +391,33 @@ pub(super) fn nearer_triangle(t: f32, index: u32, best: Option<Hit>) -> bool {
             },
         }) => t < best_t || (t == best_t && index < best_index),
         Some(Hit { t: best_t, .. }) => t < best_t,
+    }
+}
+
+/// The most spheres whose shadow rays test each sphere directly, [`SPHERE_LANES`] rays at a
+/// time, rather than traverse their BVH ray by ray: about what one ray's traversal of a
+/// one-node BVH and its sphere tests cost.
+pub(super) const LANE_SPHERES: usize = 8;
+
+/// Sets `occluded[i]` where one of `spheres` lies along `rays[i]`, testing every sphere against
+/// [`SPHERE_LANES`] rays at once; a group stops once all its rays are occluded.
+#[inline(always)]
+fn any_sphere_lanes(spheres: &[Sphere], rays: &[Ray], occluded: &mut [bool]) {
+    let mut start = 0;
+    while start < rays.len() {
+        let end = rays.len().min(start + SPHERE_LANES);
+        let group = &mut occluded[start..end];
+        let lanes = SphereRays::new(&rays[start..end]);
+        for sphere in spheres {
+            if !group.contains(&false) {
+                break;
+            }
+            let t = sphere.intersect_lanes(&lanes);
+            for l in 0..group.len() {
+                group[l] |= t[l] < f32::INFINITY;
+            }
+        }
+        start = end;
     }
 }
 

@@ -73,6 +73,51 @@ impl Sphere {
         }
     }
 
+    /// [`Sphere::intersect`] of each of `rays`' lanes: the same operations lane by lane, with
+    /// selects for the early returns, so each answer is the same to the bit and the lanes run
+    /// as vector instructions.
+    #[inline(always)]
+    // The lane index runs over several arrays at once.
+    #[allow(clippy::needless_range_loop)]
+    pub fn intersect_lanes(&self, rays: &SphereRays) -> [f32; SPHERE_LANES] {
+        let center = self.center.as_dvec3();
+        let r = f64::from(self.radius);
+        let r2 = r * r;
+        let mut out = [f32::INFINITY; SPHERE_LANES];
+        for l in 0..SPHERE_LANES {
+            let (dx, dy, dz) = (
+                rays.direction[0][l],
+                rays.direction[1][l],
+                rays.direction[2][l],
+            );
+            let fx = rays.origin[0][l] - center.x;
+            let fy = rays.origin[1][l] - center.y;
+            let fz = rays.origin[2][l] - center.z;
+            let b = -((fx * dx + fy * dy) + fz * dz);
+            let c = (fx * fx + fy * fy + fz * fz) - r2;
+            let (cx, cy, cz) = (fx + b * dx, fy + b * dy, fz + b * dz);
+            let discriminant = r2 - (cx * cx + cy * cy + cz * cz);
+            let q = b + discriminant.sqrt().copysign(b);
+            let a = c / q;
+            let (t0, t1) = if a < q { (a, q) } else { (q, a) };
+            let (tmin, tmax) = (f64::from(rays.tmin[l]), f64::from(rays.tmax[l]));
+            let t = if t0 > tmin && t0 < tmax {
+                t0
+            } else if t1 > tmin && t1 < tmax {
+                t1
+            } else {
+                f64::INFINITY
+            };
+            let t32 = t as f32;
+            // As the scalar test's early returns, NaN included.
+            let away = c > 0.0 && b < 0.0;
+            let outside = discriminant < 0.0;
+            let hit = !away && !outside && q != 0.0 && t32 > rays.tmin[l] && t32 < rays.tmax[l];
+            out[l] = if hit { t32 } else { f32::INFINITY };
+        }
+        out
+    }
+
     /// The surface point nearest to `near` (a hit point computed as `o + t·d`) and the outward
     /// unit normal there, computed in f64 so the point is accurate to an ulp of itself.
     #[inline(always)]
@@ -82,6 +127,44 @@ impl Sphere {
             .try_normalize()
             .unwrap_or(glam::DVec3::Z);
         ((c + f64::from(self.radius) * n).as_vec3(), n.as_vec3())
+    }
+}
+
+/// How many rays [`Sphere::intersect_lanes`] tests at once: four f64 lanes fill an AVX2
+/// register.
+pub const SPHERE_LANES: usize = 4;
+
+/// Up to [`SPHERE_LANES`] rays in f64 lanes, converted once for tests against many spheres.
+/// Lanes past the rays given repeat the first ray; their answers mean nothing.
+#[derive(Clone, Copy, Debug)]
+pub struct SphereRays {
+    origin: [[f64; SPHERE_LANES]; 3],
+    direction: [[f64; SPHERE_LANES]; 3],
+    tmin: [f32; SPHERE_LANES],
+    /// Each lane's interval end, which a closest-hit search lowers as it finds hits.
+    pub tmax: [f32; SPHERE_LANES],
+}
+
+impl SphereRays {
+    /// The lanes of `rays` (one to [`SPHERE_LANES`] of them).
+    #[inline(always)]
+    pub fn new(rays: &[Ray]) -> Self {
+        let mut lanes = Self {
+            origin: [[0.0; SPHERE_LANES]; 3],
+            direction: [[0.0; SPHERE_LANES]; 3],
+            tmin: [0.0; SPHERE_LANES],
+            tmax: [0.0; SPHERE_LANES],
+        };
+        for l in 0..SPHERE_LANES {
+            let ray = &rays[if l < rays.len() { l } else { 0 }];
+            for axis in 0..3 {
+                lanes.origin[axis][l] = f64::from(ray.origin[axis]);
+                lanes.direction[axis][l] = f64::from(ray.direction[axis]);
+            }
+            lanes.tmin[l] = ray.tmin;
+            lanes.tmax[l] = ray.tmax;
+        }
+        lanes
     }
 }
 
@@ -161,6 +244,66 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn lanes_answer_what_each_ray_answers_alone() {
+        // Spheres tiny to huge, near and far; rays from outside, inside, on the surface,
+        // tangent, away, and with intervals that end before, at and after the hits.
+        let mut random = super::super::test_random(0x9e37_79b9);
+        let mut rays = Vec::new();
+        let mut spheres = Vec::new();
+        for &scale in &[1e-4f32, 1.0, 1e3, 1e5] {
+            let sphere = Sphere {
+                center: Vec3::new(random(), random(), random()) * scale * 3.0,
+                radius: scale * (0.5 + random().abs()),
+                material: 0,
+            };
+            spheres.push(sphere);
+            for k in 0..200 {
+                let origin = match k % 4 {
+                    0 => sphere.center + Vec3::new(random(), random(), random()) * scale * 6.0,
+                    1 => {
+                        sphere.center
+                            + Vec3::new(random(), random(), random()) * sphere.radius * 0.5
+                    }
+                    2 => {
+                        sphere
+                            .surface_point(sphere.center + Vec3::new(random(), 1.0, random()))
+                            .0
+                    }
+                    _ => Vec3::new(random(), random(), random()) * scale * 1e3,
+                };
+                let target =
+                    sphere.center + Vec3::new(random(), random(), random()) * sphere.radius * 1.01;
+                let direction = (target - origin).try_normalize().unwrap_or(Vec3::X);
+                let tmax = match k % 3 {
+                    0 => f32::INFINITY,
+                    1 => (target - origin).length(),
+                    _ => random().abs() * scale * 4.0,
+                };
+                let mut ray = Ray::new(origin, direction, tmax);
+                ray.tmin = if k % 5 == 0 { tmax * 0.25 } else { 0.0 };
+                rays.push(ray);
+            }
+        }
+        let (mut hits, mut misses) = (0, 0);
+        for sphere in &spheres {
+            for group in rays.chunks(SPHERE_LANES) {
+                let lanes = SphereRays::new(group);
+                let got = sphere.intersect_lanes(&lanes);
+                for (ray, t) in group.iter().zip(got) {
+                    let want = sphere.intersect(ray);
+                    assert_eq!(t.to_bits(), want.to_bits(), "{ray:?} {sphere:?}");
+                    if want.is_finite() {
+                        hits += 1;
+                    } else {
+                        misses += 1;
+                    }
+                }
+            }
+        }
+        assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
     }
 
     #[test]

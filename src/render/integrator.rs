@@ -260,7 +260,7 @@ impl<K: Kernels> Integrator<'_, K> {
     /// [`Integrator::color_of`] for each of a block's camera `rays` (at most
     /// [`crate::geometry::PACKET`]) with their nearest `hits`, into `colors`: the shadow rays
     /// towards each light from all the block's hits are traced as one packet (where the
-    /// geometry has packets pay, see [`Geometry::packets_pay`]).
+    /// geometry has packets pay, see [`Geometry::shadow_packets_pay`]).
     #[inline(always)]
     pub fn block_colors(
         &self,
@@ -273,7 +273,7 @@ impl<K: Kernels> Integrator<'_, K> {
     ) {
         // Keeping the terms costs about as much per shadow ray as a ray through a BVH of one
         // node: only where packets can pay.
-        if !self.traces_shadow_rays() || !self.geometry.packets_pay() {
+        if !self.traces_shadow_rays() || !self.geometry.shadow_packets_pay() {
             for k in 0..rays.len() {
                 colors[k] = self.color_of(&rays[k], hits[k], counts);
             }
@@ -715,16 +715,19 @@ mod tests {
             "big_mesh",
             "lights",
             "falloff",
+            "spheres",
+            "default",
         ] {
             let prepared = PreparedScene::load(&root.join(format!("{name}.ron"))).unwrap();
             let shadow_rays = compare_blocks(&prepared);
             if prepared.scene().shadows {
                 assert!(shadow_rays > 1000, "{name}: {shadow_rays} shadow rays");
             }
-            deferred += prepared.geometry().packets_pay() as u32;
+            deferred += prepared.geometry().shadow_packets_pay() as u32;
         }
         // The terms are kept and traced in packets where the triangles' BVH has more than its
-        // root (big_mesh and meshes among them); elsewhere each ray is shaded alone.
-        assert!(deferred >= 3, "{deferred}");
+        // root (big_mesh and meshes among them) or there are only a few spheres (spheres,
+        // default); elsewhere each ray is shaded alone.
+        assert!(deferred >= 5, "{deferred}");
     }
 }

@@ -10,8 +10,10 @@ pub fn sample_offset(x: u32, y: u32, index: u32, count: u32) -> (f32, f32) {
         return (0.5, 0.5);
     }
     let seed = hash(x.wrapping_mul(0x9E37_79B9) ^ hash(y ^ 0x85EB_CA6B));
-    let u = owen_scramble(index.reverse_bits(), hash(seed ^ 0x68E3_1DA4));
-    let v = owen_scramble(sobol_dimension_2(index), hash(seed ^ 0xB529_7A4D));
+    // The scrambling works on bit-reversed values, so each dimension is generated reversed and
+    // reversed once at the end: `reverse_bits` is a dozen instructions on x86.
+    let u = owen_scramble_reversed(index, hash(seed ^ 0x68E3_1DA4));
+    let v = owen_scramble_reversed(sobol_dimension_2_reversed(index), hash(seed ^ 0xB529_7A4D));
     (to_unit(u), to_unit(v))
 }
 
@@ -21,25 +23,27 @@ fn to_unit(bits: u32) -> f32 {
     (bits >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
-/// The second Sobol dimension (the first is the bit-reversed index).
+/// The second Sobol dimension with its bits reversed (the first, reversed, is the index
+/// itself): the generator's columns `v ^= v >> 1` from the top bit, mirrored.
 #[inline(always)]
-fn sobol_dimension_2(mut index: u32) -> u32 {
-    let mut v = 1u32 << 31;
+fn sobol_dimension_2_reversed(mut index: u32) -> u32 {
+    let mut v = 1u32;
     let mut result = 0;
     while index != 0 {
         if index & 1 != 0 {
             result ^= v;
         }
         index >>= 1;
-        v ^= v >> 1;
+        v ^= v << 1;
     }
     result
 }
 
-/// Nested uniform (Owen) scrambling of a [0, 1) fixed-point value via Laine and Karras's hash.
+/// Nested uniform (Owen) scrambling via Laine and Karras's hash of a [0, 1) fixed-point value
+/// given with its bits reversed; the result is in the usual bit order.
 #[inline(always)]
-fn owen_scramble(value: u32, seed: u32) -> u32 {
-    let mut x = value.reverse_bits();
+fn owen_scramble_reversed(reversed: u32, seed: u32) -> u32 {
+    let mut x = reversed;
     x ^= x.wrapping_mul(0x3d20_adea);
     x = x.wrapping_add(seed);
     x = x.wrapping_mul((seed >> 16) | 1);
@@ -78,6 +82,29 @@ mod tests {
             }
             assert!(grid.iter().all(|&c| c == 1), "{grid:?}");
             assert!(rows.iter().all(|&c| c == 1) && cols.iter().all(|&c| c == 1));
+        }
+    }
+
+    #[test]
+    fn the_second_dimension_is_the_sobol_sequence_of_its_generator_matrix() {
+        // Joe and Kuo's second dimension: direction numbers m_k = 1, 3, 5, 15, 17, 51, …, i.e.
+        // column k of the generator is row k of Pascal's triangle mod 2, from the top bit.
+        let column = |k: u32| -> u32 {
+            (0..=k)
+                .filter(|&j| (0..=k).all(|b| !((j >> b) & 1 == 1 && (k >> b) & 1 == 0)))
+                .map(|j| 1u32 << (31 - j))
+                .fold(0, |a, b| a | b)
+        };
+        for index in [0u32, 1, 2, 3, 5, 12, 63, 64, 1000, 0xffff_ffff] {
+            let expected = (0..32)
+                .filter(|&k| index >> k & 1 == 1)
+                .map(column)
+                .fold(0, |a, b| a ^ b);
+            assert_eq!(
+                sobol_dimension_2_reversed(index).reverse_bits(),
+                expected,
+                "{index}"
+            );
         }
     }
 
