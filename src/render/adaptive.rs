@@ -280,11 +280,19 @@ impl PixelSamples {
         for (k, s) in indices.enumerate() {
             let (u, v) = sampler::sample_offset(x, y, s, samples);
             self.rays[k] = integrator.camera.ray(x as f32 + u, y as f32 + v);
-            self.hits[k] = integrator.geometry.camera_ray_hit_with(
-                integrator.kernels(),
-                &self.rays[k],
-                bundle,
-            );
+        }
+        // A pixel's rays are as coherent as rays get: traced together.
+        let (rays, hits) = (&self.rays[..n], &mut self.hits[..n]);
+        let kernels = integrator.kernels();
+        match bundle {
+            Some(bundle) => {
+                integrator
+                    .geometry
+                    .bundle_hits_with(kernels, rays, bundle, hits, &mut self.lanes)
+            }
+            None => integrator
+                .geometry
+                .packet_hits_with(kernels, rays, hits, &mut self.lanes),
         }
         integrator.block_colors(
             &self.rays[..n],
