@@ -264,8 +264,8 @@ impl PixelSamples {
     }
 
     /// The colors of samples `indices` (at most [`PACKET`]) of `film.samples` in `pixel`: the
-    /// camera rays one by one (by the block's `bundle` where it has one), then shaded together
-    /// with their shadow rays towards each light as one packet.
+    /// camera rays together (against the block's `bundle` where it has one, else as a packet),
+    /// then shaded together with their shadow rays towards each light as one packet.
     #[inline(always)]
     fn colors<K: Kernels>(
         &mut self,
