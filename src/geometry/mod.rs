@@ -31,7 +31,7 @@ pub use packet::{
     BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, PACKET, PacketLanes,
     lanes_box_hits_portable, lanes_triangle_portable,
 };
-pub use queries::{Geometry, Hit, HitKind};
+pub use queries::{Geometry, Hit, HitKind, LANE_SPHERES};
 pub use ray::Ray;
 pub use sphere::{SPHERE_LANES, Sphere, SphereRays};
 pub use triangle::{PackedTriangle, RayShear, Triangle};

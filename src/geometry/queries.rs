@@ -397,7 +397,7 @@ pub(super) fn nearer_triangle(t: f32, index: u32, best: Option<Hit>) -> bool {
 /// The most spheres whose shadow rays test each sphere directly, [`SPHERE_LANES`] rays at a
 /// time, rather than traverse their BVH ray by ray: about what one ray's traversal of a
 /// one-node BVH and its sphere tests cost.
-pub(super) const LANE_SPHERES: usize = 8;
+pub const LANE_SPHERES: usize = 8;
 
 /// Sets `occluded[i]` where one of `spheres` lies along `rays[i]`, testing every sphere against
 /// [`SPHERE_LANES`] rays at once; a group stops once all its rays are occluded.
