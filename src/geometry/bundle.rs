@@ -164,8 +164,9 @@ impl Geometry {
     /// [`Geometry::closest_hit_in_bundle`], compiled where it is called.
     #[inline(always)]
     fn test_bundle(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {
-        let best = self.nearest_bundle_triangle(ray, bundle);
-        self.nearest_bundle_sphere(ray, bundle, best)
+        let mut best = [self.nearest_bundle_triangle(ray, bundle)];
+        self.nearest_bundle_spheres(std::slice::from_ref(ray), bundle, &mut best);
+        best[0]
     }
 
     /// The nearest hit along `ray`, a ray of `bundle`'s frustum, among the bundle's triangles.
@@ -198,30 +199,9 @@ impl Geometry {
         best
     }
 
-    /// The nearest hit along `ray`, a ray of `bundle`'s frustum: `best` (its nearest triangle
-    /// hit, if any) or one of the bundle's spheres before it.
-    #[inline(always)]
-    fn nearest_bundle_sphere(&self, ray: &Ray, bundle: &Bundle, best: Option<Hit>) -> Option<Hit> {
-        let Some(spheres) = &self.spheres else {
-            return best;
-        };
-        let mut best = best;
-        let mut tmax = best.map_or(ray.tmax, |h| h.t);
-        for &id in bundle.spheres.as_slice() {
-            let t = spheres.primitives[id as usize].intersect(&Ray { tmax, ..*ray });
-            if t < tmax {
-                tmax = t;
-                best = Some(Hit {
-                    t,
-                    kind: HitKind::Sphere(id),
-                });
-            }
-        }
-        best
-    }
-
-    /// [`Geometry::nearest_bundle_sphere`] for each of `rays` with its nearest triangle hit in
-    /// `out`, [`SPHERE_LANES`] rays at a time.
+    /// The nearest hit of each of `rays`, rays of `bundle`'s frustum, into `out`: the hit
+    /// already there (its nearest triangle hit, if any) or one of the bundle's spheres before
+    /// it, [`SPHERE_LANES`] rays at a time.
     #[inline(always)]
     fn nearest_bundle_spheres(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
         let Some(spheres) = &self.spheres else {
