@@ -11,8 +11,9 @@
 use glam::Vec3;
 
 use super::integrator::BlockShading;
+use super::sampler::{self, SAMPLE_LANES};
 use super::tiles::{Runner, Tile};
-use super::{Integrator, RayCounts, RenderError, TileResult, sampler};
+use super::{Integrator, RayCounts, RenderError, TileResult};
 use crate::geometry::{Hit, PACKET, PacketLanes, Ray};
 use crate::image::Image;
 use crate::simd::Kernels;
@@ -169,11 +170,17 @@ pub(super) fn center_tile<K: Kernels>(
     let mut border_edges = Vec::new();
     let bundles = TileBundles::new(integrator, tile);
     let mut centers = Vec::with_capacity(tile.pixel_count());
-    for (x, y) in tile.pixels() {
-        centers.push(integrator.camera.ray(x as f32 + 0.5, y as f32 + 0.5));
-    }
+    // Sample 0 of 1 is the pixel's center.
+    super::tile_camera_rays(&integrator.camera, tile, 0, 1, &mut centers);
     let mut colors = vec![(Vec3::ZERO, 0); centers.len()];
-    bundles.colors(integrator, tile, &centers, &mut colors, &mut rays);
+    bundles.colors(
+        integrator,
+        tile,
+        &centers,
+        &mut colors,
+        &mut rays,
+        (&mut BlockShading::default(), &mut PacketLanes::default()),
+    );
     for (i, (x, y)) in tile.pixels().enumerate() {
         let bundle = bundles.at(x, y);
         let (color, object) = colors[i];
@@ -277,9 +284,21 @@ impl PixelSamples {
     ) -> &[(Vec3, u32)] {
         let samples = integrator.scene.film.samples;
         let n = indices.len();
-        for (k, s) in indices.enumerate() {
-            let (u, v) = sampler::sample_offset(x, y, s, samples);
-            self.rays[k] = integrator.camera.ray(x as f32 + u, y as f32 + v);
+        let mut k = 0;
+        while k < n {
+            let mut index = [indices.start + k as u32; SAMPLE_LANES];
+            for (l, i) in index.iter_mut().enumerate() {
+                *i += l as u32;
+            }
+            let (u, v) =
+                sampler::sample_offsets([x; SAMPLE_LANES], [y; SAMPLE_LANES], index, samples);
+            let (mut fx, mut fy) = ([0.0; SAMPLE_LANES], [0.0; SAMPLE_LANES]);
+            for l in 0..SAMPLE_LANES {
+                (fx[l], fy[l]) = (x as f32 + u[l], y as f32 + v[l]);
+            }
+            let lanes = SAMPLE_LANES.min(n - k);
+            self.rays[k..k + lanes].copy_from_slice(&integrator.camera.rays(fx, fy)[..lanes]);
+            k += SAMPLE_LANES;
         }
         // A pixel's rays are as coherent as rays get: traced together.
         let (rays, hits) = (&self.rays[..n], &mut self.hits[..n]);

@@ -62,7 +62,8 @@ impl TileBundles {
     /// The colors seen along `rays`, one per pixel of `tile` in [`Tile::pixels`] order, and
     /// the objects they hit (see [`Integrator::trace_object`]), into `colors`: block by block,
     /// the nearest hits by the block's bundle or as one packet, then the block's colors with
-    /// its shadow rays in packets ([`Integrator::block_colors`]).
+    /// its shadow rays in packets ([`Integrator::block_colors`]), with the `scratch` of a
+    /// block's shading and packets (reused across calls: it takes a few kilobytes to clear).
     #[inline(always)]
     pub(super) fn colors<K: Kernels>(
         &self,
@@ -71,11 +72,10 @@ impl TileBundles {
         rays: &[Ray],
         colors: &mut [(Vec3, u32)],
         counts: &mut RayCounts,
+        (shading, lanes): (&mut BlockShading, &mut PacketLanes),
     ) {
         let geometry = integrator.geometry;
         let kernels = integrator.kernels();
-        let mut shading = BlockShading::default();
-        let mut lanes = PacketLanes::default();
         let mut block_rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET];
         let mut block_hits = [None; PACKET];
         let mut block_colors = [(Vec3::ZERO, 0); PACKET];
@@ -101,13 +101,13 @@ impl TileBundles {
                         &block_rays[..n],
                         bundle,
                         &mut block_hits[..n],
-                        &mut lanes,
+                        lanes,
                     ),
                     None => geometry.packet_hits_with(
                         kernels,
                         &block_rays[..n],
                         &mut block_hits[..n],
-                        &mut lanes,
+                        lanes,
                     ),
                 }
                 integrator.block_colors(
@@ -115,8 +115,8 @@ impl TileBundles {
                     &block_hits[..n],
                     &mut block_colors[..n],
                     counts,
-                    &mut shading,
-                    &mut lanes,
+                    shading,
+                    lanes,
                 );
                 for k in 0..n {
                     colors[at[k]] = block_colors[k];

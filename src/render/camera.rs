@@ -81,26 +81,63 @@ impl Camera {
     /// The ray through film position (`x`, `y`) in pixels, measured from the top-left corner.
     #[inline(always)]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
-        let film = self.film_offset(x, y);
+        self.rays([x], [y])[0]
+    }
+
+    /// [`Camera::ray`] through `N` film positions at once, as lane loops that the compiler
+    /// turns into vector code (the same operations per lane, so the same bits).
+    #[inline(always)]
+    pub fn rays<const N: usize>(&self, x: [f32; N], y: [f32; N]) -> [Ray; N] {
+        let (right, up, forward) = (self.right, self.up, self.forward);
+        let mut film = [[0.0f32; N]; 3];
+        for l in 0..N {
+            let (sx, sy) = self.film_coordinates(x[l], y[l]);
+            film[0][l] = sx * right.x + sy * up.x;
+            film[1][l] = sx * right.y + sy * up.y;
+            film[2][l] = sx * right.z + sy * up.z;
+        }
+        let mut rays = [Ray::new(self.position, forward, f32::INFINITY); N];
         match self.projection {
             Projection::Perspective { tan_half_fov } => {
-                let d = self.forward + tan_half_fov * film;
-                Ray::new(self.position, d.normalize(), f32::INFINITY)
+                let mut d = [[0.0f32; N]; 3];
+                let mut scale = [0.0f32; N];
+                for l in 0..N {
+                    d[0][l] = forward.x + tan_half_fov * film[0][l];
+                    d[1][l] = forward.y + tan_half_fov * film[1][l];
+                    d[2][l] = forward.z + tan_half_fov * film[2][l];
+                    // Vec3::normalize's operations: 1 / sqrt of (x² + y²) + z².
+                    let length = (d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l]).sqrt();
+                    scale[l] = 1.0 / length;
+                }
+                for l in 0..N {
+                    rays[l].direction =
+                        Vec3::new(d[0][l] * scale[l], d[1][l] * scale[l], d[2][l] * scale[l]);
+                }
             }
-            Projection::Orthographic { half_width } => Ray::new(
-                self.position + half_width * film,
-                self.forward,
-                f32::INFINITY,
-            ),
+            Projection::Orthographic { half_width } => {
+                for l in 0..N {
+                    let offset = Vec3::new(film[0][l], film[1][l], film[2][l]);
+                    rays[l].origin = self.position + half_width * offset;
+                }
+            }
         }
+        rays
+    }
+
+    /// The film coordinates of film position (`x`, `y`) in pixels: the film's width runs from
+    /// −1 to 1, its height is scaled by the aspect ratio.
+    #[inline(always)]
+    fn film_coordinates(&self, x: f32, y: f32) -> (f32, f32) {
+        let sx = 2.0 * x / self.width - 1.0;
+        let sy = (1.0 - 2.0 * y / self.height) * (self.height / self.width);
+        (sx, sy)
     }
 
     /// The offset from the film center of film position (`x`, `y`), with the film's width
     /// running from −1 to 1 (and its height scaled by the aspect ratio), along `right` and `up`.
     #[inline(always)]
     fn film_offset(&self, x: f32, y: f32) -> Vec3 {
-        let sx = 2.0 * x / self.width - 1.0;
-        let sy = (1.0 - 2.0 * y / self.height) * (self.height / self.width);
+        let (sx, sy) = self.film_coordinates(x, y);
         sx * self.right + sy * self.up
     }
 

@@ -31,12 +31,13 @@ pub use camera::{Camera, Projection};
 pub use integrator::RayCounts;
 pub use tiles::{Tile, tiles};
 
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, PacketLanes, Ray};
 use crate::image::Image;
 use crate::scene::Scene;
 use crate::simd::{Kernels, SimdWork};
 use blocks::TileBundles;
-use integrator::Integrator;
+use integrator::{BlockShading, Integrator};
+use sampler::SAMPLE_LANES;
 
 /// The tile edge used when none is asked for.
 pub const DEFAULT_TILE: u32 = 16;
@@ -281,6 +282,32 @@ impl Integrator<'_> {
     }
 }
 
+/// The camera rays of sample `index` of `count` through each pixel of `tile`, in
+/// [`Tile::pixels`] order, into `rays` (cleared first): eight pixels of a row at a time.
+#[inline(always)]
+fn tile_camera_rays(camera: &Camera, tile: &Tile, index: u32, count: u32, rays: &mut Vec<Ray>) {
+    rays.clear();
+    let end = tile.x + tile.width;
+    for y in tile.y..tile.y + tile.height {
+        let mut x0 = tile.x;
+        while x0 < end {
+            let mut xs = [x0; SAMPLE_LANES];
+            for (l, x) in xs.iter_mut().enumerate() {
+                *x += l as u32;
+            }
+            let (u, v) =
+                sampler::sample_offsets(xs, [y; SAMPLE_LANES], [index; SAMPLE_LANES], count);
+            let (mut fx, mut fy) = ([0.0; SAMPLE_LANES], [0.0; SAMPLE_LANES]);
+            for l in 0..SAMPLE_LANES {
+                (fx[l], fy[l]) = (xs[l] as f32 + u[l], y as f32 + v[l]);
+            }
+            let lane_rays = camera.rays(fx, fy);
+            rays.extend_from_slice(&lane_rays[..SAMPLE_LANES.min((end - x0) as usize)]);
+            x0 += SAMPLE_LANES as u32;
+        }
+    }
+}
+
 /// `film.samples` uniform samples per pixel: each sample index for the whole tile at once, so
 /// that each block's rays of that index are traced together.
 #[inline(always)]
@@ -292,13 +319,17 @@ fn uniform_tile<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> TileResu
     let mut sums = vec![Vec3::ZERO; n];
     let mut rays = Vec::with_capacity(n);
     let mut colors = vec![(Vec3::ZERO, 0); n];
+    let (mut shading, mut lanes) = (BlockShading::default(), PacketLanes::default());
     for s in 0..samples {
-        rays.clear();
-        for (x, y) in tile.pixels() {
-            let (u, v) = sampler::sample_offset(x, y, s, samples);
-            rays.push(integrator.camera.ray(x as f32 + u, y as f32 + v));
-        }
-        bundles.colors(integrator, tile, &rays, &mut colors, &mut counts);
+        tile_camera_rays(&integrator.camera, tile, s, samples, &mut rays);
+        bundles.colors(
+            integrator,
+            tile,
+            &rays,
+            &mut colors,
+            &mut counts,
+            (&mut shading, &mut lanes),
+        );
         for i in 0..n {
             sums[i] += colors[i].0;
         }

@@ -3,18 +3,60 @@
 //! image never depends on thread scheduling or tile order. One sample per pixel is the pixel's
 //! center.
 
+/// How many samples [`sample_offsets`] places at once: one AVX2 register of `u32`s.
+pub const SAMPLE_LANES: usize = 8;
+
 /// The position of sample `index` of `count` inside pixel (`x`, `y`), as offsets in [0, 1)².
 #[inline(always)]
 pub fn sample_offset(x: u32, y: u32, index: u32, count: u32) -> (f32, f32) {
+    let (u, v) = sample_offsets(
+        [x; SAMPLE_LANES],
+        [y; SAMPLE_LANES],
+        [index; SAMPLE_LANES],
+        count,
+    );
+    (u[0], v[0])
+}
+
+/// [`sample_offset`] for [`SAMPLE_LANES`] samples at once, lane `l` being sample `index[l]` of
+/// pixel (`x[l]`, `y[l]`): plain lane loops that the compiler turns into vector code at each
+/// dispatched level, bit reversal included (a byte shuffle there, a dozen instructions a value
+/// in scalar x86 code).
+#[inline(always)]
+pub fn sample_offsets(
+    x: [u32; SAMPLE_LANES],
+    y: [u32; SAMPLE_LANES],
+    index: [u32; SAMPLE_LANES],
+    count: u32,
+) -> ([f32; SAMPLE_LANES], [f32; SAMPLE_LANES]) {
     if count <= 1 {
-        return (0.5, 0.5);
+        return ([0.5; SAMPLE_LANES], [0.5; SAMPLE_LANES]);
     }
-    let seed = hash(x.wrapping_mul(0x9E37_79B9) ^ hash(y ^ 0x85EB_CA6B));
-    // The scrambling works on bit-reversed values, so each dimension is generated reversed and
-    // reversed once at the end: `reverse_bits` is a dozen instructions on x86.
-    let u = owen_scramble_reversed(index, hash(seed ^ 0x68E3_1DA4));
-    let v = owen_scramble_reversed(sobol_dimension_2_reversed(index), hash(seed ^ 0xB529_7A4D));
-    (to_unit(u), to_unit(v))
+    let mut highest = 0;
+    for &i in &index {
+        highest |= i;
+    }
+    let mut u = [0.0; SAMPLE_LANES];
+    let mut v = [0.0; SAMPLE_LANES];
+    let mut seed = [0u32; SAMPLE_LANES];
+    let mut second = [0u32; SAMPLE_LANES];
+    for l in 0..SAMPLE_LANES {
+        seed[l] = hash(x[l].wrapping_mul(0x9E37_79B9) ^ hash(y[l] ^ 0x85EB_CA6B));
+    }
+    sobol_dimension_2_reversed(&index, 32 - highest.leading_zeros(), &mut second);
+    for l in 0..SAMPLE_LANES {
+        // The scrambling works on bit-reversed values, so each dimension is generated
+        // reversed and reversed once at the end.
+        u[l] = to_unit(owen_scramble_reversed(
+            index[l],
+            hash(seed[l] ^ 0x68E3_1DA4),
+        ));
+        v[l] = to_unit(owen_scramble_reversed(
+            second[l],
+            hash(seed[l] ^ 0xB529_7A4D),
+        ));
+    }
+    (u, v)
 }
 
 /// Maps 32 bits to [0, 1), exactly representable, never 1.
@@ -23,20 +65,23 @@ fn to_unit(bits: u32) -> f32 {
     (bits >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
-/// The second Sobol dimension with its bits reversed (the first, reversed, is the index
-/// itself): the generator's columns `v ^= v >> 1` from the top bit, mirrored.
+/// The second Sobol dimension of each of `index` with its bits reversed (the first, reversed,
+/// is the index itself), into `out`: the generator's columns `v ^= v >> 1` from the top bit,
+/// mirrored, for the low `bits` bits (every index must be below `2^bits`).
 #[inline(always)]
-fn sobol_dimension_2_reversed(mut index: u32) -> u32 {
-    let mut v = 1u32;
-    let mut result = 0;
-    while index != 0 {
-        if index & 1 != 0 {
-            result ^= v;
+fn sobol_dimension_2_reversed(
+    index: &[u32; SAMPLE_LANES],
+    bits: u32,
+    out: &mut [u32; SAMPLE_LANES],
+) {
+    let mut column = 1u32;
+    *out = [0; SAMPLE_LANES];
+    for bit in 0..bits {
+        for l in 0..SAMPLE_LANES {
+            out[l] ^= column & 0u32.wrapping_sub(index[l] >> bit & 1);
         }
-        index >>= 1;
-        v ^= v << 1;
+        column ^= column << 1;
     }
-    result
 }
 
 /// Nested uniform (Owen) scrambling via Laine and Karras's hash of a [0, 1) fixed-point value
@@ -100,11 +145,9 @@ mod tests {
                 .filter(|&k| index >> k & 1 == 1)
                 .map(column)
                 .fold(0, |a, b| a ^ b);
-            assert_eq!(
-                sobol_dimension_2_reversed(index).reverse_bits(),
-                expected,
-                "{index}"
-            );
+            let mut out = [0; SAMPLE_LANES];
+            sobol_dimension_2_reversed(&[index; SAMPLE_LANES], 32, &mut out);
+            assert_eq!(out[0].reverse_bits(), expected, "{index}");
         }
     }
 
