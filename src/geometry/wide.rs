@@ -170,14 +170,18 @@ pub(super) struct Stack<E> {
     len: usize,
 }
 
-impl<E: Copy> Stack<E> {
+impl<E: Copy + Default> Stack<E> {
     #[inline(always)]
     pub(super) fn new(first: E) -> Self {
-        Self {
-            near: [first; 32],
+        // A constant fill (all zero bits) is a few vector stores; filling with `first` was a
+        // loop of 32 stores a ray.
+        let mut stack = Self {
+            near: [E::default(); 32],
             far: Vec::new(),
             len: 1,
-        }
+        };
+        stack.near[0] = first;
+        stack
     }
 
     #[inline(always)]
@@ -282,7 +286,7 @@ fn push_nearest_last<E: StackEntry>(
 }
 
 /// A traversal stack entry: a child slot's contents, with or without its entry distance.
-trait StackEntry: Copy {
+trait StackEntry: Copy + Default {
     fn new(child: u32, entry: f32) -> Self;
 }
 
