@@ -152,6 +152,19 @@ mod tests {
     }
 
     #[test]
+    fn each_lane_is_placed_as_if_alone_whatever_the_other_lanes_hold() {
+        // The Sobol loop runs to the highest index among the lanes: a lane with a small index
+        // beside large ones must still get its own position.
+        let x = [0, 5, 5, 1919, 7, 0, 3, 640];
+        let y = [0, 5, 6, 1079, 7, 1, 3, 2];
+        let index = [0, 1, 63, 2, 1000, 5, 12, 0xffff_fffe];
+        let (u, v) = sample_offsets(x, y, index, 64);
+        for l in 0..SAMPLE_LANES {
+            assert_eq!((u[l], v[l]), sample_offset(x[l], y[l], index[l], 64), "lane {l}");
+        }
+    }
+
+    #[test]
     fn pixels_get_different_patterns_and_one_sample_is_the_center() {
         assert_ne!(sample_offset(0, 0, 0, 4), sample_offset(1, 0, 0, 4));
         assert_eq!(sample_offset(5, 5, 0, 1), (0.5, 0.5));
