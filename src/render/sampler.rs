@@ -160,7 +160,11 @@ mod tests {
         let index = [0, 1, 63, 2, 1000, 5, 12, 0xffff_fffe];
         let (u, v) = sample_offsets(x, y, index, 64);
         for l in 0..SAMPLE_LANES {
-            assert_eq!((u[l], v[l]), sample_offset(x[l], y[l], index[l], 64), "lane {l}");
+            assert_eq!(
+                (u[l], v[l]),
+                sample_offset(x[l], y[l], index[l], 64),
+                "lane {l}"
+            );
         }
     }
 
