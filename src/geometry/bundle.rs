@@ -161,6 +161,24 @@ impl Geometry {
         }
     }
 
+    /// The nearest hits of a block's camera `rays` (at most [`super::PACKET`]) into `out`:
+    /// against the block's `bundle` where it has one ([`Geometry::bundle_hits_with`]), else as
+    /// a packet ([`Geometry::packet_hits_with`]).
+    #[inline(always)]
+    pub(crate) fn camera_hits_with<K: Kernels>(
+        &self,
+        kernels: K,
+        rays: &[Ray],
+        bundle: Option<&Bundle>,
+        out: &mut [Option<Hit>],
+        lanes: &mut PacketLanes,
+    ) {
+        match bundle {
+            Some(bundle) => self.bundle_hits_with(kernels, rays, bundle, out, lanes),
+            None => self.packet_hits_with(kernels, rays, out, lanes),
+        }
+    }
+
     /// [`Geometry::closest_hit_in_bundle`], compiled where it is called.
     #[inline(always)]
     fn test_bundle(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {

@@ -173,8 +173,8 @@ pub(super) struct Stack<E> {
 impl<E: Copy + Default> Stack<E> {
     #[inline(always)]
     pub(super) fn new(first: E) -> Self {
-        // A constant fill (all zero bits) is a few vector stores; filling with `first` was a
-        // loop of 32 stores a ray.
+        // A constant (all-zero) fill is a few vector stores, where a fill with `first` is a
+        // loop of 32 stores, and a stack is set up for every ray.
         let mut stack = Self {
             near: [E::default(); 32],
             far: Vec::new(),

@@ -11,7 +11,7 @@
 use glam::Vec3;
 
 use super::integrator::BlockShading;
-use super::sampler::{self, SAMPLE_LANES};
+use super::sampler::SAMPLE_LANES;
 use super::tiles::{Runner, Tile};
 use super::{Integrator, RayCounts, RenderError, TileResult};
 use crate::geometry::{Hit, PACKET, PacketLanes, Ray};
@@ -290,29 +290,24 @@ impl PixelSamples {
             for (l, i) in index.iter_mut().enumerate() {
                 *i += l as u32;
             }
-            let (u, v) =
-                sampler::sample_offsets([x; SAMPLE_LANES], [y; SAMPLE_LANES], index, samples);
-            let (mut fx, mut fy) = ([0.0; SAMPLE_LANES], [0.0; SAMPLE_LANES]);
-            for l in 0..SAMPLE_LANES {
-                (fx[l], fy[l]) = (x as f32 + u[l], y as f32 + v[l]);
-            }
+            let lane_rays = super::sample_rays(
+                &integrator.camera,
+                ([x; SAMPLE_LANES], [y; SAMPLE_LANES]),
+                index,
+                samples,
+            );
             let lanes = SAMPLE_LANES.min(n - k);
-            self.rays[k..k + lanes].copy_from_slice(&integrator.camera.rays(fx, fy)[..lanes]);
+            self.rays[k..k + lanes].copy_from_slice(&lane_rays[..lanes]);
             k += SAMPLE_LANES;
         }
         // A pixel's rays are as coherent as rays get: traced together.
-        let (rays, hits) = (&self.rays[..n], &mut self.hits[..n]);
-        let kernels = integrator.kernels();
-        match bundle {
-            Some(bundle) => {
-                integrator
-                    .geometry
-                    .bundle_hits_with(kernels, rays, bundle, hits, &mut self.lanes)
-            }
-            None => integrator
-                .geometry
-                .packet_hits_with(kernels, rays, hits, &mut self.lanes),
-        }
+        integrator.geometry.camera_hits_with(
+            integrator.kernels(),
+            &self.rays[..n],
+            bundle,
+            &mut self.hits[..n],
+            &mut self.lanes,
+        );
         integrator.block_colors(
             &self.rays[..n],
             &self.hits[..n],

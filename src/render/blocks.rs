@@ -62,8 +62,8 @@ impl TileBundles {
     /// The colors seen along `rays`, one per pixel of `tile` in [`Tile::pixels`] order, and
     /// the objects they hit (see [`Integrator::trace_object`]), into `colors`: block by block,
     /// the nearest hits by the block's bundle or as one packet, then the block's colors with
-    /// its shadow rays in packets ([`Integrator::block_colors`]), with the `scratch` of a
-    /// block's shading and packets (reused across calls: it takes a few kilobytes to clear).
+    /// its shadow rays in packets ([`Integrator::block_colors`]), with a block's shading scratch
+    /// and packet lanes (reused across calls: they take a few kilobytes to clear).
     #[inline(always)]
     pub(super) fn colors<K: Kernels>(
         &self,
@@ -95,21 +95,13 @@ impl TileBundles {
                         n += 1;
                     }
                 }
-                match self.at(x0, y0) {
-                    Some(bundle) => geometry.bundle_hits_with(
-                        kernels,
-                        &block_rays[..n],
-                        bundle,
-                        &mut block_hits[..n],
-                        lanes,
-                    ),
-                    None => geometry.packet_hits_with(
-                        kernels,
-                        &block_rays[..n],
-                        &mut block_hits[..n],
-                        lanes,
-                    ),
-                }
+                geometry.camera_hits_with(
+                    kernels,
+                    &block_rays[..n],
+                    self.at(x0, y0),
+                    &mut block_hits[..n],
+                    lanes,
+                );
                 integrator.block_colors(
                     &block_rays[..n],
                     &block_hits[..n],

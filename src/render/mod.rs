@@ -282,6 +282,23 @@ impl Integrator<'_> {
     }
 }
 
+/// The camera rays of [`SAMPLE_LANES`] samples, lane `l` being sample `index[l]` of `count`
+/// in pixel (`x[l]`, `y[l]`).
+#[inline(always)]
+fn sample_rays(
+    camera: &Camera,
+    (x, y): ([u32; SAMPLE_LANES], [u32; SAMPLE_LANES]),
+    index: [u32; SAMPLE_LANES],
+    count: u32,
+) -> [Ray; SAMPLE_LANES] {
+    let (u, v) = sampler::sample_offsets(x, y, index, count);
+    let (mut fx, mut fy) = ([0.0; SAMPLE_LANES], [0.0; SAMPLE_LANES]);
+    for l in 0..SAMPLE_LANES {
+        (fx[l], fy[l]) = (x[l] as f32 + u[l], y[l] as f32 + v[l]);
+    }
+    camera.rays(fx, fy)
+}
+
 /// The camera rays of sample `index` of `count` through each pixel of `tile`, in
 /// [`Tile::pixels`] order, into `rays` (cleared first): eight pixels of a row at a time.
 #[inline(always)]
@@ -295,13 +312,12 @@ fn tile_camera_rays(camera: &Camera, tile: &Tile, index: u32, count: u32, rays: 
             for (l, x) in xs.iter_mut().enumerate() {
                 *x += l as u32;
             }
-            let (u, v) =
-                sampler::sample_offsets(xs, [y; SAMPLE_LANES], [index; SAMPLE_LANES], count);
-            let (mut fx, mut fy) = ([0.0; SAMPLE_LANES], [0.0; SAMPLE_LANES]);
-            for l in 0..SAMPLE_LANES {
-                (fx[l], fy[l]) = (xs[l] as f32 + u[l], y as f32 + v[l]);
-            }
-            let lane_rays = camera.rays(fx, fy);
+            let lane_rays = sample_rays(
+                camera,
+                (xs, [y; SAMPLE_LANES]),
+                [index; SAMPLE_LANES],
+                count,
+            );
             rays.extend_from_slice(&lane_rays[..SAMPLE_LANES.min((end - x0) as usize)]);
             x0 += SAMPLE_LANES as u32;
         }
