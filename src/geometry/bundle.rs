@@ -258,26 +258,27 @@ impl Geometry {
     /// against eight rays at once (the packet's rule for equal distances), then its spheres
     /// against [`SPHERE_LANES`] rays at once.
     pub fn bundle_hits(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
-        struct Work<'a>(&'a Geometry, &'a [Ray], &'a Bundle, &'a mut [Option<Hit>]);
-        impl SimdWork for Work<'_> {
-            type Output = ();
-            #[inline(always)]
-            fn run<K: Kernels>(self, kernels: K) {
-                self.0.bundle_hits_with(
-                    kernels,
-                    self.1,
-                    self.2,
-                    self.3,
-                    &mut PacketLanes::default(),
-                )
-            }
-        }
-        self.simd().dispatch(Work(self, rays, bundle, out))
+        let lanes = &mut PacketLanes::default();
+        self.simd()
+            .dispatch(BundleHits(self, rays, bundle, out, lanes))
     }
 
-    /// [`Geometry::bundle_hits`] with `kernels`, compiled where it is called.
+    /// [`Geometry::bundle_hits`] with `kernels` and the packet's scratch `lanes`.
     #[inline(always)]
     pub(crate) fn bundle_hits_with<K: Kernels>(
+        &self,
+        kernels: K,
+        rays: &[Ray],
+        bundle: &Bundle,
+        out: &mut [Option<Hit>],
+        lanes: &mut PacketLanes,
+    ) {
+        kernels.apart(BundleHits(self, rays, bundle, out, lanes))
+    }
+
+    /// [`Geometry::bundle_hits_with`], compiled into its caller.
+    #[inline(always)]
+    fn bundle_hits_inlined<K: Kernels>(
         &self,
         kernels: K,
         rays: &[Ray],
@@ -300,6 +301,25 @@ impl Geometry {
             );
         }
         self.nearest_bundle_spheres(rays, bundle, out);
+    }
+}
+
+/// [`Geometry::bundle_hits_with`]'s work, for [`crate::simd::Simd::dispatch`] and
+/// [`Kernels::apart`].
+struct BundleHits<'a>(
+    &'a Geometry,
+    &'a [Ray],
+    &'a Bundle,
+    &'a mut [Option<Hit>],
+    &'a mut PacketLanes,
+);
+
+impl SimdWork for BundleHits<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<K: Kernels>(self, kernels: K) {
+        self.0
+            .bundle_hits_inlined(kernels, self.1, self.2, self.3, self.4)
     }
 }
 

@@ -159,31 +159,16 @@ impl Geometry {
 
     /// The nearest hit along `ray` in `(tmin, tmax)`, by traversing the BVHs.
     pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        struct Work<'a>(&'a Geometry, &'a Ray);
-        impl SimdWork for Work<'_> {
-            type Output = Option<Hit>;
-            #[inline(always)]
-            fn run<K: Kernels>(self, kernels: K) -> Option<Hit> {
-                self.0.closest_hit_with(kernels, self.1)
-            }
-        }
-        self.simd.dispatch(Work(self, ray))
+        self.simd.dispatch(ClosestHit(self, ray))
     }
 
     /// Whether anything lies along `ray` in `(tmin, tmax)`.
     pub fn occluded(&self, ray: &Ray) -> bool {
-        struct Work<'a>(&'a Geometry, &'a Ray);
-        impl SimdWork for Work<'_> {
-            type Output = bool;
-            #[inline(always)]
-            fn run<K: Kernels>(self, kernels: K) -> bool {
-                self.0.occluded_with(kernels, self.1)
-            }
-        }
-        self.simd.dispatch(Work(self, ray))
+        self.simd.dispatch(Occluded(self, ray))
     }
 
-    /// [`Geometry::closest_hit`] with `kernels`, compiled where it is called.
+    /// [`Geometry::closest_hit`] with `kernels`, compiled into its caller (a call per ray would
+    /// cost more than the traversal of a small scene saves by being shared).
     #[inline(always)]
     pub(crate) fn closest_hit_with<K: Kernels>(&self, kernels: K, ray: &Ray) -> Option<Hit> {
         let mut best: Option<Hit> = None;
@@ -229,21 +214,25 @@ impl Geometry {
     /// `out`: the hits [`Geometry::closest_hit`] finds, with the triangles traced as one packet
     /// (a few rays, and rays through a BVH of one node, are traced one by one).
     pub fn packet_hits(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
-        struct Work<'a>(&'a Geometry, &'a [Ray], &'a mut [Option<Hit>]);
-        impl SimdWork for Work<'_> {
-            type Output = ();
-            #[inline(always)]
-            fn run<K: Kernels>(self, kernels: K) {
-                self.0
-                    .packet_hits_with(kernels, self.1, self.2, &mut PacketLanes::default())
-            }
-        }
-        self.simd.dispatch(Work(self, rays, out))
+        let lanes = &mut PacketLanes::default();
+        self.simd.dispatch(PacketHits(self, rays, out, lanes))
     }
 
-    /// [`Geometry::packet_hits`] with `kernels`, compiled where it is called.
+    /// [`Geometry::packet_hits`] with `kernels` and the packet's scratch `lanes`.
     #[inline(always)]
     pub(crate) fn packet_hits_with<K: Kernels>(
+        &self,
+        kernels: K,
+        rays: &[Ray],
+        out: &mut [Option<Hit>],
+        lanes: &mut PacketLanes,
+    ) {
+        kernels.apart(PacketHits(self, rays, out, lanes))
+    }
+
+    /// [`Geometry::packet_hits_with`], compiled into its caller.
+    #[inline(always)]
+    fn packet_hits_inlined<K: Kernels>(
         &self,
         kernels: K,
         rays: &[Ray],
@@ -281,21 +270,25 @@ impl Geometry {
     /// rays through a BVH of one node, are traced one by one) and up to [`LANE_SPHERES`]
     /// spheres tested against [`SPHERE_LANES`] rays at once.
     pub fn packet_occluded(&self, rays: &[Ray], out: &mut [bool]) {
-        struct Work<'a>(&'a Geometry, &'a [Ray], &'a mut [bool]);
-        impl SimdWork for Work<'_> {
-            type Output = ();
-            #[inline(always)]
-            fn run<K: Kernels>(self, kernels: K) {
-                self.0
-                    .packet_occluded_with(kernels, self.1, self.2, &mut PacketLanes::default())
-            }
-        }
-        self.simd.dispatch(Work(self, rays, out))
+        let lanes = &mut PacketLanes::default();
+        self.simd.dispatch(PacketOccluded(self, rays, out, lanes))
     }
 
-    /// [`Geometry::packet_occluded`] with `kernels`, compiled where it is called.
+    /// [`Geometry::packet_occluded`] with `kernels` and the packet's scratch `lanes`.
     #[inline(always)]
     pub(crate) fn packet_occluded_with<K: Kernels>(
+        &self,
+        kernels: K,
+        rays: &[Ray],
+        out: &mut [bool],
+        lanes: &mut PacketLanes,
+    ) {
+        kernels.apart(PacketOccluded(self, rays, out, lanes))
+    }
+
+    /// [`Geometry::packet_occluded_with`], compiled into its caller.
+    #[inline(always)]
+    fn packet_occluded_inlined<K: Kernels>(
         &self,
         kernels: K,
         rays: &[Ray],
@@ -342,7 +335,8 @@ impl Geometry {
                     .is_some_and(|s| s.len() <= LANE_SPHERES))
     }
 
-    /// [`Geometry::occluded`] with `kernels`, compiled where it is called.
+    /// [`Geometry::occluded`] with `kernels`, compiled into its caller (as
+    /// [`Geometry::closest_hit_with`]).
     #[inline(always)]
     pub(crate) fn occluded_with<K: Kernels>(&self, kernels: K, ray: &Ray) -> bool {
         if let Some(spheres) = &self.spheres
@@ -364,6 +358,56 @@ impl Geometry {
             shear: ray.shear(),
         };
         triangles.any(kernels, ray, &mut test)
+    }
+}
+
+/// [`Geometry::closest_hit`]'s work, for [`Simd::dispatch`].
+struct ClosestHit<'a>(&'a Geometry, &'a Ray);
+
+impl SimdWork for ClosestHit<'_> {
+    type Output = Option<Hit>;
+    #[inline(always)]
+    fn run<K: Kernels>(self, kernels: K) -> Option<Hit> {
+        self.0.closest_hit_with(kernels, self.1)
+    }
+}
+
+/// [`Geometry::occluded`]'s work.
+struct Occluded<'a>(&'a Geometry, &'a Ray);
+
+impl SimdWork for Occluded<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn run<K: Kernels>(self, kernels: K) -> bool {
+        self.0.occluded_with(kernels, self.1)
+    }
+}
+
+/// [`Geometry::packet_hits_with`]'s work, for [`Simd::dispatch`] and [`Kernels::apart`].
+struct PacketHits<'a>(
+    &'a Geometry,
+    &'a [Ray],
+    &'a mut [Option<Hit>],
+    &'a mut PacketLanes,
+);
+
+impl SimdWork for PacketHits<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<K: Kernels>(self, kernels: K) {
+        self.0.packet_hits_inlined(kernels, self.1, self.2, self.3)
+    }
+}
+
+/// [`Geometry::packet_occluded_with`]'s work.
+struct PacketOccluded<'a>(&'a Geometry, &'a [Ray], &'a mut [bool], &'a mut PacketLanes);
+
+impl SimdWork for PacketOccluded<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<K: Kernels>(self, kernels: K) {
+        self.0
+            .packet_occluded_inlined(kernels, self.1, self.2, self.3)
     }
 }
 

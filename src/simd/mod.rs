@@ -14,7 +14,10 @@
 //! closure the optimizer keeps out of line, an iterator adaptor such as `Iterator::any` or
 //! `Iterator::sum`, a function without `#[inline(always)]`) is compiled for the portable level
 //! and calls the kernels as functions. So the hot paths are plain loops, `#[inline(always)]`
-//! functions, and traits with `#[inline(always)]` methods where a callback is needed.
+//! functions, and traits with `#[inline(always)]` methods where a callback is needed. The one way
+//! to compile a body apart at the level is [`Kernels::apart`]: the packet traversals go that way,
+//! compiled once per level instead of into every pass of the renderer, which kept the library's
+//! release build at minutes of LLVM time for three functions of a megabyte each.
 //!
 //! The environment variable `PHONGRT_SIMD` (`portable`, `avx2` or `avx512`) asks for a level, for
 //! tests and measurements; a level the CPU lacks is never used (the best one it has is taken).
@@ -178,6 +181,11 @@ pub trait Kernels: Copy {
         active: u32,
         best: &mut LaneHits,
     ) -> u32;
+
+    /// Runs `work` with these kernels in a function of its own, compiled for this level: for
+    /// traversal bodies that several callers share, which inlined into each of them would make
+    /// functions that LLVM takes minutes to compile.
+    fn apart<W: SimdWork>(self, work: W) -> W::Output;
 }
 
 /// The portable kernels.
@@ -206,6 +214,17 @@ impl Kernels for Portable {
     ) -> u32 {
         crate::geometry::lanes_triangle_portable(rays, vertices, index, active, best)
     }
+
+    #[inline(always)]
+    fn apart<W: SimdWork>(self, work: W) -> W::Output {
+        run_portable(work)
+    }
+}
+
+/// `work` at the portable level, in a function of its own ([`Kernels::apart`]).
+#[inline(never)]
+fn run_portable<W: SimdWork>(work: W) -> W::Output {
+    work.run(Portable)
 }
 
 /// The AVX2 kernels; a value exists only on a CPU with [`Level::Avx2`].
@@ -225,7 +244,7 @@ pub struct Avx512 {
 
 /// Both x86 levels use the AVX2 node test: AVX-512 has nothing to add to an 8-wide test.
 macro_rules! avx2_kernels {
-    ($($level:ty),*) => {$(
+    ($($level:ty: $run:ident),*) => {$(
         #[cfg(target_arch = "x86_64")]
         impl Kernels for $level {
             #[inline(always)]
@@ -252,10 +271,16 @@ macro_rules! avx2_kernels {
                 // SAFETY: as for `wide_node_hits`.
                 unsafe { avx2::lanes_triangle_avx2(rays, vertices, index, active, best) }
             }
+
+            #[inline(always)]
+            fn apart<W: SimdWork>(self, work: W) -> W::Output {
+                // SAFETY: as for `wide_node_hits`; the function enables this level's features.
+                unsafe { x86::$run(work) }
+            }
         }
     )*};
 }
-avx2_kernels!(Avx2, Avx512);
+avx2_kernels!(Avx2: run_avx2, Avx512: run_avx512);
 
 /// The eight lanes of an AVX register as an array.
 #[cfg(target_arch = "x86_64")]
@@ -292,14 +317,17 @@ mod x86 {
         detected!("avx512f", "avx512vl", "avx512bw", "avx512dq", "avx512cd")
     }
 
-    /// `work` compiled for x86-64-v3. Caller: the CPU has what [`has_avx2`] checks.
+    /// `work` compiled for x86-64-v3. Caller: the CPU has what [`has_avx2`] checks. Never
+    /// inlined, so that each work is one function however many callers it has.
+    #[inline(never)]
     #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2")]
     pub unsafe fn run_avx2<W: SimdWork>(work: W) -> W::Output {
         work.run(Avx2 { _proof: () })
     }
 
     /// `work` compiled for x86-64-v4. Caller: the CPU has what [`has_avx2`] and [`has_avx512`]
-    /// check.
+    /// check. Never inlined, as [`run_avx2`].
+    #[inline(never)]
     #[target_feature(
         enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2,avx512f,avx512vl,avx512bw,avx512dq,avx512cd"
     )]
