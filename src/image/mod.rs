@@ -64,15 +64,16 @@ impl Image {
         }
     }
 
-    /// 8-bit sRGB bytes, RGB interleaved, values clamped to [0, 1] first.
+    /// 8-bit sRGB bytes, RGB interleaved, values clamped to [0, 1] first: [`srgb8`] of each.
     pub fn to_srgb8(&self) -> Vec<u8> {
-        self.pixels
-            .iter()
-            .flat_map(|p| {
-                p.to_array()
-                    .map(|c| (linear_to_srgb(c) * 255.0 + 0.5) as u8)
-            })
-            .collect()
+        let thresholds = srgb8_thresholds();
+        let mut bytes = Vec::with_capacity(self.pixels.len() * 3);
+        for p in &self.pixels {
+            for c in p.to_array() {
+                bytes.push(srgb8_with(thresholds, c));
+            }
+        }
+        bytes
     }
 }
 
@@ -85,6 +86,48 @@ pub fn linear_to_srgb(c: f32) -> f32 {
     } else {
         1.055 * libm::powf(c, 1.0 / 2.4) - 0.055
     }
+}
+
+/// The 8-bit sRGB value of linear `c`: [`linear_to_srgb`] scaled to 255 and rounded, found by
+/// a binary search of the 255 values of `c` where it steps up (a `powf` per value costs a
+/// 1080p image a third of a second).
+pub fn srgb8(c: f32) -> u8 {
+    srgb8_with(srgb8_thresholds(), c)
+}
+
+/// For each byte `k` in 1..=255, the least `c` in [0, 1] whose 8-bit sRGB value is at least `k`:
+/// found once by bisecting over the f32s for the rounded curve itself, so the search gives
+/// its bytes exactly as long as they never fall as `c` grows (a test checks every f32 in
+/// [0, 1]).
+fn srgb8_thresholds() -> &'static [f32; 255] {
+    static THRESHOLDS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+    THRESHOLDS.get_or_init(|| {
+        let byte = |bits: u32| (linear_to_srgb(f32::from_bits(bits)) * 255.0 + 0.5) as u8;
+        let mut thresholds = [0.0; 255];
+        for (k, threshold) in thresholds.iter_mut().enumerate() {
+            // The least bit pattern of [0, 1] (ordered as the floats are) with `byte >= k + 1`.
+            let (mut low, mut high) = (0u32, 1.0f32.to_bits());
+            while low < high {
+                let mid = low + (high - low) / 2;
+                if byte(mid) > k as u8 {
+                    high = mid;
+                } else {
+                    low = mid + 1;
+                }
+            }
+            *threshold = f32::from_bits(low);
+        }
+        thresholds
+    })
+}
+
+/// [`srgb8`] with the table.
+#[inline(always)]
+fn srgb8_with(thresholds: &[f32; 255], c: f32) -> u8 {
+    if c.is_nan() {
+        return 0;
+    }
+    thresholds.partition_point(|&t| t <= c) as u8
 }
 
 /// The inverse of the sRGB transfer curve.
@@ -110,6 +153,60 @@ mod tests {
         assert_eq!(linear_to_srgb(f32::NAN), 0.0);
         for c in [0.0, 0.001, 0.04, 0.2, 0.5, 1.0] {
             assert!((srgb_to_linear(linear_to_srgb(c)) - c).abs() < 1e-6, "{c}");
+        }
+    }
+
+    /// The rounded curve, as the bytes were computed before the table.
+    fn rounded(c: f32) -> u8 {
+        (linear_to_srgb(c) * 255.0 + 0.5) as u8
+    }
+
+    #[test]
+    fn srgb8_is_the_rounded_curve_at_every_f32_from_0_to_1() {
+        let thresholds = srgb8_thresholds();
+        let mismatches = (0..=1.0f32.to_bits())
+            .filter(|&bits| {
+                let c = f32::from_bits(bits);
+                srgb8_with(thresholds, c) != rounded(c)
+            })
+            .count();
+        assert_eq!(mismatches, 0);
+    }
+
+    #[test]
+    fn srgb8_is_the_nearest_byte_to_the_exact_curve() {
+        // Independently of the table: the byte is the nearest to 255 times the exact curve,
+        // away from the half-way points where f32 rounding decides.
+        let exact = |c: f64| {
+            if c <= 0.003_130_8 {
+                12.92 * c
+            } else {
+                1.055 * c.powf(1.0 / 2.4) - 0.055
+            }
+        };
+        for i in 0..=100_000 {
+            let c = i as f32 / 100_000.0;
+            let scaled = exact(c as f64) * 255.0;
+            if (scaled - scaled.floor() - 0.5).abs() > 1e-3 {
+                assert_eq!(srgb8(c), (scaled + 0.5).floor() as u8, "{c}");
+            }
+        }
+    }
+
+    #[test]
+    fn srgb8_clamps_and_maps_nan_to_black() {
+        for (c, byte) in [
+            (f32::NAN, 0),
+            (f32::NEG_INFINITY, 0),
+            (-1.0, 0),
+            (-0.0, 0),
+            (0.0, 0),
+            (1.0, 255),
+            (7.5, 255),
+            (f32::INFINITY, 255),
+        ] {
+            assert_eq!(srgb8(c), byte, "{c}");
+            assert_eq!(srgb8(c), rounded(c), "{c}");
         }
     }
 }
