@@ -186,7 +186,21 @@ pub fn render(
     let mut rays = RayCounts::default();
     let mut refined_pixels = 0;
     let results = match adaptive {
-        None => runner.run(&tiles, |_, tile| integrator.dispatch(tile, Pass::Uniform))?,
+        None => {
+            // Each tile's pixels go into the image as soon as they are done, so that their
+            // buffers are used again by the next tiles: held to the end, they were a second
+            // film's worth of fresh pages for the kernel to clear.
+            let pasted = std::sync::Mutex::new(&mut image);
+            let results = runner.run(&tiles, |_, tile| {
+                let mut result = integrator.dispatch(tile, Pass::Uniform);
+                let pixels = std::mem::take(&mut result.pixels);
+                let mut image = pasted.lock().unwrap_or_else(|e| e.into_inner());
+                tile.paste(&mut image, traced.start, &pixels);
+                result
+            })?;
+            drop(pasted);
+            results
+        }
         Some(threshold) => {
             let pass = adaptive::Pass {
                 threshold,
