@@ -198,7 +198,6 @@ pub fn render(
                 tile.paste(&mut image, traced.start, &pixels);
                 result
             })?;
-            drop(pasted);
             results
         }
         Some(threshold) => {
