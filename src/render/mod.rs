@@ -191,14 +191,13 @@ pub fn render(
             // buffers are used again by the next tiles: held to the end, they were a second
             // film's worth of fresh pages for the kernel to clear.
             let pasted = std::sync::Mutex::new(&mut image);
-            let results = runner.run(&tiles, |_, tile| {
+            runner.run(&tiles, |_, tile| {
                 let mut result = integrator.dispatch(tile, Pass::Uniform);
                 let pixels = std::mem::take(&mut result.pixels);
                 let mut image = pasted.lock().unwrap_or_else(|e| e.into_inner());
                 tile.paste(&mut image, traced.start, &pixels);
                 result
-            })?;
-            results
+            })?
         }
         Some(threshold) => {
             let pass = adaptive::Pass {
