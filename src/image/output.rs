@@ -85,20 +85,23 @@ fn parent_dir(path: &Path) -> PathBuf {
 /// Writes `image` to `path` in `format`: to a temporary file beside it, then renamed into place,
 /// so the destination is either the old file or the complete new one.
 pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<(), OutputError> {
-    // Encoded in memory and written with one call: faster than exr's own file writer.
-    let encoded = match format {
-        ImageFormat::Png => encode_png(image),
-        ImageFormat::Exr => encode_exr(image, None),
-    };
-    write_encoded(path, format, encoded)
+    match format {
+        ImageFormat::Png => write_via_temporary(path, format, |temporary| {
+            let bytes = encode_png(image)?;
+            write_preallocated(temporary, &bytes).map_err(|e| e.to_string())
+        }),
+        ImageFormat::Exr => write_via_temporary(path, format, |temporary| {
+            write_exr_file(temporary, image, None)
+        }),
+    }
 }
 
-/// Writes the `encoded` bytes of an image in `format` to a temporary file beside `path`, then
-/// renames it into place.
-fn write_encoded(
+/// Writes an image in `format` with `write` to a temporary file beside `path`, then renames it
+/// into place.
+fn write_via_temporary(
     path: &Path,
     format: ImageFormat,
-    encoded: Result<Vec<u8>, String>,
+    write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), OutputError> {
     let fail = |message: String| OutputError::Write {
         path: path.to_path_buf(),
@@ -114,9 +117,7 @@ fn write_encoded(
     };
     let temporary =
         parent_dir(path).join(format!(".{name}.tmp-{}.{extension}", std::process::id()));
-    let written =
-        encoded.and_then(|bytes| write_preallocated(&temporary, &bytes).map_err(|e| e.to_string()));
-    if let Err(e) = written {
+    if let Err(e) = write(&temporary) {
         let _ = std::fs::remove_file(&temporary);
         return Err(fail(e));
     }
@@ -156,10 +157,36 @@ pub struct ExrPart {
 /// rows and whose display window is the whole image, with `part`'s attributes; written like
 /// [`write_image`].
 pub fn write_exr_part(image: &Image, path: &Path, part: &ExrPart) -> Result<(), OutputError> {
-    write_encoded(path, ImageFormat::Exr, encode_exr(image, Some(part)))
+    write_via_temporary(path, ImageFormat::Exr, |temporary| {
+        write_exr_file(temporary, image, Some(part))
+    })
 }
 
-fn encode_exr(image: &Image, part: Option<&ExrPart>) -> Result<Vec<u8>, String> {
+/// Writes `image` (as `part` of a larger one, if given) as an EXR file at `path`, through a
+/// buffer: the file's blocks are reserved first (see [`write_preallocated`]), and no copy of
+/// the whole encoded image is held in memory.
+fn write_exr_file(path: &Path, image: &Image, part: Option<&ExrPart>) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    #[cfg(target_os = "linux")]
+    let _ = rustix::fs::fallocate(
+        &file,
+        rustix::fs::FallocateFlags::KEEP_SIZE,
+        0,
+        image.pixels.len() as u64 * 12 + image.height as u64 * 16 + (1 << 16),
+    );
+    let mut writer = std::io::BufWriter::with_capacity(1 << 20, file);
+    encode_exr(image, part, &mut writer)?;
+    let file = writer.into_inner().map_err(|e| e.error().to_string())?;
+    // Gives back the reserved blocks beyond the end, which the estimate overshoots.
+    let length = file.metadata().map_err(|e| e.to_string())?.len();
+    file.set_len(length).map_err(|e| e.to_string())
+}
+
+fn encode_exr(
+    image: &Image,
+    part: Option<&ExrPart>,
+    sink: impl std::io::Write + std::io::Seek,
+) -> Result<(), String> {
     use exr::block::{self, UncompressedBlock, writer::ChunksWriter};
     use exr::meta::{BlockDescription, attribute, header::Header};
     use exr::prelude::*;
@@ -191,9 +218,8 @@ fn encode_exr(image: &Image, part: Option<&ExrPart>) -> Result<Vec<u8>, String> 
                 .insert(text(name)?, attribute::AttributeValue::Text(text(value)?));
         }
     }
-    let mut encoded = std::io::Cursor::new(Vec::with_capacity(width * height * 12 + (1 << 16)));
     block::write(
-        &mut encoded,
+        sink,
         SmallVec::from_elem(header, 1),
         true,
         |meta, writer| {
@@ -218,8 +244,7 @@ fn encode_exr(image: &Image, part: Option<&ExrPart>) -> Result<Vec<u8>, String> 
             Ok(())
         },
     )
-    .map_err(|e| e.to_string())?;
-    Ok(encoded.into_inner())
+    .map_err(|e| e.to_string())
 }
 
 /// Writes `bytes` to a new file at `path`, on Linux reserving its blocks first: without the
