@@ -64,7 +64,9 @@ impl Image {
         }
     }
 
-    /// 8-bit sRGB bytes, RGB interleaved, values clamped to [0, 1] first: [`srgb8`] of each.
+    /// 8-bit sRGB bytes, RGB interleaved, values clamped to [0, 1] first: [`linear_to_srgb`]
+    /// scaled to 255 and rounded, found by a binary search of the 255 values where it steps up
+    /// (a `powf` per value costs a 1080p image a third of a second).
     pub fn to_srgb8(&self) -> Vec<u8> {
         let thresholds = srgb8_thresholds();
         let mut bytes = Vec::with_capacity(self.pixels.len() * 3);
@@ -88,11 +90,10 @@ pub fn linear_to_srgb(c: f32) -> f32 {
     }
 }
 
-/// The 8-bit sRGB value of linear `c`: [`linear_to_srgb`] scaled to 255 and rounded, found by
-/// a binary search of the 255 values of `c` where it steps up (a `powf` per value costs a
-/// 1080p image a third of a second).
-pub fn srgb8(c: f32) -> u8 {
-    srgb8_with(srgb8_thresholds(), c)
+/// The 8-bit sRGB value of linear `c` from the curve itself: what [`Image::to_srgb8`]'s table
+/// reproduces.
+fn rounded_srgb8(c: f32) -> u8 {
+    (linear_to_srgb(c) * 255.0 + 0.5) as u8
 }
 
 /// For each byte `k` in 1..=255, the least `c` in [0, 1] whose 8-bit sRGB value is at least `k`:
@@ -102,7 +103,7 @@ pub fn srgb8(c: f32) -> u8 {
 fn srgb8_thresholds() -> &'static [f32; 255] {
     static THRESHOLDS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
     THRESHOLDS.get_or_init(|| {
-        let byte = |bits: u32| (linear_to_srgb(f32::from_bits(bits)) * 255.0 + 0.5) as u8;
+        let byte = |bits: u32| rounded_srgb8(f32::from_bits(bits));
         let mut thresholds = [0.0; 255];
         for (k, threshold) in thresholds.iter_mut().enumerate() {
             // The least bit pattern of [0, 1] (ordered as the floats are) with `byte >= k + 1`.
@@ -121,7 +122,7 @@ fn srgb8_thresholds() -> &'static [f32; 255] {
     })
 }
 
-/// [`srgb8`] with the table.
+/// The 8-bit sRGB value of linear `c`, by `thresholds` (see [`srgb8_thresholds`]).
 #[inline(always)]
 fn srgb8_with(thresholds: &[f32; 255], c: f32) -> u8 {
     if c.is_nan() {
@@ -156,9 +157,9 @@ mod tests {
         }
     }
 
-    /// The rounded curve, as the bytes were computed before the table.
-    fn rounded(c: f32) -> u8 {
-        (linear_to_srgb(c) * 255.0 + 0.5) as u8
+    /// The table's byte for `c`.
+    fn srgb8(c: f32) -> u8 {
+        srgb8_with(srgb8_thresholds(), c)
     }
 
     #[test]
@@ -167,7 +168,7 @@ mod tests {
         let mismatches = (0..=1.0f32.to_bits())
             .filter(|&bits| {
                 let c = f32::from_bits(bits);
-                srgb8_with(thresholds, c) != rounded(c)
+                srgb8_with(thresholds, c) != rounded_srgb8(c)
             })
             .count();
         assert_eq!(mismatches, 0);
@@ -206,7 +207,7 @@ mod tests {
             (f32::INFINITY, 255),
         ] {
             assert_eq!(srgb8(c), byte, "{c}");
-            assert_eq!(srgb8(c), rounded(c), "{c}");
+            assert_eq!(srgb8(c), rounded_srgb8(c), "{c}");
         }
     }
 }

@@ -87,8 +87,9 @@ fn parent_dir(path: &Path) -> PathBuf {
 pub fn write_image(image: &Image, path: &Path, format: ImageFormat) -> Result<(), OutputError> {
     match format {
         ImageFormat::Png => write_via_temporary(path, format, |temporary| {
-            let bytes = encode_png(image)?;
-            write_preallocated(temporary, &bytes).map_err(|e| e.to_string())
+            // At most the raw bytes and the format's framing.
+            let reserve = image.pixels.len() as u64 * 3 + (1 << 16);
+            write_reserved(temporary, reserve, |sink| encode_png(image, sink))
         }),
         ImageFormat::Exr => write_via_temporary(path, format, |temporary| {
             write_exr_file(temporary, image, None)
@@ -127,18 +128,16 @@ fn write_via_temporary(
     })
 }
 
-fn encode_png(image: &Image) -> Result<Vec<u8>, String> {
+fn encode_png(image: &Image, sink: impl std::io::Write) -> Result<(), String> {
     use image::ImageEncoder;
-    let mut encoded = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut encoded)
+    image::codecs::png::PngEncoder::new(sink)
         .write_image(
             &image.to_srgb8(),
             image.width,
             image.height,
             image::ExtendedColorType::Rgb8,
         )
-        .map_err(|e| e.to_string())?;
-    Ok(encoded)
+        .map_err(|e| e.to_string())
 }
 
 /// Where an EXR image lies in a larger one: the whole image's size (the display window), the
@@ -162,24 +161,11 @@ pub fn write_exr_part(image: &Image, path: &Path, part: &ExrPart) -> Result<(), 
     })
 }
 
-/// Writes `image` (as `part` of a larger one, if given) as an EXR file at `path`, through a
-/// buffer: the file's blocks are reserved first (see [`write_preallocated`]), and no copy of
-/// the whole encoded image is held in memory.
+/// Writes `image` (as `part` of a larger one, if given) as an EXR file at `path`.
 fn write_exr_file(path: &Path, image: &Image, part: Option<&ExrPart>) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
-    #[cfg(target_os = "linux")]
-    let _ = rustix::fs::fallocate(
-        &file,
-        rustix::fs::FallocateFlags::KEEP_SIZE,
-        0,
-        image.pixels.len() as u64 * 12 + image.height as u64 * 16 + (1 << 16),
-    );
-    let mut writer = std::io::BufWriter::with_capacity(1 << 20, file);
-    encode_exr(image, part, &mut writer)?;
-    let file = writer.into_inner().map_err(|e| e.error().to_string())?;
-    // Gives back the reserved blocks beyond the end, which the estimate overshoots.
-    let length = file.metadata().map_err(|e| e.to_string())?.len();
-    file.set_len(length).map_err(|e| e.to_string())
+    // The float data, an offset and a chunk header per scan line, and the header.
+    let reserve = image.pixels.len() as u64 * 12 + image.height as u64 * 16 + (1 << 16);
+    write_reserved(path, reserve, |sink| encode_exr(image, part, sink))
 }
 
 fn encode_exr(
@@ -247,21 +233,25 @@ fn encode_exr(
     .map_err(|e| e.to_string())
 }
 
-/// Writes `bytes` to a new file at `path`, on Linux reserving its blocks first: without the
-/// reservation ext4's delayed allocation flushes the whole file when the rename replaces an
-/// existing image, which costs more than the write. Where reserving is not supported the file is
-/// written all the same.
-fn write_preallocated(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let mut file = std::fs::File::create(path)?;
+/// Writes a new file at `path` with `encode`, through a 1 MiB buffer (no copy of the whole
+/// encoded image is held in memory), on Linux reserving `reserve` bytes of blocks first: without
+/// the reservation ext4's delayed allocation flushes the whole file when the rename replaces an
+/// existing image, which costs more than the write. The reservation leaves the file's size as it
+/// is, and the blocks beyond the end of what was written are given back. Where reserving is not
+/// supported the file is written all the same.
+fn write_reserved(
+    path: &Path,
+    reserve: u64,
+    encode: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), String>,
+) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
     #[cfg(target_os = "linux")]
-    let _ = rustix::fs::fallocate(
-        &file,
-        rustix::fs::FallocateFlags::empty(),
-        0,
-        bytes.len() as u64,
-    );
-    file.write_all(bytes)
+    let _ = rustix::fs::fallocate(&file, rustix::fs::FallocateFlags::KEEP_SIZE, 0, reserve);
+    let mut writer = std::io::BufWriter::with_capacity(1 << 20, file);
+    encode(&mut writer)?;
+    let file = writer.into_inner().map_err(|e| e.error().to_string())?;
+    let length = file.metadata().map_err(|e| e.to_string())?.len();
+    file.set_len(length).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
