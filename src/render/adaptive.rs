@@ -10,11 +10,10 @@
 
 use glam::Vec3;
 
-use super::integrator::BlockShading;
 use super::sampler::SAMPLE_LANES;
 use super::tiles::{Runner, Tile};
-use super::{Integrator, RayCounts, RenderError, TileResult};
-use crate::geometry::{Hit, PACKET, PacketLanes, Ray};
+use super::{Integrator, RayCounts, RenderError, TileResult, TileScratch};
+use crate::geometry::PACKET;
 use crate::image::Image;
 use crate::simd::Kernels;
 
@@ -160,6 +159,7 @@ pub(super) fn center_tile<K: Kernels>(
     integrator: &Integrator<K>,
     tile: &Tile,
     threshold: f32,
+    scratch: &mut TileScratch,
 ) -> TileResult {
     let film = integrator.scene.film;
     let mut rays = RayCounts::default();
@@ -179,7 +179,7 @@ pub(super) fn center_tile<K: Kernels>(
         &centers,
         &mut colors,
         &mut rays,
-        (&mut BlockShading::default(), &mut PacketLanes::default()),
+        (&mut scratch.shading, &mut scratch.lanes),
     );
     for (i, (x, y)) in tile.pixels().enumerate() {
         let bundle = bundles.at(x, y);
@@ -223,11 +223,11 @@ pub(super) fn refine_tile<K: Kernels>(
     pass: &Pass,
     centers: &Centers,
     bundles: Option<&TileBundles>,
+    scratch: &mut TileScratch,
 ) -> TileResult {
     let mut rays = RayCounts::default();
     let mut refined = 0;
     let mut pixels = Vec::with_capacity(tile.pixel_count());
-    let mut samples = PixelSamples::new();
     for (x, y) in tile.pixels() {
         let local = y - pass.first_traced;
         // Rows outside those asked for were traced only for their centers.
@@ -236,13 +236,7 @@ pub(super) fn refine_tile<K: Kernels>(
             refined += 1;
             let bundle = bundles.and_then(|b| b.at(x, y));
             let pixel = (x, y);
-            pixels.push(refined_pixel(
-                integrator,
-                pixel,
-                bundle,
-                &mut rays,
-                &mut samples,
-            ));
+            pixels.push(refined_pixel(integrator, pixel, bundle, &mut rays, scratch));
         } else {
             pixels.push(centers.image.get(x, local));
         }
@@ -250,26 +244,7 @@ pub(super) fn refine_tile<K: Kernels>(
     TileResult::pixels(pixels, rays, refined)
 }
 
-/// A refined pixel's samples and what shading them needs, kept from pixel to pixel of a tile.
-struct PixelSamples {
-    rays: [Ray; PACKET],
-    hits: [Option<Hit>; PACKET],
-    colors: [(Vec3, u32); PACKET],
-    shading: BlockShading,
-    lanes: PacketLanes,
-}
-
-impl PixelSamples {
-    fn new() -> Self {
-        Self {
-            rays: [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET],
-            hits: [None; PACKET],
-            colors: [(Vec3::ZERO, 0); PACKET],
-            shading: BlockShading::default(),
-            lanes: PacketLanes::default(),
-        }
-    }
-
+impl TileScratch {
     /// The colors of samples `indices` (at most [`PACKET`]) of `film.samples` in `pixel`: the
     /// camera rays together (against the block's `bundle` where it has one, else as a packet),
     /// then shaded together with their shadow rays towards each light as one packet.
@@ -330,7 +305,7 @@ fn refined_pixel<K: Kernels>(
     pixel: (u32, u32),
     bundle: Option<&crate::geometry::Bundle>,
     rays: &mut RayCounts,
-    scratch: &mut PixelSamples,
+    scratch: &mut TileScratch,
 ) -> Vec3 {
     let samples = integrator.scene.film.samples;
     let first = (samples / 2).max(2).min(samples);

@@ -31,7 +31,7 @@ pub use camera::{Camera, Projection};
 pub use integrator::RayCounts;
 pub use tiles::{Tile, tiles};
 
-use crate::geometry::{Geometry, PacketLanes, Ray};
+use crate::geometry::{Geometry, Hit, PACKET, PacketLanes, Ray};
 use crate::image::Image;
 use crate::scene::Scene;
 use crate::simd::{Kernels, SimdWork};
@@ -270,28 +270,63 @@ enum Pass<'a> {
 impl Integrator<'_> {
     /// Renders `tile` for `pass` at the geometry's instruction set level.
     fn dispatch(&self, tile: &Tile, pass: Pass) -> TileResult {
-        struct Work<'a>(&'a Integrator<'a>, &'a Tile, Pass<'a>);
+        struct Work<'a>(&'a Integrator<'a>, &'a Tile, Pass<'a>, &'a mut TileScratch);
         impl SimdWork for Work<'_> {
             type Output = TileResult;
             #[inline(always)]
             fn run<K: Kernels>(self, kernels: K) -> TileResult {
-                let Work(integrator, tile, pass) = self;
+                let Work(integrator, tile, pass, scratch) = self;
                 let integrator = integrator.with_kernels(kernels);
                 match pass {
-                    Pass::Uniform => uniform_tile(&integrator, tile),
+                    Pass::Uniform => uniform_tile(&integrator, tile, scratch),
                     Pass::Centers { threshold } => {
-                        adaptive::center_tile(&integrator, tile, threshold)
+                        adaptive::center_tile(&integrator, tile, threshold, scratch)
                     }
                     Pass::Refine {
                         pass,
                         centers,
                         bundles,
-                    } => adaptive::refine_tile(&integrator, tile, pass, centers, bundles),
+                    } => adaptive::refine_tile(&integrator, tile, pass, centers, bundles, scratch),
                 }
             }
         }
-        self.geometry.simd().dispatch(Work(self, tile, pass))
+        let simd = self.geometry.simd();
+        SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut scratch) => simd.dispatch(Work(self, tile, pass, &mut scratch)),
+            Err(_) => simd.dispatch(Work(self, tile, pass, &mut TileScratch::new())),
+        })
     }
+}
+
+/// What rendering a tile needs besides its own pixels, kept by each worker thread from tile to
+/// tile: made afresh, the packet lanes alone took longer to clear than a small tile's shading.
+pub(super) struct TileScratch {
+    /// A refined pixel's camera rays, their hits and colors.
+    rays: [Ray; PACKET],
+    hits: [Option<Hit>; PACKET],
+    colors: [(Vec3, u32); PACKET],
+    /// A block's shading terms.
+    shading: BlockShading,
+    /// A packet's lanes.
+    lanes: PacketLanes,
+}
+
+impl TileScratch {
+    fn new() -> Self {
+        Self {
+            rays: [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET],
+            hits: [None; PACKET],
+            colors: [(Vec3::ZERO, 0); PACKET],
+            shading: BlockShading::default(),
+            lanes: PacketLanes::default(),
+        }
+    }
+}
+
+thread_local! {
+    /// The worker thread's [`TileScratch`] (a tile never waits for another on its thread, so it
+    /// is free whenever a tile starts; a fresh one otherwise).
+    static SCRATCH: std::cell::RefCell<TileScratch> = std::cell::RefCell::new(TileScratch::new());
 }
 
 /// The camera rays of [`SAMPLE_LANES`] samples, lane `l` being sample `index[l]` of `count`
@@ -339,7 +374,11 @@ fn tile_camera_rays(camera: &Camera, tile: &Tile, index: u32, count: u32, rays: 
 /// `film.samples` uniform samples per pixel: each sample index for the whole tile at once, so
 /// that each block's rays of that index are traced together.
 #[inline(always)]
-fn uniform_tile<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> TileResult {
+fn uniform_tile<K: Kernels>(
+    integrator: &Integrator<K>,
+    tile: &Tile,
+    scratch: &mut TileScratch,
+) -> TileResult {
     let samples = integrator.scene.film.samples;
     let mut counts = RayCounts::default();
     let n = tile.pixel_count();
@@ -347,7 +386,6 @@ fn uniform_tile<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> TileResu
     let mut sums = vec![Vec3::ZERO; n];
     let mut rays = Vec::with_capacity(n);
     let mut colors = vec![(Vec3::ZERO, 0); n];
-    let (mut shading, mut lanes) = (BlockShading::default(), PacketLanes::default());
     for s in 0..samples {
         tile_camera_rays(&integrator.camera, tile, s, samples, &mut rays);
         bundles.colors(
@@ -356,7 +394,7 @@ fn uniform_tile<K: Kernels>(integrator: &Integrator<K>, tile: &Tile) -> TileResu
             &rays,
             &mut colors,
             &mut counts,
-            (&mut shading, &mut lanes),
+            (&mut scratch.shading, &mut scratch.lanes),
         );
         for i in 0..n {
             sums[i] += colors[i].0;
