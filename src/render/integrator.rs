@@ -313,6 +313,21 @@ impl<K: Kernels> Integrator<'_, K> {
             starts,
             cursors,
         } = shading;
+        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); crate::geometry::PACKET];
+        let mut occluded = [false; crate::geometry::PACKET];
+        if lights == 1 {
+            // One light's terms are already one packet, in order.
+            for (k, p) in pending.iter().enumerate() {
+                rays[k] = p.shadow;
+            }
+            let n = pending.len();
+            self.geometry
+                .packet_occluded_with(self.kernels, &rays[..n], &mut occluded[..n], lanes);
+            for (k, p) in pending.iter_mut().enumerate() {
+                p.visible = !occluded[k];
+            }
+            return;
+        }
         starts.clear();
         starts.resize(lights + 1, 0);
         for p in pending.iter() {
@@ -330,8 +345,6 @@ impl<K: Kernels> Integrator<'_, K> {
             by_light[*at as usize] = i as u32;
             *at += 1;
         }
-        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); crate::geometry::PACKET];
-        let mut occluded = [false; crate::geometry::PACKET];
         for j in 0..lights {
             let positions = &by_light[starts[j] as usize..starts[j + 1] as usize];
             for (k, &i) in positions.iter().enumerate() {
