@@ -171,16 +171,19 @@ pub(super) fn center_tile<K: Kernels>(
     let bundles = TileBundles::new(integrator, tile);
     let mut centers = Vec::with_capacity(tile.pixel_count());
     // Sample 0 of 1 is the pixel's center.
-    super::tile_camera_rays(&integrator.camera, tile, 0, 1, &mut centers);
-    let mut colors = vec![(Vec3::ZERO, 0); centers.len()];
+    bundles.camera_rays(&integrator.camera, 0, 1, &mut centers);
+    let mut by_block = vec![(Vec3::ZERO, 0); centers.len()];
     bundles.colors(
         integrator,
-        tile,
         &centers,
-        &mut colors,
+        &mut by_block,
         &mut rays,
         (&mut scratch.shading, &mut scratch.lanes),
     );
+    let mut colors = vec![(Vec3::ZERO, 0); centers.len()];
+    for (color, &at) in by_block.iter().zip(bundles.order()) {
+        colors[at as usize] = *color;
+    }
     for (i, (x, y)) in tile.pixels().enumerate() {
         let bundle = bundles.at(x, y);
         let (color, object) = colors[i];

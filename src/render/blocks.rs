@@ -9,7 +9,8 @@
 use glam::Vec3;
 
 use super::integrator::BlockShading;
-use super::{Integrator, RayCounts, Tile};
+use super::sampler::SAMPLE_LANES;
+use super::{Camera, Integrator, RayCounts, Tile};
 use crate::geometry::{Bundle, PACKET, PacketLanes, Ray};
 use crate::simd::Kernels;
 
@@ -22,6 +23,18 @@ pub(super) struct TileBundles {
     first_row: u32,
     columns: u32,
     bundles: Vec<Option<Bundle>>,
+    /// The blocks' parts inside the tile, row by row.
+    blocks: Vec<BlockArea>,
+    /// See [`TileBundles::order`].
+    order: Vec<u32>,
+}
+
+/// The part of a block inside a tile.
+struct BlockArea {
+    columns: std::ops::Range<u32>,
+    rows: std::ops::Range<u32>,
+    /// Its bundle's position in `bundles`.
+    bundle: usize,
 }
 
 impl TileBundles {
@@ -44,11 +57,31 @@ impl TileBundles {
                 );
             }
         }
+        let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
+        let mut blocks = Vec::with_capacity(bundles.len());
+        let mut order = Vec::with_capacity(tile.pixel_count());
+        for row in first_row..first_row + rows {
+            for column in first_column..first_column + columns {
+                let area = BlockArea {
+                    columns: (column * BLOCK).max(tile.x)..((column + 1) * BLOCK).min(x_end),
+                    rows: (row * BLOCK).max(tile.y)..((row + 1) * BLOCK).min(y_end),
+                    bundle: ((row - first_row) * columns + column - first_column) as usize,
+                };
+                for y in area.rows.clone() {
+                    for x in area.columns.clone() {
+                        order.push((y - tile.y) * tile.width + (x - tile.x));
+                    }
+                }
+                blocks.push(area);
+            }
+        }
         Self {
             first_column,
             first_row,
             columns,
             bundles,
+            blocks,
+            order,
         }
     }
 
@@ -59,16 +92,45 @@ impl TileBundles {
         self.bundles[(row * self.columns + column) as usize].as_ref()
     }
 
-    /// The colors seen along `rays`, one per pixel of `tile` in [`Tile::pixels`] order, and
-    /// the objects they hit (see [`Integrator::trace_object`]), into `colors`: block by block,
-    /// the nearest hits by the block's bundle or as one packet, then the block's colors with
-    /// its shadow rays in packets ([`Integrator::block_colors`]), with a block's shading scratch
-    /// and packet lanes (reused across calls: they take a few kilobytes to clear).
+    /// The camera rays of sample `index` of `count` through each pixel of the tile, in block
+    /// order (block by block, each row by row), into `rays` (cleared first): a block's row at
+    /// a time.
+    #[inline(always)]
+    pub(super) fn camera_rays(&self, camera: &Camera, index: u32, count: u32, rays: &mut Vec<Ray>) {
+        rays.clear();
+        for block in &self.blocks {
+            let (x0, width) = (block.columns.start, block.columns.len());
+            let mut xs = [x0; SAMPLE_LANES];
+            for (l, x) in xs.iter_mut().enumerate() {
+                *x += l as u32;
+            }
+            for y in block.rows.clone() {
+                let lane_rays = super::sample_rays(
+                    camera,
+                    (xs, [y; SAMPLE_LANES]),
+                    [index; SAMPLE_LANES],
+                    count,
+                );
+                rays.extend_from_slice(&lane_rays[..width]);
+            }
+        }
+    }
+
+    /// The tile positions ([`Tile::pixels`] order) of the pixels in block order.
+    #[inline(always)]
+    pub(super) fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// The colors seen along `rays`, one per pixel of the tile in block order, and the objects
+    /// they hit (see [`Integrator::trace_object`]), into `colors`: block by block, the nearest
+    /// hits by the block's bundle or as one packet, then the block's colors with its shadow
+    /// rays in packets ([`Integrator::block_colors`]), with a block's shading scratch and
+    /// packet lanes (reused across calls: they take a few kilobytes to clear).
     #[inline(always)]
     pub(super) fn colors<K: Kernels>(
         &self,
         integrator: &Integrator<K>,
-        tile: &Tile,
         rays: &[Ray],
         colors: &mut [(Vec3, u32)],
         counts: &mut RayCounts,
@@ -76,46 +138,27 @@ impl TileBundles {
     ) {
         let geometry = integrator.geometry;
         let kernels = integrator.kernels();
-        let mut block_rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET];
-        let mut block_hits = [None; PACKET];
-        let mut block_colors = [(Vec3::ZERO, 0); PACKET];
-        let mut at = [0usize; PACKET];
-        let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
-        let mut y0 = tile.y;
-        while y0 < y_end {
-            let y1 = ((y0 / BLOCK + 1) * BLOCK).min(y_end);
-            let mut x0 = tile.x;
-            while x0 < x_end {
-                let x1 = ((x0 / BLOCK + 1) * BLOCK).min(x_end);
-                let mut n = 0;
-                for y in y0..y1 {
-                    for x in x0..x1 {
-                        let i = ((y - tile.y) * tile.width + (x - tile.x)) as usize;
-                        (block_rays[n], at[n]) = (rays[i], i);
-                        n += 1;
-                    }
-                }
-                geometry.camera_hits_with(
-                    kernels,
-                    &block_rays[..n],
-                    self.at(x0, y0),
-                    &mut block_hits[..n],
-                    lanes,
-                );
-                integrator.block_colors(
-                    &block_rays[..n],
-                    &block_hits[..n],
-                    &mut block_colors[..n],
-                    counts,
-                    shading,
-                    lanes,
-                );
-                for k in 0..n {
-                    colors[at[k]] = block_colors[k];
-                }
-                x0 = x1;
-            }
-            y0 = y1;
+        let mut hits = [None; PACKET];
+        let mut start = 0;
+        for block in &self.blocks {
+            let end = start + block.columns.len() * block.rows.len();
+            let n = end - start;
+            geometry.camera_hits_with(
+                kernels,
+                &rays[start..end],
+                self.bundles[block.bundle].as_ref(),
+                &mut hits[..n],
+                lanes,
+            );
+            integrator.block_colors(
+                &rays[start..end],
+                &hits[..n],
+                &mut colors[start..end],
+                counts,
+                shading,
+                lanes,
+            );
+            start = end;
         }
     }
 }

@@ -346,33 +346,9 @@ fn sample_rays(
     camera.rays(fx, fy)
 }
 
-/// The camera rays of sample `index` of `count` through each pixel of `tile`, in
-/// [`Tile::pixels`] order, into `rays` (cleared first): eight pixels of a row at a time.
-#[inline(always)]
-fn tile_camera_rays(camera: &Camera, tile: &Tile, index: u32, count: u32, rays: &mut Vec<Ray>) {
-    rays.clear();
-    let end = tile.x + tile.width;
-    for y in tile.y..tile.y + tile.height {
-        let mut x0 = tile.x;
-        while x0 < end {
-            let mut xs = [x0; SAMPLE_LANES];
-            for (l, x) in xs.iter_mut().enumerate() {
-                *x += l as u32;
-            }
-            let lane_rays = sample_rays(
-                camera,
-                (xs, [y; SAMPLE_LANES]),
-                [index; SAMPLE_LANES],
-                count,
-            );
-            rays.extend_from_slice(&lane_rays[..SAMPLE_LANES.min((end - x0) as usize)]);
-            x0 += SAMPLE_LANES as u32;
-        }
-    }
-}
-
 /// `film.samples` uniform samples per pixel: each sample index for the whole tile at once, so
-/// that each block's rays of that index are traced together.
+/// that each block's rays of that index are traced together (summed in block order, put in
+/// pixel order at the end).
 #[inline(always)]
 fn uniform_tile<K: Kernels>(
     integrator: &Integrator<K>,
@@ -387,10 +363,9 @@ fn uniform_tile<K: Kernels>(
     let mut rays = Vec::with_capacity(n);
     let mut colors = vec![(Vec3::ZERO, 0); n];
     for s in 0..samples {
-        tile_camera_rays(&integrator.camera, tile, s, samples, &mut rays);
+        bundles.camera_rays(&integrator.camera, s, samples, &mut rays);
         bundles.colors(
             integrator,
-            tile,
             &rays,
             &mut colors,
             &mut counts,
@@ -401,9 +376,9 @@ fn uniform_tile<K: Kernels>(
         }
     }
     let scale = 1.0 / samples as f32;
-    let mut pixels = sums;
-    for p in &mut pixels {
-        *p *= scale;
+    let mut pixels = vec![Vec3::ZERO; n];
+    for (sum, &at) in sums.iter().zip(bundles.order()) {
+        pixels[at as usize] = *sum * scale;
     }
     TileResult::pixels(pixels, counts, 0)
 }
