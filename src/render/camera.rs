@@ -4,7 +4,7 @@
 //! `fov` is the horizontal field of view. Pixel (0, 0) is the top-left; +x in the image is the
 //! camera's right (`forward × up`).
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 use crate::geometry::{Frustum, Ray};
 use crate::scene::CameraSpec;
@@ -84,44 +84,83 @@ impl Camera {
         self.rays([x], [y])[0]
     }
 
-    /// [`Camera::ray`] through `N` film positions at once, as lane loops that the compiler
-    /// turns into vector code (the same operations per lane, so the same bits).
+    /// [`Camera::ray`] through `N` film positions at once, four lanes of [`Vec4`] at a time (the
+    /// same operations per lane, so the same bits; loops over arrays became scalar code).
     #[inline(always)]
     pub fn rays<const N: usize>(&self, x: [f32; N], y: [f32; N]) -> [Ray; N] {
-        let (right, up, forward) = (self.right, self.up, self.forward);
-        let mut film = [[0.0f32; N]; 3];
-        for l in 0..N {
-            let (sx, sy) = self.film_coordinates(x[l], y[l]);
-            film[0][l] = sx * right.x + sy * up.x;
-            film[1][l] = sx * right.y + sy * up.y;
-            film[2][l] = sx * right.z + sy * up.z;
-        }
-        let mut rays = [Ray::new(self.position, forward, f32::INFINITY); N];
-        match self.projection {
-            Projection::Perspective { tan_half_fov } => {
-                let mut d = [[0.0f32; N]; 3];
-                let mut scale = [0.0f32; N];
-                for l in 0..N {
-                    d[0][l] = forward.x + tan_half_fov * film[0][l];
-                    d[1][l] = forward.y + tan_half_fov * film[1][l];
-                    d[2][l] = forward.z + tan_half_fov * film[2][l];
-                    // Vec3::normalize's operations: 1 / sqrt of (x² + y²) + z².
-                    let length = (d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l]).sqrt();
-                    scale[l] = 1.0 / length;
-                }
-                for l in 0..N {
-                    rays[l].direction =
-                        Vec3::new(d[0][l] * scale[l], d[1][l] * scale[l], d[2][l] * scale[l]);
-                }
+        let mut rays = [Ray::new(self.position, self.forward, f32::INFINITY); N];
+        let mut start = 0;
+        while start < N {
+            let lanes = (N - start).min(4);
+            let (mut xs, mut ys) = ([0.0f32; 4], [0.0f32; 4]);
+            xs[..lanes].copy_from_slice(&x[start..start + lanes]);
+            ys[..lanes].copy_from_slice(&y[start..start + lanes]);
+            let (origin, direction) = self.four_rays(Vec4::from(xs), Vec4::from(ys));
+            let origin = [
+                origin[0].to_array(),
+                origin[1].to_array(),
+                origin[2].to_array(),
+            ];
+            let direction = [
+                direction[0].to_array(),
+                direction[1].to_array(),
+                direction[2].to_array(),
+            ];
+            for l in 0..lanes {
+                let ray = &mut rays[start + l];
+                ray.origin = Vec3::new(origin[0][l], origin[1][l], origin[2][l]);
+                ray.direction = Vec3::new(direction[0][l], direction[1][l], direction[2][l]);
             }
-            Projection::Orthographic { half_width } => {
-                for l in 0..N {
-                    let offset = Vec3::new(film[0][l], film[1][l], film[2][l]);
-                    rays[l].origin = self.position + half_width * offset;
-                }
-            }
+            start += 4;
         }
         rays
+    }
+
+    /// The origins and directions (x, y and z lanes) of the rays through four film positions.
+    #[inline(always)]
+    fn four_rays(&self, x: Vec4, y: Vec4) -> ([Vec4; 3], [Vec4; 3]) {
+        let (right, up, forward, position) = (self.right, self.up, self.forward, self.position);
+        // `film_coordinates`' operations.
+        let two = Vec4::splat(2.0);
+        let sx = two * x / Vec4::splat(self.width) - Vec4::ONE;
+        let sy = (Vec4::ONE - two * y / Vec4::splat(self.height)) * (self.height / self.width);
+        let film = [
+            sx * right.x + sy * up.x,
+            sx * right.y + sy * up.y,
+            sx * right.z + sy * up.z,
+        ];
+        let mut origin = [
+            Vec4::splat(position.x),
+            Vec4::splat(position.y),
+            Vec4::splat(position.z),
+        ];
+        let mut direction = [
+            Vec4::splat(forward.x),
+            Vec4::splat(forward.y),
+            Vec4::splat(forward.z),
+        ];
+        match self.projection {
+            Projection::Perspective { tan_half_fov } => {
+                let d = [
+                    forward.x + tan_half_fov * film[0],
+                    forward.y + tan_half_fov * film[1],
+                    forward.z + tan_half_fov * film[2],
+                ];
+                // Vec3::normalize's operations: 1 / sqrt of (x² + y²) + z².
+                let length = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let scale = Vec4::ONE / length;
+                direction = [d[0] * scale, d[1] * scale, d[2] * scale];
+            }
+            Projection::Orthographic { half_width } => {
+                // `position + half_width * offset`, component by component.
+                origin = [
+                    position.x + half_width * film[0],
+                    position.y + half_width * film[1],
+                    position.z + half_width * film[2],
+                ];
+            }
+        }
+        (origin, direction)
     }
 
     /// The film coordinates of film position (`x`, `y`) in pixels: the film's width runs from
@@ -176,6 +215,59 @@ mod tests {
             fov_degrees: 90.0,
         };
         Camera::perspective(&spec, 200, 100)
+    }
+
+    /// A ray of [`Camera::rays`], whatever its lane and the lane count, has the bits of the
+    /// ray made with [`Vec3`] operations: `forward + tan · offset` normalized, or the film
+    /// point `position + half_width · offset` looking along `forward`.
+    #[test]
+    fn rays_in_lanes_have_the_bits_of_vec3_rays() {
+        let (position, forward, up) = (
+            Vec3::new(0.3, 2.0, 7.5),
+            Vec3::new(0.1, -0.3, -1.0),
+            Vec3::Y,
+        );
+        for projection in [
+            Projection::Perspective { tan_half_fov: 0.41 },
+            Projection::Orthographic { half_width: 3.7 },
+        ] {
+            let c = Camera::new(position, forward, up, projection, 333, 201);
+            let at = |l: usize| (l as f32 * 41.37 + 0.25, 200.9 - l as f32 * 23.11);
+            let expected = |x: f32, y: f32| {
+                let offset = c.film_offset(x, y);
+                match projection {
+                    Projection::Perspective { tan_half_fov } => {
+                        (c.position, (c.forward + tan_half_fov * offset).normalize())
+                    }
+                    Projection::Orthographic { half_width } => {
+                        (c.position + half_width * offset, c.forward)
+                    }
+                }
+            };
+            let check = |rays: &[Ray]| {
+                for (l, ray) in rays.iter().enumerate() {
+                    let (origin, direction) = expected(at(l).0, at(l).1);
+                    assert_eq!(
+                        ray.origin.to_array().map(f32::to_bits),
+                        origin.to_array().map(f32::to_bits)
+                    );
+                    assert_eq!(
+                        ray.direction.to_array().map(f32::to_bits),
+                        direction.to_array().map(f32::to_bits)
+                    );
+                    assert_eq!((ray.tmin, ray.tmax), (0.0, f32::INFINITY));
+                }
+            };
+            check(&c.rays([at(0).0], [at(0).1]));
+            check(&c.rays(
+                std::array::from_fn::<f32, 6, _>(|l| at(l).0),
+                std::array::from_fn(|l| at(l).1),
+            ));
+            check(&c.rays(
+                std::array::from_fn::<f32, 8, _>(|l| at(l).0),
+                std::array::from_fn(|l| at(l).1),
+            ));
+        }
     }
 
     #[test]
