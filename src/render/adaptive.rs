@@ -98,42 +98,54 @@ impl Centers<'_> {
         if self.border_edges[here] {
             return true;
         }
-        // The neighbor at (dx, dy); one beyond the image counts as the pixel itself (same
-        // object, same color). Inside the image no bounds need checking.
+        // The neighbor at (dx, dy) of a border pixel; one beyond the image counts as the pixel
+        // itself (same object, same color). Inside the image no bounds need checking.
         let interior = x > 0 && y > 0 && x + 1 < w && y + 1 < h;
         let at = |dx: isize, dy: isize| -> usize {
-            if interior {
-                (here as isize + dy * w as isize + dx) as usize
+            let (nx, ny) = (x as isize + dx, y as isize + dy);
+            if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
+                here
             } else {
-                let (nx, ny) = (x as isize + dx, y as isize + dy);
-                if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
-                    here
-                } else {
-                    ny as usize * w + nx as usize
-                }
+                ny as usize * w + nx as usize
             }
         };
+        // The 8 neighbors row by row: above (left, middle, right), left, right, below.
+        let around = if interior {
+            [
+                here - w - 1,
+                here - w,
+                here - w + 1,
+                here - 1,
+                here + 1,
+                here + w - 1,
+                here + w,
+                here + w + 1,
+            ]
+        } else {
+            [
+                at(-1, -1),
+                at(0, -1),
+                at(1, -1),
+                at(-1, 0),
+                at(1, 0),
+                at(-1, 1),
+                at(0, 1),
+                at(1, 1),
+            ]
+        };
         let object = self.objects[here];
-        const AROUND: [(isize, isize); 8] = [
-            (-1, -1),
-            (0, -1),
-            (1, -1),
-            (-1, 0),
-            (1, 0),
-            (-1, 1),
-            (0, 1),
-            (1, 1),
-        ];
-        // Loops rather than `Iterator::any`, which would not be inlined into the tile's
-        // instruction set level.
-        for (dx, dy) in AROUND {
-            if self.objects[at(dx, dy)] != object {
-                return true;
-            }
+        let mut other_object = false;
+        for n in around {
+            other_object |= self.objects[n] != object;
         }
-        let color = self.image.pixels[here];
-        for (dx, dy) in [(1, 0), (0, 1), (1, 1), (1, -1)] {
-            let mean = 0.5 * (self.image.pixels[at(-dx, -dy)] + self.image.pixels[at(dx, dy)]);
+        if other_object {
+            return true;
+        }
+        // Opposite neighbors: horizontally, vertically and along both diagonals.
+        let pixels = &self.image.pixels;
+        let color = pixels[here];
+        for (a, b) in [(3, 4), (1, 6), (0, 7), (5, 2)] {
+            let mean = 0.5 * (pixels[around[a]] + pixels[around[b]]);
             if colors_differ(color, mean, threshold) {
                 return true;
             }
@@ -185,10 +197,14 @@ pub(super) fn center_tile<K: Kernels>(
         colors[at as usize] = *color;
     }
     for (i, (x, y)) in tile.pixels().enumerate() {
-        let bundle = bundles.at(x, y);
         let (color, object) = colors[i];
         pixels.push(color);
         objects.push(object);
+        // Only pixels on the film's border have outer sides.
+        if x > 0 && y > 0 && x + 1 < film.width && y + 1 < film.height {
+            continue;
+        }
+        let bundle = bundles.at(x, y);
         let outer_sides = [
             (x == 0, (0.0, 0.5)),
             (x + 1 == film.width, (1.0, 0.5)),
