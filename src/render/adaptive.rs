@@ -61,9 +61,7 @@ pub(super) fn render(
             border_edges[at(x, y)] = true;
         }
         tile.paste(image, pass.first_traced, &result.pixels);
-        for ((x, y), &id) in tile.pixels().zip(&result.objects) {
-            objects[at(x, y)] = id;
-        }
+        tile.paste_rows(&mut objects, width, pass.first_traced, &result.objects);
     }
     let centers = Centers {
         image,

@@ -41,8 +41,16 @@ impl Tile {
     /// Copies `pixels` (row by row, as [`Tile::pixels`] lists them) into `image`, whose first
     /// row is film row `first_row`.
     pub fn paste(&self, image: &mut Image, first_row: u32, pixels: &[Vec3]) {
-        for ((x, y), &p) in self.pixels().zip(pixels) {
-            image.set(x, y - first_row, p);
+        self.paste_rows(&mut image.pixels, image.width, first_row, pixels);
+    }
+
+    /// Copies `values` (row by row, as [`Tile::pixels`] lists them; none or all of them) into
+    /// `rows`, row-major rows `width` long whose first is film row `first_row`.
+    pub fn paste_rows<T: Copy>(&self, rows: &mut [T], width: u32, first_row: u32, values: &[T]) {
+        let (width, tile_width) = (width as usize, self.width as usize);
+        for (r, row) in values.chunks_exact(tile_width).enumerate() {
+            let start = (self.y - first_row) as usize * width + r * width + self.x as usize;
+            rows[start..start + tile_width].copy_from_slice(row);
         }
     }
 }
