@@ -23,7 +23,7 @@ pub(super) struct TileBundles {
     first_row: u32,
     columns: u32,
     bundles: Vec<Option<Bundle>>,
-    /// The blocks' parts inside the tile, row by row.
+    /// The blocks' parts inside the tile, in the order of `bundles`.
     blocks: Vec<BlockArea>,
     /// See [`TileBundles::order`].
     order: Vec<u32>,
@@ -33,8 +33,6 @@ pub(super) struct TileBundles {
 struct BlockArea {
     columns: std::ops::Range<u32>,
     rows: std::ops::Range<u32>,
-    /// Its bundle's position in `bundles`.
-    bundle: usize,
 }
 
 impl TileBundles {
@@ -44,7 +42,10 @@ impl TileBundles {
         let (first_column, first_row) = (tile.x / BLOCK, tile.y / BLOCK);
         let columns = (tile.x + tile.width).div_ceil(BLOCK) - first_column;
         let rows = (tile.y + tile.height).div_ceil(BLOCK) - first_row;
+        let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
         let mut bundles = Vec::with_capacity((columns * rows) as usize);
+        let mut blocks = Vec::with_capacity(bundles.capacity());
+        let mut order = Vec::with_capacity(tile.pixel_count());
         for row in first_row..first_row + rows {
             for column in first_column..first_column + columns {
                 let (x0, y0) = ((column * BLOCK) as f32, (row * BLOCK) as f32);
@@ -55,17 +56,9 @@ impl TileBundles {
                         .frustum(x0, y0, x0 + size, y0 + size)
                         .and_then(|f| integrator.geometry.bundle(&f)),
                 );
-            }
-        }
-        let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
-        let mut blocks = Vec::with_capacity(bundles.len());
-        let mut order = Vec::with_capacity(tile.pixel_count());
-        for row in first_row..first_row + rows {
-            for column in first_column..first_column + columns {
                 let area = BlockArea {
                     columns: (column * BLOCK).max(tile.x)..((column + 1) * BLOCK).min(x_end),
                     rows: (row * BLOCK).max(tile.y)..((row + 1) * BLOCK).min(y_end),
-                    bundle: ((row - first_row) * columns + column - first_column) as usize,
                 };
                 for y in area.rows.clone() {
                     for x in area.columns.clone() {
@@ -140,13 +133,13 @@ impl TileBundles {
         let kernels = integrator.kernels();
         let mut hits = [None; PACKET];
         let mut start = 0;
-        for block in &self.blocks {
+        for (block, bundle) in self.blocks.iter().zip(&self.bundles) {
             let end = start + block.columns.len() * block.rows.len();
             let n = end - start;
             geometry.camera_hits_with(
                 kernels,
                 &rays[start..end],
-                self.bundles[block.bundle].as_ref(),
+                bundle.as_ref(),
                 &mut hits[..n],
                 lanes,
             );
