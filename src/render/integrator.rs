@@ -108,36 +108,28 @@ impl HitTerms for Now<'_> {
     }
 }
 
-/// A light's term of one ray of a block, waiting for its shadow ray.
-#[derive(Clone, Copy)]
-struct Pending {
-    /// The ray's position in the block.
-    ray: u32,
-    light: u32,
-    shadow: Ray,
-    contribution: Vec3,
-    visible: bool,
+/// One light's terms of a block's rays, in ray order, waiting for their shadow rays: one packet.
+#[derive(Default)]
+struct LightTerms {
+    /// Each term's ray (its position in the block) and contribution.
+    terms: Vec<(u32, Vec3)>,
+    /// Each term's shadow ray.
+    shadows: Vec<Ray>,
 }
 
-/// What shading a block needs besides its rays, kept from block to block of a tile so that
-/// it allocates once.
+/// What shading a block needs besides its rays, kept from block to block so that it allocates
+/// once: the terms of each light (light after light, so that each light's shadow rays are one
+/// packet as they come, and each ray's terms are still summed in the lights' order).
 #[derive(Default)]
 pub(super) struct BlockShading {
-    /// The block's light terms, ray after ray, each ray's in the lights' order.
-    pending: Vec<Pending>,
-    /// Positions in `pending`, light after light.
-    by_light: Vec<u32>,
-    /// Where each light's positions start in `by_light` (one more entry than lights).
-    starts: Vec<u32>,
-    /// Where the next position of each light goes.
-    cursors: Vec<u32>,
+    lights: Vec<LightTerms>,
 }
 
 /// One ray's terms into the block: the ambient term as its color, the lights' terms pending.
 struct Later<'b> {
     ray: usize,
     colors: &'b mut [(Vec3, u32)],
-    pending: &'b mut Vec<Pending>,
+    lights: &'b mut [LightTerms],
 }
 
 impl HitTerms for Later<'_> {
@@ -153,13 +145,11 @@ impl HitTerms for Later<'_> {
         surface: &Surface,
         term: LightTerm,
     ) {
-        self.pending.push(Pending {
-            ray: self.ray as u32,
-            light: term.light as u32,
-            shadow: integrator.shadow_ray(surface, term.direction, term.distance),
-            contribution: term.contribution,
-            visible: false,
-        });
+        let light = &mut self.lights[term.light];
+        light.terms.push((self.ray as u32, term.contribution));
+        light
+            .shadows
+            .push(integrator.shadow_ray(surface, term.direction, term.distance));
     }
 }
 
@@ -279,7 +269,13 @@ impl<K: Kernels> Integrator<'_, K> {
             }
             return;
         }
-        shading.pending.clear();
+        shading
+            .lights
+            .resize_with(self.scene.lights.len(), LightTerms::default);
+        for light in &mut shading.lights {
+            light.terms.clear();
+            light.shadows.clear();
+        }
         for k in 0..rays.len() {
             counts.camera += 1;
             let Some(hit) = hits[k] else {
@@ -290,71 +286,26 @@ impl<K: Kernels> Integrator<'_, K> {
             let mut terms = Later {
                 ray: k,
                 colors,
-                pending: &mut shading.pending,
+                lights: &mut shading.lights,
             };
             self.shade_hit(&rays[k], hit, &mut terms);
         }
-        counts.shadow += shading.pending.len() as u64;
-        self.trace_pending(shading, lanes);
-        for p in &shading.pending {
-            if p.visible {
-                colors[p.ray as usize].0 += p.contribution;
-            }
-        }
-    }
-
-    /// Traces the pending shadow rays, light by light, each light's as one packet.
-    #[inline(always)]
-    fn trace_pending(&self, shading: &mut BlockShading, lanes: &mut PacketLanes) {
-        let lights = self.scene.lights.len();
-        let BlockShading {
-            pending,
-            by_light,
-            starts,
-            cursors,
-        } = shading;
-        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); crate::geometry::PACKET];
+        // Each light's shadow rays as one packet (at most one a ray), then its visible terms
+        // onto their rays.
         let mut occluded = [false; crate::geometry::PACKET];
-        if lights == 1 {
-            // One light's terms are already one packet, in order.
-            for (k, p) in pending.iter().enumerate() {
-                rays[k] = p.shadow;
-            }
-            let n = pending.len();
-            self.geometry
-                .packet_occluded_with(self.kernels, &rays[..n], &mut occluded[..n], lanes);
-            for (k, p) in pending.iter_mut().enumerate() {
-                p.visible = !occluded[k];
-            }
-            return;
-        }
-        starts.clear();
-        starts.resize(lights + 1, 0);
-        for p in pending.iter() {
-            starts[p.light as usize + 1] += 1;
-        }
-        for j in 0..lights {
-            starts[j + 1] += starts[j];
-        }
-        by_light.clear();
-        by_light.resize(pending.len(), 0);
-        cursors.clear();
-        cursors.extend_from_slice(&starts[..lights]);
-        for (i, p) in pending.iter().enumerate() {
-            let at = &mut cursors[p.light as usize];
-            by_light[*at as usize] = i as u32;
-            *at += 1;
-        }
-        for j in 0..lights {
-            let positions = &by_light[starts[j] as usize..starts[j + 1] as usize];
-            for (k, &i) in positions.iter().enumerate() {
-                rays[k] = pending[i as usize].shadow;
-            }
-            let n = positions.len();
-            self.geometry
-                .packet_occluded_with(self.kernels, &rays[..n], &mut occluded[..n], lanes);
-            for (k, &i) in positions.iter().enumerate() {
-                pending[i as usize].visible = !occluded[k];
+        for light in &shading.lights {
+            let n = light.shadows.len();
+            counts.shadow += n as u64;
+            self.geometry.packet_occluded_with(
+                self.kernels,
+                &light.shadows,
+                &mut occluded[..n],
+                lanes,
+            );
+            for (&blocked, &(ray, contribution)) in occluded[..n].iter().zip(&light.terms) {
+                if !blocked {
+                    colors[ray as usize].0 += contribution;
+                }
             }
         }
     }
