@@ -173,16 +173,14 @@ pub(super) fn center_tile<K: Kernels>(
 ) -> TileResult {
     let film = integrator.scene.film;
     let mut rays = RayCounts::default();
-    let (mut pixels, mut objects) = (
-        Vec::with_capacity(tile.pixel_count()),
-        Vec::with_capacity(tile.pixel_count()),
-    );
+    let n = tile.pixel_count();
+    let (mut pixels, mut objects) = (vec![Vec3::ZERO; n], vec![0; n]);
     let mut border_edges = Vec::new();
     let bundles = TileBundles::new(integrator, tile);
-    let mut centers = Vec::with_capacity(tile.pixel_count());
+    let mut centers = Vec::with_capacity(n);
     // Sample 0 of 1 is the pixel's center.
     bundles.camera_rays(&integrator.camera, 0, 1, &mut centers);
-    let mut by_block = vec![(Vec3::ZERO, 0); centers.len()];
+    let mut by_block = vec![(Vec3::ZERO, 0); n];
     bundles.colors(
         integrator,
         &centers,
@@ -190,14 +188,11 @@ pub(super) fn center_tile<K: Kernels>(
         &mut rays,
         (&mut scratch.shading, &mut scratch.lanes),
     );
-    let mut colors = vec![(Vec3::ZERO, 0); centers.len()];
-    for (color, &at) in by_block.iter().zip(bundles.order()) {
-        colors[at as usize] = *color;
+    for (&(color, object), &at) in by_block.iter().zip(bundles.order()) {
+        (pixels[at as usize], objects[at as usize]) = (color, object);
     }
     for (i, (x, y)) in tile.pixels().enumerate() {
-        let (color, object) = colors[i];
-        pixels.push(color);
-        objects.push(object);
+        let (color, object) = (pixels[i], objects[i]);
         // Only pixels on the film's border have outer sides.
         if x > 0 && y > 0 && x + 1 < film.width && y + 1 < film.height {
             continue;
