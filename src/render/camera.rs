@@ -4,6 +4,8 @@
 //! `fov` is the horizontal field of view. Pixel (0, 0) is the top-left; +x in the image is the
 //! camera's right (`forward × up`).
 
+use std::ops::{Div, Mul, Sub};
+
 use glam::{Vec3, Vec4};
 
 use crate::geometry::{Frustum, Ray};
@@ -120,10 +122,7 @@ impl Camera {
     #[inline(always)]
     fn four_rays(&self, x: Vec4, y: Vec4) -> ([Vec4; 3], [Vec4; 3]) {
         let (right, up, forward, position) = (self.right, self.up, self.forward, self.position);
-        // `film_coordinates`' operations.
-        let two = Vec4::splat(2.0);
-        let sx = two * x / Vec4::splat(self.width) - Vec4::ONE;
-        let sy = (Vec4::ONE - two * y / Vec4::splat(self.height)) * (self.height / self.width);
+        let (sx, sy) = self.film_coordinates(x, y);
         let film = [
             sx * right.x + sy * up.x,
             sx * right.y + sy * up.y,
@@ -164,9 +163,13 @@ impl Camera {
     }
 
     /// The film coordinates of film position (`x`, `y`) in pixels: the film's width runs from
-    /// −1 to 1, its height is scaled by the aspect ratio.
+    /// −1 to 1, its height is scaled by the aspect ratio. Also lane by lane, for `T` = [`Vec4`].
     #[inline(always)]
-    fn film_coordinates(&self, x: f32, y: f32) -> (f32, f32) {
+    fn film_coordinates<T>(&self, x: T, y: T) -> (T, T)
+    where
+        T: Div<f32, Output = T> + Sub<f32, Output = T> + Mul<f32, Output = T>,
+        f32: Mul<T, Output = T> + Sub<T, Output = T>,
+    {
         let sx = 2.0 * x / self.width - 1.0;
         let sy = (1.0 - 2.0 * y / self.height) * (self.height / self.width);
         (sx, sy)
