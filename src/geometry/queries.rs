@@ -146,15 +146,26 @@ impl Geometry {
             .get(index)
     }
 
-    /// The triangle at a BVH position from a [`Hit`], with its mesh and face.
+    /// The triangle at a BVH position from a [`Hit`], with its mesh and face. Its vertices come
+    /// from the ray test's copy, which the hit has just brought into the cache.
     #[inline(always)]
-    pub fn triangle(&self, index: u32) -> (&Triangle, TriangleInfo) {
-        let t = self
-            .triangles
-            .as_ref()
-            .expect("a triangle hit implies triangles")
-            .get(index);
-        (t, self.triangle_info[index as usize])
+    pub fn triangle(&self, index: u32) -> (Triangle, TriangleInfo) {
+        (
+            Triangle::from(&self.packed[index as usize]),
+            self.triangle_info[index as usize],
+        )
+    }
+
+    /// The mesh and face of the triangle at a BVH position from a [`Hit`].
+    #[inline(always)]
+    pub fn triangle_info(&self, index: u32) -> TriangleInfo {
+        self.triangle_info[index as usize]
+    }
+
+    /// Asks the CPU for the mesh and face of the triangle at a BVH position ahead of its use.
+    #[inline(always)]
+    pub(crate) fn prefetch_triangle_info<K: Kernels>(&self, kernels: K, index: u32) {
+        kernels.prefetch(&self.triangle_info[index as usize]);
     }
 
     /// The nearest hit along `ray` in `(tmin, tmax)`, by traversing the BVHs.

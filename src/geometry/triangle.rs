@@ -98,6 +98,20 @@ impl From<&Triangle> for PackedTriangle {
     }
 }
 
+impl From<&PackedTriangle> for Triangle {
+    #[inline(always)]
+    fn from(t: &PackedTriangle) -> Self {
+        let (x, y, z) = (t.x, t.y, t.z);
+        Self {
+            vertices: [
+                Vec3::new(x.x, y.x, z.x),
+                Vec3::new(x.y, y.y, z.y),
+                Vec3::new(x.z, y.z, z.z),
+            ],
+        }
+    }
+}
+
 impl PackedTriangle {
     /// The watertight test of [`Triangle::intersect`]. Every lane computes what the scalar
     /// formulation computes, in the same order and without fused operations, so the edge
@@ -202,6 +216,21 @@ mod tests {
                 Vec3::new(1.0, 0.0, 0.0),
                 Vec3::new(0.0, 1.0, 0.0),
             ],
+        }
+    }
+
+    #[test]
+    fn packing_keeps_every_vertex() {
+        let t = Triangle {
+            vertices: [
+                Vec3::new(1.0, -2.0, 3.5),
+                Vec3::new(-0.0, 7.25, f32::MIN_POSITIVE),
+                Vec3::new(1e30, -1e-30, 0.1),
+            ],
+        };
+        let back = Triangle::from(&PackedTriangle::from(&t));
+        for (a, b) in back.vertices.iter().zip(&t.vertices) {
+            assert_eq!(a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits));
         }
     }
 

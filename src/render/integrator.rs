@@ -261,6 +261,7 @@ impl<K: Kernels> Integrator<'_, K> {
         shading: &mut BlockShading,
         lanes: &mut PacketLanes,
     ) {
+        self.prefetch_surfaces(hits);
         // Keeping the terms costs about as much per shadow ray as a ray through a BVH of one
         // node: only where packets can pay.
         if !self.traces_shadow_rays() || !self.geometry.shadow_packets_pay() {
@@ -310,6 +311,40 @@ impl<K: Kernels> Integrator<'_, K> {
         }
     }
 
+    /// Asks the CPU for what shading the triangle `hits` reads from the meshes: each triangle's
+    /// mesh and face, then the face's vertex indices, then its vertex normals, each step over
+    /// the whole block, so that on a mesh larger than the caches the block's misses overlap
+    /// instead of following one another hit by hit.
+    #[inline(always)]
+    fn prefetch_surfaces(&self, hits: &[Option<Hit>]) {
+        if !self.geometry.has_triangles() {
+            return;
+        }
+        let (kernels, geometry, meshes) = (self.kernels, self.geometry, &self.scene.meshes);
+        for hit in hits {
+            if let Some(index) = triangle_index(hit) {
+                geometry.prefetch_triangle_info(kernels, index);
+            }
+        }
+        for hit in hits {
+            if let Some(index) = triangle_index(hit) {
+                let info = geometry.triangle_info(index);
+                kernels.prefetch(&meshes[info.mesh as usize].faces[info.face as usize]);
+            }
+        }
+        for hit in hits {
+            if let Some(index) = triangle_index(hit) {
+                let info = geometry.triangle_info(index);
+                let mesh = &meshes[info.mesh as usize];
+                if mesh.shading != Shading::Flat {
+                    for i in mesh.faces[info.face as usize] {
+                        kernels.prefetch(&mesh.normals[i as usize]);
+                    }
+                }
+            }
+        }
+    }
+
     /// Whether visibility takes shadow rays (the scene has shadows and they are traced).
     #[inline(always)]
     fn traces_shadow_rays(&self) -> bool {
@@ -323,7 +358,7 @@ impl<K: Kernels> Integrator<'_, K> {
             HitKind::Sphere(index) => 1 + index,
             HitKind::Triangle { index, .. } => {
                 let (spheres, _) = self.geometry.counts();
-                1 + spheres as u32 + self.geometry.triangle(index).1.mesh
+                1 + spheres as u32 + self.geometry.triangle_info(index).mesh
             }
         }
     }
@@ -531,6 +566,18 @@ impl<K: Kernels> Integrator<'_, K> {
             f32::INFINITY
         };
         Ray::new(start, direction, tmax)
+    }
+}
+
+/// The BVH position of the triangle `hit` met, if it met one.
+#[inline(always)]
+fn triangle_index(hit: &Option<Hit>) -> Option<u32> {
+    match hit {
+        Some(Hit {
+            kind: HitKind::Triangle { index, .. },
+            ..
+        }) => Some(*index),
+        _ => None,
     }
 }
 
