@@ -24,12 +24,14 @@ use crate::simd::Kernels;
 /// primitives, never on the thread count, so images do not either.
 pub const SPLIT_BUILD_MIN: usize = 32_768;
 
-/// CWBVHs over one kind of primitive, with the primitives in BVH order: one BVH, or for large
-/// sets ([`SPLIT_BUILD_MIN`]) two over the halves on either side of the centroids' median along
-/// their longest axis, built in parallel. Positions run over the parts in turn.
+/// CWBVHs over one kind of primitive, with the primitives in BVH order in the form `P` that the
+/// ray tests read: one BVH, or for large sets ([`SPLIT_BUILD_MIN`]) two over the halves on
+/// either side of the centroids' median along their longest axis, built in parallel. Positions
+/// run over the parts in turn.
 #[derive(Clone, Debug)]
 pub struct Accel<P> {
     pub(super) parts: Vec<Part>,
+    /// The primitives in BVH order, the only copy kept.
     pub(super) primitives: Vec<P>,
     /// For each BVH position, the primitive's input position.
     original: Vec<u32>,
@@ -46,9 +48,14 @@ pub(super) struct Part {
     pub(super) offset: usize,
 }
 
-impl<P: Boundable + Clone + Send + Sync> Accel<P> {
-    /// Builds the BVHs; `None` when there is nothing to build them over.
-    pub fn build(primitives: &[P]) -> Option<Self> {
+impl<P> Accel<P> {
+    /// Builds the BVHs over `primitives`, kept in BVH order as `P`; `None` when there is
+    /// nothing to build them over.
+    pub fn build<I>(primitives: &[I]) -> Option<Self>
+    where
+        I: Boundable + Clone + Send + Sync,
+        P: for<'a> From<&'a I>,
+    {
         if primitives.is_empty() {
             return None;
         }
@@ -62,7 +69,7 @@ impl<P: Boundable + Clone + Send + Sync> Accel<P> {
         let built: Vec<(CwBvh, Vec<u32>)> = groups
             .into_par_iter()
             .map(|group| {
-                let subset: Vec<P> = group
+                let subset: Vec<I> = group
                     .iter()
                     .map(|&i| primitives[i as usize].clone())
                     .collect();
@@ -95,7 +102,7 @@ impl<P: Boundable + Clone + Send + Sync> Accel<P> {
             });
             accel
                 .primitives
-                .extend(order.iter().map(|&i| primitives[i as usize].clone()));
+                .extend(order.iter().map(|&i| P::from(&primitives[i as usize])));
             accel.original.extend(order);
         }
         Some(accel)

@@ -193,13 +193,14 @@ impl Geometry {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         if bundle.triangles.len > 0 {
+            let packed = self.packed();
             let shear = ray.shear();
             for &id in bundle.triangles.as_slice() {
                 let query = Ray {
                     tmax: if best.is_some() { tmax.next_up() } else { tmax },
                     ..*ray
                 };
-                if let Some(h) = self.packed[id as usize].intersect(&query, &shear)
+                if let Some(h) = packed[id as usize].intersect(&query, &shear)
                     && super::queries::nearer_triangle(h.t, id, best)
                 {
                     tmax = h.t;
@@ -293,7 +294,7 @@ impl Geometry {
         } else {
             super::packet::bundle_triangles(
                 kernels,
-                &self.packed,
+                self.packed(),
                 bundle.triangles.as_slice(),
                 rays,
                 out,

@@ -20,7 +20,7 @@
 
 use super::accel::{Accel, PrimitiveTest};
 use super::wide::{self, EMPTY, LEAF, Stack, WideBvh, WideNode, WideRay};
-use super::{Hit, HitKind, PackedTriangle, Ray, RayShear, Triangle};
+use super::{Hit, HitKind, PackedTriangle, Ray, RayShear};
 use crate::simd::Kernels;
 
 /// The most rays in a packet.
@@ -709,15 +709,14 @@ impl<'a, A: Answer> Packet<'a, A> {
 #[inline(always)]
 fn trace_octant<K: Kernels, A: Answer>(
     kernels: K,
-    accel: &Accel<Triangle>,
-    packed: &[PackedTriangle],
+    accel: &Accel<PackedTriangle>,
     rays: &[Ray],
     wide: &[WideRay],
     out: &mut [A],
     lanes: &mut PacketLanes,
 ) {
     let negative = wide[0].negative;
-    let mut packet = Packet::new(rays, Some(wide), packed, negative, lanes);
+    let mut packet = Packet::new(rays, Some(wide), &accel.primitives, negative, lanes);
     let all = packet.all();
     match accel.parts.as_slice() {
         [only] => packet.traverse(kernels, &only.wide, all, only.offset),
@@ -766,8 +765,7 @@ pub(super) fn bundle_triangles<K: Kernels>(
 #[inline(always)]
 pub(super) fn trace_triangles<K: Kernels, A: Answer>(
     kernels: K,
-    accel: &Accel<Triangle>,
-    packed: &[PackedTriangle],
+    accel: &Accel<PackedTriangle>,
     rays: &[Ray],
     out: &mut [A],
     lanes: &mut PacketLanes,
@@ -786,15 +784,7 @@ pub(super) fn trace_triangles<K: Kernels, A: Answer>(
         seen |= 1 << octants[i];
     }
     if seen.count_ones() == 1 {
-        return trace_octant(
-            kernels,
-            accel,
-            packed,
-            rays,
-            &wide[..rays.len()],
-            out,
-            lanes,
-        );
+        return trace_octant(kernels, accel, rays, &wide[..rays.len()], out, lanes);
     }
     // Rays of several octants (a block straddling an axis direction): a packet for each.
     let mut subset = [rays[0]; PACKET];
@@ -814,7 +804,6 @@ pub(super) fn trace_triangles<K: Kernels, A: Answer>(
         trace_octant(
             kernels,
             accel,
-            packed,
             &subset[..n],
             &subset_wide[..n],
             &mut subset_answers[..n],

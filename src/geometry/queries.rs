@@ -46,9 +46,8 @@ pub struct Hit {
 #[derive(Clone, Debug)]
 pub struct Geometry {
     pub(super) spheres: Option<Accel<Sphere>>,
-    pub(super) triangles: Option<Accel<Triangle>>,
-    /// The triangles in BVH order again, laid out for the ray test.
-    pub(super) packed: Vec<PackedTriangle>,
+    /// The triangles, in BVH order as the ray test reads them.
+    pub(super) triangles: Option<Accel<PackedTriangle>>,
     /// For each triangle in BVH order, its mesh and face.
     triangle_info: Vec<TriangleInfo>,
     /// The instruction set the queries run on.
@@ -66,23 +65,28 @@ impl Geometry {
     pub fn build(spheres: &[Sphere], meshes: &[Mesh]) -> Self {
         let start = Instant::now();
         let mut stats = MeshStats::default();
-        let mut triangles = Vec::new();
-        let mut info = Vec::new();
+        // Sized once: on a large mesh, memory the kernel must clear is much of the build.
+        let faces: usize = meshes.iter().map(|m| m.faces.len()).sum();
+        let mut triangles = Vec::with_capacity(faces);
+        let mut info = Vec::with_capacity(faces);
         for (m, mesh) in meshes.iter().enumerate() {
             // In parallel (in order): the f64 degeneracy test is a tenth of a large build.
-            let faces: Vec<Option<Triangle>> = (0..mesh.faces.len())
+            let degenerate: Vec<bool> = (0..mesh.faces.len())
                 .into_par_iter()
                 .map(|f| {
-                    let triangle = Triangle {
+                    Triangle {
                         vertices: mesh.face_positions(f),
-                    };
-                    (!triangle.is_degenerate()).then_some(triangle)
+                    }
+                    .is_degenerate()
                 })
                 .collect();
-            for (f, triangle) in faces.into_iter().enumerate() {
-                let Some(triangle) = triangle else {
+            for (f, &degenerate) in degenerate.iter().enumerate() {
+                if degenerate {
                     stats.degenerate_triangles += 1;
                     continue;
+                }
+                let triangle = Triangle {
+                    vertices: mesh.face_positions(f),
                 };
                 triangles.push(triangle);
                 info.push(TriangleInfo {
@@ -99,13 +103,9 @@ impl Geometry {
                 .collect(),
             None => Vec::new(),
         };
-        let packed = triangles.as_ref().map_or_else(Vec::new, |t| {
-            t.primitives.iter().map(PackedTriangle::from).collect()
-        });
         Self {
             spheres,
             triangles,
-            packed,
             triangle_info,
             simd: Simd::detect(),
             mesh_stats: stats,
@@ -146,12 +146,18 @@ impl Geometry {
             .get(index)
     }
 
+    /// The triangles in BVH order (none without triangles).
+    #[inline(always)]
+    pub(super) fn packed(&self) -> &[PackedTriangle] {
+        self.triangles.as_ref().map_or(&[], |t| &t.primitives)
+    }
+
     /// The triangle at a BVH position from a [`Hit`], with its mesh and face. Its vertices come
     /// from the ray test's copy, which the hit has just brought into the cache.
     #[inline(always)]
     pub fn triangle(&self, index: u32) -> (Triangle, TriangleInfo) {
         (
-            Triangle::from(&self.packed[index as usize]),
+            Triangle::from(&self.packed()[index as usize]),
             self.triangle_info[index as usize],
         )
     }
@@ -185,7 +191,7 @@ impl Geometry {
         let mut best: Option<Hit> = None;
         if let Some(triangles) = &self.triangles {
             let mut test = NearestTriangle {
-                packed: &self.packed,
+                packed: &triangles.primitives,
                 ray,
                 shear: ray.shear(),
                 best: None,
@@ -259,7 +265,7 @@ impl Geometry {
                 return;
             }
         };
-        super::packet::trace_triangles(kernels, triangles, &self.packed, rays, out, lanes);
+        super::packet::trace_triangles(kernels, triangles, rays, out, lanes);
         if self.spheres.is_some() {
             for i in 0..rays.len() {
                 out[i] = self.nearest_sphere_after(kernels, &rays[i], out[i]);
@@ -308,7 +314,7 @@ impl Geometry {
     ) {
         match &self.triangles {
             Some(t) if rays.len() >= super::packet::FEWEST_RAYS && t.packets_pay() => {
-                super::packet::trace_triangles(kernels, t, &self.packed, rays, out, lanes);
+                super::packet::trace_triangles(kernels, t, rays, out, lanes);
             }
             Some(t) => {
                 for i in 0..rays.len() {
@@ -362,9 +368,14 @@ impl Geometry {
 
     /// Whether one of the `triangles` (this geometry's) lies along `ray`, by its traversal.
     #[inline(always)]
-    fn any_triangle<K: Kernels>(&self, kernels: K, triangles: &Accel<Triangle>, ray: &Ray) -> bool {
+    fn any_triangle<K: Kernels>(
+        &self,
+        kernels: K,
+        triangles: &Accel<PackedTriangle>,
+        ray: &Ray,
+    ) -> bool {
         let mut test = AnyTriangle {
-            packed: &self.packed,
+            packed: &triangles.primitives,
             ray,
             shear: ray.shear(),
         };

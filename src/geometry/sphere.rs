@@ -168,6 +168,12 @@ impl SphereRays {
     }
 }
 
+impl From<&Sphere> for Sphere {
+    fn from(s: &Sphere) -> Self {
+        *s
+    }
+}
+
 impl Boundable for Sphere {
     /// The bounds, padded like triangles' (see [`super::Triangle`]).
     fn aabb(&self) -> Aabb {

@@ -202,6 +202,13 @@ impl Boundable for Triangle {
     }
 }
 
+impl Boundable for PackedTriangle {
+    /// The bounds of [`Triangle`]'s, to the bit.
+    fn aabb(&self) -> Aabb {
+        Triangle::from(self).aabb()
+    }
+}
+
 /// Relative padding of primitive bounds: 2⁻¹⁸, 32 ulps.
 pub(crate) const BOUNDS_PADDING: f32 = 1.0 / 262_144.0;
 
@@ -230,7 +237,10 @@ mod tests {
         };
         let back = Triangle::from(&PackedTriangle::from(&t));
         for (a, b) in back.vertices.iter().zip(&t.vertices) {
-            assert_eq!(a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits));
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits)
+            );
         }
     }
 

@@ -393,7 +393,7 @@ mod tests {
                 }
             })
             .collect();
-        let accel = super::super::Accel::build(&triangles).unwrap();
+        let accel = super::super::Accel::<super::super::PackedTriangle>::build(&triangles).unwrap();
         let bvh = &accel.parts[0].wide;
         let on_plane = bvh.nodes[0].min[0][0];
         let rays: Vec<WideRay> = (0..300)
