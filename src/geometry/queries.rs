@@ -41,6 +41,11 @@ pub struct Hit {
     pub kind: HitKind,
 }
 
+/// The fewest triangles whose shading data are asked for ahead (see
+/// [`Geometry::mesh_data_outgrows_cache`]); below it the data sit in the caches and the passes
+/// would only add instructions.
+pub const SHADING_PREFETCH_TRIANGLES: usize = 32_768;
+
 /// All of a scene's geometry: one set of BVHs per primitive kind, either absent when the scene
 /// has none.
 #[derive(Clone, Debug)]
@@ -166,6 +171,14 @@ impl Geometry {
     #[inline(always)]
     pub fn triangle_info(&self, index: u32) -> TriangleInfo {
         self.triangle_info[index as usize]
+    }
+
+    /// Whether the mesh data that shading reads (each triangle's mesh and face, the face's
+    /// indices, the vertex normals: some 30 bytes a triangle) outgrow a core's L2 cache of
+    /// about 1 MiB, so that asking for them ahead pays ([`SHADING_PREFETCH_TRIANGLES`]).
+    #[inline(always)]
+    pub(crate) fn mesh_data_outgrows_cache(&self) -> bool {
+        self.triangle_info.len() >= SHADING_PREFETCH_TRIANGLES
     }
 
     /// Asks the CPU for the mesh and face of the triangle at a BVH position ahead of its use.

@@ -314,10 +314,10 @@ impl<K: Kernels> Integrator<'_, K> {
     /// Asks the CPU for what shading the triangle `hits` reads from the meshes: each triangle's
     /// mesh and face, then the face's vertex indices, then its vertex normals, each step over
     /// the whole block, so that on a mesh larger than the caches the block's misses overlap
-    /// instead of following one another hit by hit.
+    /// instead of following one another hit by hit. Only for meshes larger than the caches.
     #[inline(always)]
     fn prefetch_surfaces(&self, hits: &[Option<Hit>]) {
-        if !self.geometry.has_triangles() {
+        if !self.geometry.mesh_data_outgrows_cache() {
             return;
         }
         let (kernels, geometry, meshes) = (self.kernels, self.geometry, &self.scene.meshes);
