@@ -174,8 +174,9 @@ impl Geometry {
     }
 
     /// Whether the mesh data that shading reads (each triangle's mesh and face, the face's
-    /// indices, the vertex normals: some 30 bytes a triangle) outgrow a core's L2 cache of
-    /// about 1 MiB, so that asking for them ahead pays ([`SHADING_PREFETCH_TRIANGLES`]).
+    /// indices, the vertex normals: some 30 bytes a triangle) outgrow a core's L2 cache
+    /// (512 KiB to 1 MiB on current x86 cores), so that asking for them ahead pays
+    /// ([`SHADING_PREFETCH_TRIANGLES`]).
     #[inline(always)]
     pub(crate) fn mesh_data_outgrows_cache(&self) -> bool {
         self.triangle_info.len() >= SHADING_PREFETCH_TRIANGLES
