@@ -583,8 +583,7 @@ impl<'a, A: Answer> Packet<'a, A> {
     /// The rays in `mask` test the triangles of `leaf`.
     #[inline(always)]
     fn leaf<K: Kernels>(&mut self, kernels: K, leaf: u32, mask: u64, offset: usize) {
-        let first = ((leaf & !LEAF) >> 4) as usize;
-        for k in first..first + (leaf & 0xf) as usize {
+        for k in wide::leaf_primitives(leaf) {
             let mask = if A::ANY { mask & self.live } else { mask };
             if mask == 0 {
                 return;
@@ -695,8 +694,8 @@ impl<'a, A: Answer> Packet<'a, A> {
                 if child & LEAF == 0 {
                     kernels.prefetch(&bvh.nodes[child as usize]);
                 } else {
-                    let first = offset + ((child & !LEAF) >> 4) as usize;
-                    kernels.prefetch(&self.packed[first..first + (child & 0xf) as usize]);
+                    let leaf = wide::leaf_primitives(child);
+                    kernels.prefetch(&self.packed[offset + leaf.start..offset + leaf.end]);
                 }
                 stack.push((child, masks[c]));
             }

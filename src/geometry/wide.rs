@@ -22,6 +22,14 @@ pub(super) const EMPTY: u32 = u32::MAX;
 /// Set in a child slot that holds a leaf: `LEAF | first << 4 | count`.
 pub(super) const LEAF: u32 = 1 << 31;
 
+/// The leaf-order positions of the primitives in the leaf child slot `leaf`
+/// (`LEAF | first << 4 | count`).
+#[inline(always)]
+pub(super) fn leaf_primitives(leaf: u32) -> std::ops::Range<usize> {
+    let first = ((leaf & !LEAF) >> 4) as usize;
+    first..first + (leaf & 0xf) as usize
+}
+
 /// Eight child boxes, one array per plane (`min[axis][child]`), and what each child is.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
@@ -240,8 +248,7 @@ pub(super) fn closest_below<K: Kernels>(
             continue;
         }
         if child & LEAF != 0 {
-            let first = ((child & !LEAF) >> 4) as usize;
-            for k in first..first + (child & 0xf) as usize {
+            for k in leaf_primitives(child) {
                 let t = test.distance(query.tmax, offset + k);
                 if t < query.tmax {
                     query.tmax = t;
@@ -338,8 +345,7 @@ pub(super) fn any_below<K: Kernels>(
     let mut stack = Stack::new(start);
     while let Some(child) = stack.pop() {
         if child & LEAF != 0 {
-            let first = ((child & !LEAF) >> 4) as usize;
-            for k in first..first + (child & 0xf) as usize {
+            for k in leaf_primitives(child) {
                 if test.distance(query.tmax, offset + k) < query.tmax {
                     return true;
                 }
