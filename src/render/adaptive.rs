@@ -415,3 +415,53 @@ fn refined_pixel<K: Kernels>(
     }
     sum * (1.0 / samples as f32)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The row path reads a pixel's neighbors from row slices ([`around`]), the border path by
+    /// their offsets ([`NEIGHBORS`]): both must decide every pixel alike, whatever the part of
+    /// a row asked for.
+    #[test]
+    fn rows_refine_as_pixels_do() {
+        let mut random = crate::geometry::test_random(0x5eed_0001);
+        let (w, h) = (11usize, 7usize);
+        let mut image = Image::new(w as u32, h as u32);
+        // A smooth gradient with a few jumps, over two objects split by a slanted edge, so that
+        // some pixels refine and some do not.
+        let mut objects = vec![0; w * h];
+        for (i, p) in image.pixels.iter_mut().enumerate() {
+            let (x, y) = ((i % w) as f32, (i / w) as f32);
+            let jump = if random() > 0.8 { 0.5 } else { 0.0 };
+            *p = Vec3::new(0.3 + 0.01 * x + jump, 0.2 + 0.01 * y, 0.5);
+            objects[i] = 1 + u32::from(x > 6.0 + 0.5 * y);
+        }
+        let border_edges: Vec<bool> = (0..w * h).map(|_| random() > 0.9).collect();
+        let centers = Centers {
+            image: &image,
+            objects: &objects,
+            border_edges: &border_edges,
+        };
+        let mut need = Vec::new();
+        let (mut refined, mut kept) = (0, 0);
+        for threshold in [0.0, 0.2, 1.0] {
+            for y in 0..h {
+                for xs in [0..w, 0..1, 1..w - 1, 3..8, w - 1..w, 4..4] {
+                    centers.row_needs_refinement(y, xs.clone(), threshold, &mut need);
+                    assert_eq!(need.len(), xs.len());
+                    for (x, &row) in xs.zip(&need) {
+                        let alone = centers.need_refinement(x, y, threshold);
+                        assert_eq!(row, alone, "pixel ({x}, {y}) at threshold {threshold}");
+                        if alone {
+                            refined += 1;
+                        } else {
+                            kept += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(refined > 50 && kept > 50, "{refined} refined, {kept} kept");
+    }
+}
