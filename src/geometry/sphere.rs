@@ -130,6 +130,73 @@ impl Sphere {
     }
 }
 
+/// Points near spheres, [`SPHERE_LANES`] at once in f64 lanes, for [`crate::simd::Kernels::surface_points`]:
+/// lane `l` holds a hit point computed as `o + t·d` and the center and radius of the sphere hit.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceLanes {
+    /// The sphere's center, per axis.
+    pub center: [[f64; SPHERE_LANES]; 3],
+    /// The point near its surface, per axis.
+    pub near: [[f64; SPHERE_LANES]; 3],
+    /// The sphere's radius.
+    pub radius: [f64; SPHERE_LANES],
+}
+
+/// Each lane's [`Sphere::surface_point`]: the point on the sphere and the outward unit normal,
+/// per axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoints {
+    /// The point on the sphere.
+    pub point: [[f32; SPHERE_LANES]; 3],
+    /// The outward unit normal there.
+    pub normal: [[f32; SPHERE_LANES]; 3],
+}
+
+impl SurfacePoints {
+    /// Lane `l`'s point and normal.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> (Vec3, Vec3) {
+        let (p, n) = (&self.point, &self.normal);
+        (
+            Vec3::new(p[0][l], p[1][l], p[2][l]),
+            Vec3::new(n[0][l], n[1][l], n[2][l]),
+        )
+    }
+}
+
+/// The portable [`crate::simd::Kernels::surface_points`]: [`Sphere::surface_point`]'s operations lane by
+/// lane (`DVec3::try_normalize` falling back to +z), so each lane's answer is the same to the
+/// bit.
+#[inline(always)]
+// The lane index runs over several arrays at once.
+#[allow(clippy::needless_range_loop)]
+pub fn surface_points_portable(lanes: &SurfaceLanes) -> SurfacePoints {
+    let mut out = SurfacePoints {
+        point: [[0.0; SPHERE_LANES]; 3],
+        normal: [[0.0; SPHERE_LANES]; 3],
+    };
+    for l in 0..SPHERE_LANES {
+        let mut f = [0.0; 3];
+        for axis in 0..3 {
+            f[axis] = lanes.near[axis][l] - lanes.center[axis][l];
+        }
+        let rcp = 1.0 / ((f[0] * f[0]) + (f[1] * f[1]) + (f[2] * f[2])).sqrt();
+        let normalized = rcp.is_finite() && rcp > 0.0;
+        for axis in 0..3 {
+            let n = if normalized {
+                f[axis] * rcp
+            } else if axis == 2 {
+                1.0
+            } else {
+                0.0
+            };
+            out.point[axis][l] = (lanes.center[axis][l] + lanes.radius[l] * n) as f32;
+            out.normal[axis][l] = n as f32;
+        }
+    }
+    out
+}
+
 /// How many rays [`Sphere::intersect_lanes`] tests at once: four f64 lanes fill an AVX2
 /// register.
 pub const SPHERE_LANES: usize = 4;
@@ -318,5 +385,73 @@ mod tests {
         assert!(unit().intersect(&miss).is_infinite());
         let behind = Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::Z, f32::INFINITY);
         assert!(unit().intersect(&behind).is_infinite());
+    }
+
+    /// Every level's `surface_points` of `lanes`.
+    struct Project<'a>(&'a SurfaceLanes);
+
+    impl crate::simd::SimdWork for Project<'_> {
+        type Output = SurfacePoints;
+        #[inline(always)]
+        fn run<K: crate::simd::Kernels>(self, kernels: K) -> SurfacePoints {
+            kernels.surface_points(self.0)
+        }
+    }
+
+    #[test]
+    fn surface_points_in_lanes_are_each_sphere_s_surface_point_at_every_level() {
+        // Points near tiny, unit and huge spheres far from the origin, points at a center (no
+        // direction: the +z fallback) and points just off the surface.
+        let mut random = super::super::test_random(0x5eed_1234);
+        let mut cases = Vec::new();
+        for i in 0..400 {
+            let radius = [1e-4, 0.7, 1.0, 1000.0, 3.5e4][i % 5];
+            let center = Vec3::new(random(), random(), random()) * [1.0, 10.0, 1e4][i % 3];
+            let sphere = Sphere {
+                center,
+                radius,
+                material: 0,
+            };
+            let direction = Vec3::new(random(), random(), random()).normalize_or(Vec3::Y);
+            let near = if i % 13 == 0 {
+                center
+            } else {
+                center + direction * radius * (1.0 + 1e-5 * random())
+            };
+            cases.push((near, sphere));
+        }
+        for group in cases.chunks(SPHERE_LANES) {
+            let mut lanes = SurfaceLanes {
+                center: [[0.0; SPHERE_LANES]; 3],
+                near: [[0.0; SPHERE_LANES]; 3],
+                radius: [0.0; SPHERE_LANES],
+            };
+            for (l, (near, sphere)) in group.iter().enumerate() {
+                for axis in 0..3 {
+                    lanes.center[axis][l] = f64::from(sphere.center[axis]);
+                    lanes.near[axis][l] = f64::from(near[axis]);
+                }
+                lanes.radius[l] = f64::from(sphere.radius);
+            }
+            for simd in crate::simd::Simd::supported() {
+                let points = simd.dispatch(Project(&lanes));
+                for (l, (near, sphere)) in group.iter().enumerate() {
+                    let (point, normal) = points.lane(l);
+                    let (want_point, want_normal) = sphere.surface_point(*near);
+                    let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+                    assert_eq!(
+                        (bits(point), bits(normal)),
+                        (bits(want_point), bits(want_normal)),
+                        "{:?}, lane {l} of {near:?} on {sphere:?}",
+                        simd.level()
+                    );
+                }
+            }
+        }
+        assert_eq!(
+            unit().surface_point(Vec3::ZERO),
+            (Vec3::Z, Vec3::Z),
+            "a point at the center takes the +z normal"
+        );
     }
 }

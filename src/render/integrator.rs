@@ -8,8 +8,8 @@ use glam::Vec3;
 
 use super::{Camera, RenderOptions, Trace};
 use crate::geometry::{
-    Bundle, Geometry, Hit, HitKind, PacketLanes, Ray, Shading, offset_ray_origin,
-    shadow_terminator_origin,
+    Bundle, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_LANES, Shading, SurfaceLanes,
+    offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
 use crate::shade::{
@@ -120,9 +120,18 @@ struct LightTerms {
 /// What shading a block needs besides its rays, kept from block to block so that it allocates
 /// once: the terms of each light (light after light, so that each light's shadow rays are one
 /// packet as they come, and each ray's terms are still summed in the lights' order).
-#[derive(Default)]
 pub(super) struct BlockShading {
     lights: Vec<LightTerms>,
+    projected: Projected,
+}
+
+impl Default for BlockShading {
+    fn default() -> Self {
+        Self {
+            lights: Vec::new(),
+            projected: [(Vec3::ZERO, Vec3::ZERO); crate::geometry::PACKET],
+        }
+    }
 }
 
 /// One ray's terms into the block: the ambient term as its color, the lights' terms pending.
@@ -152,6 +161,10 @@ impl HitTerms for Later<'_> {
             .push(integrator.shadow_ray(surface, term.direction, term.distance));
     }
 }
+
+/// Each sphere hit of a block re-projected onto its sphere, with the outward normal there, by
+/// position in the block (see [`Integrator::shade_hit`]); entries of other hits mean nothing.
+type Projected = [(Vec3, Vec3); crate::geometry::PACKET];
 
 /// The surface where a camera ray hit: what the shader and the shadow rays need.
 struct Surface<'a> {
@@ -229,6 +242,19 @@ impl<K: Kernels> Integrator<'_, K> {
     /// that is (see [`Integrator::trace_object`]).
     #[inline(always)]
     pub fn color_of(&self, ray: &Ray, hit: Option<Hit>, counts: &mut RayCounts) -> (Vec3, u32) {
+        self.color_projected(ray, hit, None, counts)
+    }
+
+    /// [`Integrator::color_of`], with a sphere hit's `projected` point and normal (see
+    /// [`Integrator::shade_hit`]) when they are already known.
+    #[inline(always)]
+    fn color_projected(
+        &self,
+        ray: &Ray,
+        hit: Option<Hit>,
+        projected: Option<(Vec3, Vec3)>,
+        counts: &mut RayCounts,
+    ) -> (Vec3, u32) {
         counts.camera += 1;
         let Some(hit) = hit else {
             return (self.scene.background, 0);
@@ -240,7 +266,7 @@ impl<K: Kernels> Integrator<'_, K> {
                     color: Vec3::ZERO,
                     counts,
                 };
-                self.shade_hit(ray, hit, &mut terms);
+                self.shade_hit(ray, hit, projected, &mut terms);
                 terms.color
             }
         };
@@ -262,11 +288,13 @@ impl<K: Kernels> Integrator<'_, K> {
         lanes: &mut PacketLanes,
     ) {
         self.prefetch_surfaces(hits);
+        let projected = &mut shading.projected;
+        self.project_sphere_hits(rays, hits, projected);
         // Keeping the terms costs about as much per shadow ray as a ray through a BVH of one
         // node: only where packets can pay.
         if !self.traces_shadow_rays() || !self.geometry.shadow_packets_pay() {
             for k in 0..rays.len() {
-                colors[k] = self.color_of(&rays[k], hits[k], counts);
+                colors[k] = self.color_projected(&rays[k], hits[k], Some(projected[k]), counts);
             }
             return;
         }
@@ -289,7 +317,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 colors,
                 lights: &mut shading.lights,
             };
-            self.shade_hit(&rays[k], hit, &mut terms);
+            self.shade_hit(&rays[k], hit, Some(projected[k]), &mut terms);
         }
         // Each light's shadow rays as one packet (at most one a ray), then its visible terms
         // onto their rays.
@@ -307,6 +335,55 @@ impl<K: Kernels> Integrator<'_, K> {
                 if !blocked {
                     colors[ray as usize].0 += contribution;
                 }
+            }
+        }
+    }
+
+    /// Each sphere hit among `hits` (of `rays`) re-projected onto its sphere, with the outward
+    /// normal there, into `projected`, [`SPHERE_LANES`] hits at a time: one hit's square root
+    /// and division would hold up all of its shading, while the lanes' are in flight together.
+    #[inline(always)]
+    fn project_sphere_hits(&self, rays: &[Ray], hits: &[Option<Hit>], projected: &mut Projected) {
+        if self.geometry.first_sphere().is_none() {
+            return;
+        }
+        // Lanes past the hits of the last group keep earlier points; their answers go nowhere.
+        let mut lanes = SurfaceLanes {
+            center: [[0.0; SPHERE_LANES]; 3],
+            near: [[0.0; SPHERE_LANES]; 3],
+            radius: [0.0; SPHERE_LANES],
+        };
+        let mut at = [0usize; SPHERE_LANES];
+        let mut n = 0;
+        for k in 0..hits.len() {
+            let Some(Hit {
+                t,
+                kind: HitKind::Sphere(index),
+            }) = hits[k]
+            else {
+                continue;
+            };
+            let sphere = self.geometry.sphere(index);
+            let near = rays[k].at(t);
+            for axis in 0..3 {
+                lanes.center[axis][n] = f64::from(sphere.center[axis]);
+                lanes.near[axis][n] = f64::from(near[axis]);
+            }
+            lanes.radius[n] = f64::from(sphere.radius);
+            at[n] = k;
+            n += 1;
+            if n == SPHERE_LANES {
+                let surfaces = self.kernels.surface_points(&lanes);
+                for l in 0..SPHERE_LANES {
+                    projected[at[l]] = surfaces.lane(l);
+                }
+                n = 0;
+            }
+        }
+        if n > 0 {
+            let surfaces = self.kernels.surface_points(&lanes);
+            for l in 0..n {
+                projected[at[l]] = surfaces.lane(l);
             }
         }
     }
@@ -363,12 +440,25 @@ impl<K: Kernels> Integrator<'_, K> {
         }
     }
 
-    /// The shader's terms at a hit, into `terms`.
+    /// The shader's terms at a hit, into `terms`; on a sphere at `projected`, the hit point
+    /// re-projected onto it and the outward normal there, when they are already known.
     #[inline(always)]
-    fn shade_hit<T: HitTerms>(&self, ray: &Ray, hit: Hit, terms: &mut T) {
+    fn shade_hit<T: HitTerms>(
+        &self,
+        ray: &Ray,
+        hit: Hit,
+        projected: Option<(Vec3, Vec3)>,
+        terms: &mut T,
+    ) {
         let view = -ray.direction;
         let surface = match hit.kind {
-            HitKind::Sphere(index) => self.sphere_surface(ray, hit.t, index),
+            HitKind::Sphere(index) => {
+                let projected = match projected {
+                    Some(projected) => projected,
+                    None => self.geometry.sphere(index).surface_point(ray.at(hit.t)),
+                };
+                self.sphere_surface(ray, index, projected)
+            }
             HitKind::Triangle { index, b1, b2 } => self.triangle_surface(view, index, b1, b2),
         };
         if surface.material.maps.any() {
@@ -462,12 +552,12 @@ impl<K: Kernels> Integrator<'_, K> {
         self.shade_surface(surface, Some((normal, tangent)), view, &material, terms);
     }
 
-    /// The surface of sphere `index` where `ray` hit it at distance `t`.
+    /// The surface of sphere `index` where `ray` hit it, at the hit point re-projected onto
+    /// the sphere (more accurate than o + t·d) with the outward normal there, `projected`.
     #[inline(always)]
-    fn sphere_surface(&self, ray: &Ray, t: f32, index: u32) -> Surface<'_> {
+    fn sphere_surface(&self, ray: &Ray, index: u32, projected: (Vec3, Vec3)) -> Surface<'_> {
         let sphere = self.geometry.sphere(index);
-        // Re-projected onto the surface: more accurate than o + t·d.
-        let (point, mut normal) = sphere.surface_point(ray.at(t));
+        let (point, mut normal) = projected;
         if normal.dot(ray.direction) > 0.0 {
             normal = -normal;
         }

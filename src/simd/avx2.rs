@@ -15,7 +15,10 @@
 use std::arch::x86_64::*;
 
 use super::{from_lanes, to_lanes};
-use crate::geometry::{BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, WideNode, WideRay};
+use crate::geometry::{
+    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, SurfaceLanes, SurfacePoints, WideNode,
+    WideRay,
+};
 
 /// [`crate::geometry::wide_node_hits_portable`] for all eight children at once in AVX2 registers.
 #[inline(always)]
@@ -179,6 +182,46 @@ pub(super) unsafe fn lanes_triangle_avx2(
             best.found = to_lanes(_mm256_or_ps(found, take)).map(f32::to_bits);
         }
         _mm256_movemask_ps(_mm256_and_ps(any_zero, lane)) as u32
+    }
+}
+
+/// [`crate::geometry::surface_points_portable`] in AVX2 registers: four f64 lanes, with the
+/// same operations in the same order, each correctly rounded as the scalar ones are.
+#[inline(always)]
+// The axis runs over several arrays at once.
+#[allow(clippy::needless_range_loop)]
+pub(super) unsafe fn surface_points_avx2(lanes: &SurfaceLanes) -> SurfacePoints {
+    // SAFETY: the caller proves the CPU has AVX2 (see the module).
+    unsafe {
+        let load = |v: &[f64; 4]| _mm256_loadu_pd(v.as_ptr());
+        let mut f = [_mm256_setzero_pd(); 3];
+        for axis in 0..3 {
+            f[axis] = _mm256_sub_pd(load(&lanes.near[axis]), load(&lanes.center[axis]));
+        }
+        let squared = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(f[0], f[0]), _mm256_mul_pd(f[1], f[1])),
+            _mm256_mul_pd(f[2], f[2]),
+        );
+        let rcp = _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(squared));
+        // `is_finite() && > 0`: |rcp| below infinity (false for NaN) and rcp above zero.
+        let magnitude = _mm256_andnot_pd(_mm256_set1_pd(-0.0), rcp);
+        let normalized = _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_LT_OQ>(magnitude, _mm256_set1_pd(f64::INFINITY)),
+            _mm256_cmp_pd::<_CMP_GT_OQ>(rcp, _mm256_setzero_pd()),
+        );
+        let radius = load(&lanes.radius);
+        let mut out = SurfacePoints {
+            point: [[0.0; 4]; 3],
+            normal: [[0.0; 4]; 3],
+        };
+        for axis in 0..3 {
+            let fallback = _mm256_set1_pd(if axis == 2 { 1.0 } else { 0.0 });
+            let n = _mm256_blendv_pd(fallback, _mm256_mul_pd(f[axis], rcp), normalized);
+            let point = _mm256_add_pd(load(&lanes.center[axis]), _mm256_mul_pd(radius, n));
+            _mm_storeu_ps(out.point[axis].as_mut_ptr(), _mm256_cvtpd_ps(point));
+            _mm_storeu_ps(out.normal[axis].as_mut_ptr(), _mm256_cvtpd_ps(n));
+        }
+        out
     }
 }
 

@@ -36,7 +36,9 @@
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 
-use crate::geometry::{BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, WideNode, WideRay};
+use crate::geometry::{
+    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, SurfaceLanes, SurfacePoints, WideNode, WideRay,
+};
 
 /// An instruction set level of the traversal kernels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
@@ -182,6 +184,10 @@ pub trait Kernels: Copy {
         best: &mut LaneHits,
     ) -> u32;
 
+    /// Points near spheres re-projected onto them, with the outward normals there
+    /// ([`crate::geometry::surface_points_portable`]).
+    fn surface_points(self, lanes: &SurfaceLanes) -> SurfacePoints;
+
     /// Asks the CPU to bring `item`'s cache lines in ahead of its use (a hint: nothing at the
     /// portable level).
     fn prefetch<T: ?Sized>(self, item: &T);
@@ -217,6 +223,11 @@ impl Kernels for Portable {
         best: &mut LaneHits,
     ) -> u32 {
         crate::geometry::lanes_triangle_portable(rays, vertices, index, active, best)
+    }
+
+    #[inline(always)]
+    fn surface_points(self, lanes: &SurfaceLanes) -> SurfacePoints {
+        crate::geometry::surface_points_portable(lanes)
     }
 
     #[inline(always)]
@@ -277,6 +288,12 @@ macro_rules! avx2_kernels {
             ) -> u32 {
                 // SAFETY: as for `wide_node_hits`.
                 unsafe { avx2::lanes_triangle_avx2(rays, vertices, index, active, best) }
+            }
+
+            #[inline(always)]
+            fn surface_points(self, lanes: &SurfaceLanes) -> SurfacePoints {
+                // SAFETY: as for `wide_node_hits`.
+                unsafe { avx2::surface_points_avx2(lanes) }
             }
 
             #[inline(always)]
