@@ -123,10 +123,28 @@ fn reflected(
 fn specular_power(x: f32, p: f32) -> f32 {
     // The whole-number test by conversion, which every CPU does in one instruction.
     if (0.0..=1024.0).contains(&p) && (p as i32) as f32 == p {
-        x.powi(p as i32)
+        whole_power(x, p as u32)
     } else {
         libm::powf(x, p)
     }
+}
+
+/// `x^n` by repeated squaring, multiplying in the order of `f32::powi` (compiler-builtins'
+/// `__powisf2`, which it calls for an exponent known only at run time), so the bits are the
+/// same, but inlined: the call and its loop sat in the middle of every specular term.
+#[inline(always)]
+fn whole_power(x: f32, n: u32) -> f32 {
+    let mut power = if n & 1 != 0 { x } else { 1.0 };
+    let mut square = x;
+    let mut rest = n >> 1;
+    while rest != 0 {
+        square *= square;
+        if rest & 1 != 0 {
+            power *= square;
+        }
+        rest >>= 1;
+    }
+    power
 }
 
 /// What a front end answers for the shader: how much of a light reaches the point being shaded
@@ -569,6 +587,21 @@ mod tests {
                     "{x}^{p}: {a} vs {b}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn whole_powers_are_powi_to_the_bit() {
+        let mut x = 0.0f32;
+        while x <= 1.0 {
+            for n in 0..=1024 {
+                assert_eq!(
+                    whole_power(x, n).to_bits(),
+                    x.powi(n as i32).to_bits(),
+                    "{x}^{n}"
+                );
+            }
+            x += 0.0137;
         }
     }
 
