@@ -13,7 +13,8 @@ use crate::geometry::{
 };
 use crate::scene::Scene;
 use crate::shade::{
-    LightTerm, Material, ShadingTerms, ShadingVertex, shade_gouraud_terms, shade_terms,
+    Light, LightSample, LightTerm, Material, POINT_LANES, ShadingTerms, ShadingVertex,
+    TowardsLanes, shade_gouraud_terms, shade_terms,
 };
 use crate::simd::{Kernels, Portable};
 
@@ -60,6 +61,9 @@ trait HitTerms {
     fn ambient(&mut self, color: Vec3);
     /// A light's term at `surface`.
     fn light<K: Kernels>(&mut self, integrator: &Integrator<K>, surface: &Surface, term: LightTerm);
+    /// What light `index`, `light`, delivers at the hit's shading `point` (see
+    /// [`ShadingTerms::light_sample`]).
+    fn light_sample(&mut self, index: usize, light: &Light, point: Vec3) -> Option<LightSample>;
 }
 
 /// The shader's [`ShadingTerms`] at one surface (a struct rather than a closure, so that it is
@@ -80,12 +84,48 @@ impl<K: Kernels, T: HitTerms> ShadingTerms for AtSurface<'_, '_, K, T> {
     fn light(&mut self, term: LightTerm) {
         self.terms.light(self.integrator, self.surface, term);
     }
+
+    #[inline(always)]
+    fn light_sample(&mut self, index: usize, light: &Light, point: Vec3) -> Option<LightSample> {
+        self.terms.light_sample(index, light, point)
+    }
 }
 
-/// The color summed as the terms come, each light's times its shadow ray's visibility.
+/// Groups of [`POINT_LANES`] rays in a block.
+const POINT_GROUPS: usize = crate::geometry::PACKET / POINT_LANES;
+
+/// The direction and distance from each hit point of a block to one light, by position in the
+/// block (see [`Integrator::aim_at_lights`]).
+type Aims = [TowardsLanes; POINT_GROUPS];
+
+/// What a light delivers at hit `ray`'s shading `point`: from the direction and distance found
+/// ahead in `aims` (light by light, none for a light without a position), else
+/// [`Light::illuminate`].
+#[inline(always)]
+fn aimed_sample(
+    aims: &[Option<Aims>],
+    ray: usize,
+    index: usize,
+    light: &Light,
+    point: Vec3,
+) -> Option<LightSample> {
+    match aims.get(index) {
+        Some(Some(aims)) => {
+            let (direction, distance) = aims[ray / POINT_LANES].lane(ray % POINT_LANES)?;
+            light.arriving(direction, distance)
+        }
+        _ => light.illuminate(point),
+    }
+}
+
+/// The color summed as the terms come, each light's times its shadow ray's visibility; `ray`
+/// is the hit's position in its block, whose directions to the lights are `aims` (see
+/// [`aimed_sample`]).
 struct Now<'c> {
     color: Vec3,
     counts: &'c mut RayCounts,
+    ray: usize,
+    aims: &'c [Option<Aims>],
 }
 
 impl HitTerms for Now<'_> {
@@ -106,6 +146,11 @@ impl HitTerms for Now<'_> {
             self.color += v * term.contribution;
         }
     }
+
+    #[inline(always)]
+    fn light_sample(&mut self, index: usize, light: &Light, point: Vec3) -> Option<LightSample> {
+        aimed_sample(self.aims, self.ray, index, light, point)
+    }
 }
 
 /// One light's terms of a block's rays, in ray order, waiting for their shadow rays: one packet.
@@ -123,6 +168,7 @@ struct LightTerms {
 pub(super) struct BlockShading {
     lights: Vec<LightTerms>,
     projected: Projected,
+    aims: Vec<Option<Aims>>,
 }
 
 impl Default for BlockShading {
@@ -130,15 +176,18 @@ impl Default for BlockShading {
         Self {
             lights: Vec::new(),
             projected: [(Vec3::ZERO, Vec3::ZERO); crate::geometry::PACKET],
+            aims: Vec::new(),
         }
     }
 }
 
-/// One ray's terms into the block: the ambient term as its color, the lights' terms pending.
+/// One ray's terms into the block: the ambient term as its color, the lights' terms pending;
+/// the hit's directions to the lights are in `aims` (see [`aimed_sample`]).
 struct Later<'b> {
     ray: usize,
     colors: &'b mut [(Vec3, u32)],
     lights: &'b mut [LightTerms],
+    aims: &'b [Option<Aims>],
 }
 
 impl HitTerms for Later<'_> {
@@ -159,6 +208,11 @@ impl HitTerms for Later<'_> {
         light
             .shadows
             .push(integrator.shadow_ray(surface, term.direction, term.distance));
+    }
+
+    #[inline(always)]
+    fn light_sample(&mut self, index: usize, light: &Light, point: Vec3) -> Option<LightSample> {
+        aimed_sample(self.aims, self.ray, index, light, point)
     }
 }
 
@@ -242,17 +296,19 @@ impl<K: Kernels> Integrator<'_, K> {
     /// that is (see [`Integrator::trace_object`]).
     #[inline(always)]
     pub fn color_of(&self, ray: &Ray, hit: Option<Hit>, counts: &mut RayCounts) -> (Vec3, u32) {
-        self.color_projected(ray, hit, None, counts)
+        self.color_projected(ray, hit, None, (0, &[]), counts)
     }
 
     /// [`Integrator::color_of`], with a sphere hit's `projected` point and normal (see
-    /// [`Integrator::shade_hit`]) when they are already known.
+    /// [`Integrator::shade_hit`]) when they are already known, and the hit's position in its
+    /// block with the block's directions to the lights (see [`aimed_sample`]).
     #[inline(always)]
     fn color_projected(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
         projected: Option<(Vec3, Vec3)>,
+        (position, aims): (usize, &[Option<Aims>]),
         counts: &mut RayCounts,
     ) -> (Vec3, u32) {
         counts.camera += 1;
@@ -265,6 +321,8 @@ impl<K: Kernels> Integrator<'_, K> {
                 let mut terms = Now {
                     color: Vec3::ZERO,
                     counts,
+                    ray: position,
+                    aims,
                 };
                 self.shade_hit(ray, hit, projected, &mut terms);
                 terms.color
@@ -292,9 +350,19 @@ impl<K: Kernels> Integrator<'_, K> {
         self.project_sphere_hits(rays, hits, projected);
         // Keeping the terms costs about as much per shadow ray as a ray through a BVH of one
         // node: only where packets can pay.
-        if !self.traces_shadow_rays() || !self.geometry.shadow_packets_pay() {
+        let packets = self.traces_shadow_rays() && self.geometry.shadow_packets_pay();
+        // Where each light's term traces its shadow ray at once, that traversal hides the
+        // latency that aiming ahead would save, and aiming costs more than it gains.
+        if packets || !self.traces_shadow_rays() {
+            self.aim_at_lights(hits, projected, &mut shading.aims);
+        } else {
+            shading.aims.clear();
+        }
+        let aims = &shading.aims[..];
+        if !packets {
             for k in 0..rays.len() {
-                colors[k] = self.color_projected(&rays[k], hits[k], Some(projected[k]), counts);
+                let hit = (hits[k], Some(projected[k]));
+                colors[k] = self.color_projected(&rays[k], hit.0, hit.1, (k, aims), counts);
             }
             return;
         }
@@ -316,6 +384,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 ray: k,
                 colors,
                 lights: &mut shading.lights,
+                aims,
             };
             self.shade_hit(&rays[k], hit, Some(projected[k]), &mut terms);
         }
@@ -384,6 +453,60 @@ impl<K: Kernels> Integrator<'_, K> {
             let surfaces = self.kernels.surface_points(&lanes);
             for l in 0..n {
                 projected[at[l]] = surfaces.lane(l);
+            }
+        }
+    }
+
+    /// The direction and distance from each of `hits`' shading points (spheres' at their
+    /// `projected` points) to each light with a position, [`POINT_LANES`] hits at a time, into
+    /// `aims` (light by light; none for directional lights, and none at all without lights
+    /// that have a position). The square root and divisions of one hit would hold up all of
+    /// its shading; the lanes' are in flight together.
+    #[inline(always)]
+    fn aim_at_lights(
+        &self,
+        hits: &[Option<Hit>],
+        projected: &Projected,
+        aims: &mut Vec<Option<Aims>>,
+    ) {
+        let lights = &self.scene.lights;
+        let mut positioned = false;
+        for light in lights {
+            positioned |= light.position().is_some();
+        }
+        if !positioned {
+            aims.clear();
+            return;
+        }
+        // Lanes of misses keep zeros; their answers are never asked for.
+        let mut points = [[[0.0; POINT_LANES]; 3]; POINT_GROUPS];
+        for k in 0..hits.len() {
+            let point = match hits[k] {
+                None => continue,
+                Some(Hit {
+                    kind: HitKind::Sphere(_),
+                    ..
+                }) => projected[k].0,
+                Some(Hit {
+                    kind: HitKind::Triangle { index, b1, b2 },
+                    ..
+                }) => self.geometry.triangle(index).0.point(b1, b2),
+            };
+            let (group, lane) = (k / POINT_LANES, k % POINT_LANES);
+            for axis in 0..3 {
+                points[group][axis][lane] = point[axis];
+            }
+        }
+        let groups = hits.len().div_ceil(POINT_LANES);
+        aims.resize(lights.len(), None);
+        for i in 0..lights.len() {
+            let Some(position) = lights[i].position() else {
+                aims[i] = None;
+                continue;
+            };
+            let aim = aims[i].get_or_insert([TowardsLanes::default(); POINT_GROUPS]);
+            for g in 0..groups {
+                aim[g] = self.kernels.towards_lanes(&points[g], position);
             }
         }
     }

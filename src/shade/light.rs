@@ -148,32 +148,34 @@ impl Light {
     /// or at the light's own position).
     #[inline(always)]
     pub fn illuminate(&self, point: Vec3) -> Option<LightSample> {
+        let (direction, distance) = self.direction_from(point)?;
+        self.arriving(direction, distance)
+    }
+
+    /// The light arriving along the unit `direction` towards it from `distance` away, as
+    /// [`Light::direction_from`] gives them for a point: [`Light::illuminate`] for a front end
+    /// that found the direction and distance itself (several points at once, with
+    /// [`towards_lanes_portable`]'s arithmetic).
+    #[inline(always)]
+    pub fn arriving(&self, direction: Vec3, distance: f32) -> Option<LightSample> {
         match *self {
-            Light::Point {
-                position,
-                color,
-                falloff,
-            } => {
-                let (direction, distance) = towards(point, position)?;
-                Some(LightSample {
-                    direction,
-                    distance,
-                    color: color * falloff.factor(distance),
-                })
-            }
-            Light::Directional { direction, color } => Some(LightSample {
-                direction: -direction,
-                distance: f32::INFINITY,
+            Light::Point { color, falloff, .. } => Some(LightSample {
+                direction,
+                distance,
+                color: color * falloff.factor(distance),
+            }),
+            Light::Directional { color, .. } => Some(LightSample {
+                direction,
+                distance,
                 color,
             }),
             Light::Spot {
-                position,
                 direction: axis,
                 color,
                 cone,
                 falloff,
+                ..
             } => {
-                let (direction, distance) = towards(point, position)?;
                 let spot = cone.factor(axis.dot(-direction));
                 if spot <= 0.0 {
                     return None;
@@ -184,6 +186,15 @@ impl Light {
                     color: color * (spot * falloff.factor(distance)),
                 })
             }
+        }
+    }
+
+    /// Where the light is, for point and spot lights.
+    #[inline(always)]
+    pub fn position(&self) -> Option<Vec3> {
+        match *self {
+            Light::Point { position, .. } | Light::Spot { position, .. } => Some(position),
+            Light::Directional { .. } => None,
         }
     }
 
@@ -199,6 +210,63 @@ impl Light {
             Light::Directional { direction, .. } => Some((-direction, f32::INFINITY)),
         }
     }
+}
+
+/// How many points [`towards_lanes_portable`] takes at once: eight f32 lanes fill an AVX2
+/// register.
+pub const POINT_LANES: usize = 8;
+
+/// [`POINT_LANES`] points, component by component.
+pub type PointLanes = [[f32; POINT_LANES]; 3];
+
+/// From each of [`POINT_LANES`] points to one light position: the unit directions (component by
+/// component), the distances, and which lanes have a direction (a bit each; not where a point
+/// is at the light).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TowardsLanes {
+    /// Unit direction towards the light.
+    pub direction: PointLanes,
+    /// Distance to the light.
+    pub distance: [f32; POINT_LANES],
+    /// The lanes that have a direction.
+    pub valid: u32,
+}
+
+impl TowardsLanes {
+    /// Lane `l` as [`Light::direction_from`] gives it.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> Option<(Vec3, f32)> {
+        if (self.valid >> l) & 1 == 0 {
+            return None;
+        }
+        let d = &self.direction;
+        Some((Vec3::new(d[0][l], d[1][l], d[2][l]), self.distance[l]))
+    }
+}
+
+/// The unit direction and distance from each of `points` to `to`: [`towards`]'s arithmetic lane
+/// by lane, so each lane is what [`Light::direction_from`] gives for that point, to the bit.
+#[inline(always)]
+// The lane index runs over several arrays at once.
+#[allow(clippy::needless_range_loop)]
+pub fn towards_lanes_portable(points: &PointLanes, to: Vec3) -> TowardsLanes {
+    let mut out = TowardsLanes {
+        direction: [[0.0; POINT_LANES]; 3],
+        distance: [0.0; POINT_LANES],
+        valid: 0,
+    };
+    for l in 0..POINT_LANES {
+        let x = to.x - points[0][l];
+        let y = to.y - points[1][l];
+        let z = to.z - points[2][l];
+        let distance = ((x * x) + (y * y) + (z * z)).sqrt();
+        out.valid |= ((distance > 0.0 && distance.is_finite()) as u32) << l;
+        out.direction[0][l] = x / distance;
+        out.direction[1][l] = y / distance;
+        out.direction[2][l] = z / distance;
+        out.distance[l] = distance;
+    }
+    out
 }
 
 /// Unit direction and distance from `from` to `to`, `None` when they coincide.
@@ -268,5 +336,68 @@ mod tests {
         let s = light.illuminate(Vec3::ZERO).unwrap();
         assert_eq!(s.direction, Vec3::Y);
         assert!(s.distance.is_infinite());
+    }
+
+    /// Every level's `towards_lanes`.
+    struct Aim<'a>(&'a PointLanes, Vec3);
+
+    impl crate::simd::SimdWork for Aim<'_> {
+        type Output = TowardsLanes;
+        #[inline(always)]
+        fn run<K: crate::simd::Kernels>(self, kernels: K) -> TowardsLanes {
+            kernels.towards_lanes(self.0, self.1)
+        }
+    }
+
+    #[test]
+    fn directions_in_lanes_are_each_point_s_direction_from_at_every_level() {
+        let light = Light::Point {
+            position: Vec3::new(3.0, 6.0, 4.0),
+            color: Vec3::ONE,
+            falloff: Falloff::None,
+        };
+        let position = light.position().unwrap();
+        let mut state = 0x2545_f491u32;
+        let mut random = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        let mut valid = 0;
+        for group in 0..200 {
+            let mut points = [[0.0; POINT_LANES]; 3];
+            let mut expected = Vec::new();
+            for l in 0..POINT_LANES {
+                let scale = [1e-3, 1.0, 50.0, 1e4][(group + l) % 4];
+                let mut point = Vec3::new(random(), random(), random()) * scale;
+                if (group * POINT_LANES + l).is_multiple_of(17) {
+                    point = position;
+                }
+                for axis in 0..3 {
+                    points[axis][l] = point[axis];
+                }
+                expected.push(light.direction_from(point));
+            }
+            for simd in crate::simd::Simd::supported() {
+                let got = simd.dispatch(Aim(&points, position));
+                for (l, want) in expected.iter().enumerate() {
+                    let bits = |a: Option<(Vec3, f32)>| {
+                        a.map(|(d, t)| (d.to_array().map(f32::to_bits), t.to_bits()))
+                    };
+                    assert_eq!(
+                        bits(got.lane(l)),
+                        bits(*want),
+                        "{:?}, lane {l}",
+                        simd.level()
+                    );
+                }
+            }
+            valid += expected.iter().filter(|e| e.is_some()).count();
+        }
+        assert!(
+            valid > 1400 && valid < 1600,
+            "{valid} of 1600 points have a direction"
+        );
     }
 }

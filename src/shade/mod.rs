@@ -25,7 +25,10 @@ mod material;
 mod phong;
 mod texture;
 
-pub use light::{Falloff, Light, LightSample, SpotCone};
+pub use light::{
+    Falloff, Light, LightSample, POINT_LANES, PointLanes, SpotCone, TowardsLanes,
+    towards_lanes_portable,
+};
 pub use material::Material;
 pub use phong::{
     LightTerm, ShadingTerms, ShadingVertex, Visibility, shade, shade_gouraud, shade_gouraud_terms,

@@ -188,6 +188,14 @@ pub trait ShadingTerms {
     fn ambient(&mut self, color: Vec3);
     /// One light's term.
     fn light(&mut self, term: LightTerm);
+    /// What light `index` of the list, `light`, delivers at `point`: [`Light::illuminate`],
+    /// unless the front end found the light's direction and distance there itself (then
+    /// [`Light::arriving`] of them).
+    #[inline(always)]
+    fn light_sample(&mut self, index: usize, light: &Light, point: Vec3) -> Option<LightSample> {
+        let _ = index;
+        light.illuminate(point)
+    }
 }
 
 /// The sum of the terms, each light's times its visibility, as they come.
@@ -290,7 +298,7 @@ fn light_terms(
     terms: &mut impl ShadingTerms,
 ) {
     for (index, light) in lights.iter().enumerate() {
-        let Some(sample) = light.illuminate(point) else {
+        let Some(sample) = terms.light_sample(index, light, point) else {
             continue;
         };
         let contribution = reflected(material, normal, view, &sample, lobe);

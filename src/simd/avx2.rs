@@ -14,11 +14,14 @@
 
 use std::arch::x86_64::*;
 
+use glam::Vec3;
+
 use super::{from_lanes, to_lanes};
 use crate::geometry::{
     BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, SurfaceLanes, SurfacePoints, WideNode,
     WideRay,
 };
+use crate::shade::{PointLanes, TowardsLanes};
 
 /// [`crate::geometry::wide_node_hits_portable`] for all eight children at once in AVX2 registers.
 #[inline(always)]
@@ -222,6 +225,37 @@ pub(super) unsafe fn surface_points_avx2(lanes: &SurfaceLanes) -> SurfacePoints 
             _mm_storeu_ps(out.normal[axis].as_mut_ptr(), _mm256_cvtpd_ps(n));
         }
         out
+    }
+}
+
+/// [`crate::shade::towards_lanes_portable`] in AVX2 registers, the same operations in the same
+/// order, each correctly rounded as the scalar ones are.
+#[inline(always)]
+pub(super) unsafe fn towards_lanes_avx2(points: &PointLanes, to: Vec3) -> TowardsLanes {
+    // SAFETY: the caller proves the CPU has AVX2 (see the module).
+    unsafe {
+        let x = _mm256_sub_ps(_mm256_set1_ps(to.x), from_lanes(points[0]));
+        let y = _mm256_sub_ps(_mm256_set1_ps(to.y), from_lanes(points[1]));
+        let z = _mm256_sub_ps(_mm256_set1_ps(to.z), from_lanes(points[2]));
+        let distance = _mm256_sqrt_ps(_mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
+            _mm256_mul_ps(z, z),
+        ));
+        // `> 0 && is_finite()`: above zero and |distance| below infinity (false for NaN).
+        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), distance);
+        let valid = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(distance, _mm256_setzero_ps()),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY)),
+        );
+        TowardsLanes {
+            direction: [
+                to_lanes(_mm256_div_ps(x, distance)),
+                to_lanes(_mm256_div_ps(y, distance)),
+                to_lanes(_mm256_div_ps(z, distance)),
+            ],
+            distance: to_lanes(distance),
+            valid: _mm256_movemask_ps(valid) as u32,
+        }
     }
 }
 

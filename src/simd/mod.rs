@@ -36,9 +36,12 @@
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 
+use glam::Vec3;
+
 use crate::geometry::{
     BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, SurfaceLanes, SurfacePoints, WideNode, WideRay,
 };
+use crate::shade::{PointLanes, TowardsLanes};
 
 /// An instruction set level of the traversal kernels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
@@ -188,6 +191,10 @@ pub trait Kernels: Copy {
     /// ([`crate::geometry::surface_points_portable`]).
     fn surface_points(self, lanes: &SurfaceLanes) -> SurfacePoints;
 
+    /// The unit directions and distances from eight points to one light position
+    /// ([`crate::shade::towards_lanes_portable`]).
+    fn towards_lanes(self, points: &PointLanes, to: Vec3) -> TowardsLanes;
+
     /// Asks the CPU to bring `item`'s cache lines in ahead of its use (a hint: nothing at the
     /// portable level).
     fn prefetch<T: ?Sized>(self, item: &T);
@@ -228,6 +235,11 @@ impl Kernels for Portable {
     #[inline(always)]
     fn surface_points(self, lanes: &SurfaceLanes) -> SurfacePoints {
         crate::geometry::surface_points_portable(lanes)
+    }
+
+    #[inline(always)]
+    fn towards_lanes(self, points: &PointLanes, to: Vec3) -> TowardsLanes {
+        crate::shade::towards_lanes_portable(points, to)
     }
 
     #[inline(always)]
@@ -294,6 +306,12 @@ macro_rules! avx2_kernels {
             fn surface_points(self, lanes: &SurfaceLanes) -> SurfacePoints {
                 // SAFETY: as for `wide_node_hits`.
                 unsafe { avx2::surface_points_avx2(lanes) }
+            }
+
+            #[inline(always)]
+            fn towards_lanes(self, points: &PointLanes, to: Vec3) -> TowardsLanes {
+                // SAFETY: as for `wide_node_hits`.
+                unsafe { avx2::towards_lanes_avx2(points, to) }
             }
 
             #[inline(always)]
