@@ -167,7 +167,7 @@ struct LightTerms {
 /// packet as they come, and each ray's terms are still summed in the lights' order).
 pub(super) struct BlockShading {
     lights: Vec<LightTerms>,
-    projected: Projected,
+    ahead: Ahead,
     aims: Vec<Option<Aims>>,
 }
 
@@ -175,7 +175,7 @@ impl Default for BlockShading {
     fn default() -> Self {
         Self {
             lights: Vec::new(),
-            projected: [(Vec3::ZERO, Vec3::ZERO); crate::geometry::PACKET],
+            ahead: [(Vec3::ZERO, Vec3::ZERO); crate::geometry::PACKET],
             aims: Vec::new(),
         }
     }
@@ -216,9 +216,12 @@ impl HitTerms for Later<'_> {
     }
 }
 
-/// Each sphere hit of a block re-projected onto its sphere, with the outward normal there, by
-/// position in the block (see [`Integrator::shade_hit`]); entries of other hits mean nothing.
-type Projected = [(Vec3, Vec3); crate::geometry::PACKET];
+/// What the shading of each hit of a block needs that was found for all of them ahead, by
+/// position in the block: a sphere hit's point re-projected onto the sphere and the outward
+/// normal there ([`Integrator::project_sphere_hits`]), a triangle hit's unit geometric normal
+/// and, on a Phong-shaded mesh, its unit shading normal ([`Integrator::orient_triangle_hits`]).
+/// Entries of misses mean nothing.
+type Ahead = [(Vec3, Vec3); crate::geometry::PACKET];
 
 /// The surface where a camera ray hit: what the shader and the shadow rays need.
 struct Surface<'a> {
@@ -299,15 +302,15 @@ impl<K: Kernels> Integrator<'_, K> {
         self.color_projected(ray, hit, None, (0, &[]), counts)
     }
 
-    /// [`Integrator::color_of`], with a sphere hit's `projected` point and normal (see
-    /// [`Integrator::shade_hit`]) when they are already known, and the hit's position in its
-    /// block with the block's directions to the lights (see [`aimed_sample`]).
+    /// [`Integrator::color_of`], with the hit's [`Ahead`] vectors when they are already known,
+    /// and its position in its block with the block's directions to the lights (see
+    /// [`aimed_sample`]).
     #[inline(always)]
     fn color_projected(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
-        projected: Option<(Vec3, Vec3)>,
+        ahead: Option<(Vec3, Vec3)>,
         (position, aims): (usize, &[Option<Aims>]),
         counts: &mut RayCounts,
     ) -> (Vec3, u32) {
@@ -324,7 +327,7 @@ impl<K: Kernels> Integrator<'_, K> {
                     ray: position,
                     aims,
                 };
-                self.shade_hit(ray, hit, projected, &mut terms);
+                self.shade_hit(ray, hit, ahead, &mut terms);
                 terms.color
             }
         };
@@ -346,22 +349,23 @@ impl<K: Kernels> Integrator<'_, K> {
         lanes: &mut PacketLanes,
     ) {
         self.prefetch_surfaces(hits);
-        let projected = &mut shading.projected;
-        self.project_sphere_hits(rays, hits, projected);
+        let ahead = &mut shading.ahead;
+        self.project_sphere_hits(rays, hits, ahead);
+        self.orient_triangle_hits(rays, hits, ahead);
         // Keeping the terms costs about as much per shadow ray as a ray through a BVH of one
         // node: only where packets can pay.
         let packets = self.traces_shadow_rays() && self.geometry.shadow_packets_pay();
         // Where each light's term traces its shadow ray at once, that traversal hides the
         // latency that aiming ahead would save, and aiming costs more than it gains.
         if packets || !self.traces_shadow_rays() {
-            self.aim_at_lights(hits, projected, &mut shading.aims);
+            self.aim_at_lights(hits, ahead, &mut shading.aims);
         } else {
             shading.aims.clear();
         }
         let aims = &shading.aims[..];
         if !packets {
             for k in 0..rays.len() {
-                let hit = (hits[k], Some(projected[k]));
+                let hit = (hits[k], Some(ahead[k]));
                 colors[k] = self.color_projected(&rays[k], hit.0, hit.1, (k, aims), counts);
             }
             return;
@@ -386,7 +390,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 lights: &mut shading.lights,
                 aims,
             };
-            self.shade_hit(&rays[k], hit, Some(projected[k]), &mut terms);
+            self.shade_hit(&rays[k], hit, Some(ahead[k]), &mut terms);
         }
         // Each light's shadow rays as one packet (at most one a ray), then its visible terms
         // onto their rays.
@@ -409,10 +413,10 @@ impl<K: Kernels> Integrator<'_, K> {
     }
 
     /// Each sphere hit among `hits` (of `rays`) re-projected onto its sphere, with the outward
-    /// normal there, into `projected`, [`SPHERE_LANES`] hits at a time: one hit's square root
+    /// normal there, into `ahead`, [`SPHERE_LANES`] hits at a time: one hit's square root
     /// and division would hold up all of its shading, while the lanes' are in flight together.
     #[inline(always)]
-    fn project_sphere_hits(&self, rays: &[Ray], hits: &[Option<Hit>], projected: &mut Projected) {
+    fn project_sphere_hits(&self, rays: &[Ray], hits: &[Option<Hit>], ahead: &mut Ahead) {
         if self.geometry.first_sphere().is_none() {
             return;
         }
@@ -444,7 +448,7 @@ impl<K: Kernels> Integrator<'_, K> {
             if n == SPHERE_LANES {
                 let surfaces = self.kernels.surface_points(&lanes);
                 for l in 0..SPHERE_LANES {
-                    projected[at[l]] = surfaces.lane(l);
+                    ahead[at[l]] = surfaces.lane(l);
                 }
                 n = 0;
             }
@@ -452,23 +456,106 @@ impl<K: Kernels> Integrator<'_, K> {
         if n > 0 {
             let surfaces = self.kernels.surface_points(&lanes);
             for l in 0..n {
-                projected[at[l]] = surfaces.lane(l);
+                ahead[at[l]] = surfaces.lane(l);
+            }
+        }
+    }
+
+    /// Each triangle hit's unit geometric normal among `hits` (of `rays`), and on Phong-shaded
+    /// meshes its unit shading normal (the vertex normals interpolated on the viewer's side),
+    /// into `ahead`, [`POINT_LANES`] hits at a time: as the sphere hits' projection, so that
+    /// one hit's square root and division do not hold up its shading.
+    #[inline(always)]
+    // Group and lane indices run over several arrays at once.
+    #[allow(clippy::needless_range_loop)]
+    fn orient_triangle_hits(&self, rays: &[Ray], hits: &[Option<Hit>], ahead: &mut Ahead) {
+        if self.geometry.counts().1 == 0 {
+            return;
+        }
+        // Lanes of other hits keep zeros; their answers are never read.
+        let mut raw = [[[0.0; POINT_LANES]; 3]; POINT_GROUPS];
+        let mut triangles = 0u64;
+        for k in 0..hits.len() {
+            let Some(Hit {
+                kind: HitKind::Triangle { index, .. },
+                ..
+            }) = hits[k]
+            else {
+                continue;
+            };
+            let n = self.geometry.triangle(index).0.normal();
+            for axis in 0..3 {
+                raw[k / POINT_LANES][axis][k % POINT_LANES] = n[axis];
+            }
+            triangles |= 1 << k;
+        }
+        if triangles == 0 {
+            return;
+        }
+        let mut smooth = [[[0.0; POINT_LANES]; 3]; POINT_GROUPS];
+        let mut smooth_hits = 0u64;
+        for g in 0..hits.len().div_ceil(POINT_LANES) {
+            if (triangles >> (g * POINT_LANES)) & 0xff == 0 {
+                continue;
+            }
+            let (unit, _) = self.kernels.normalize_lanes(&raw[g]);
+            for l in 0..POINT_LANES {
+                let k = g * POINT_LANES + l;
+                if (triangles >> k) & 1 == 0 {
+                    continue;
+                }
+                let ng = Vec3::new(unit[0][l], unit[1][l], unit[2][l]);
+                ahead[k].0 = ng;
+                let Some(Hit {
+                    kind: HitKind::Triangle { index, b1, b2 },
+                    ..
+                }) = hits[k]
+                else {
+                    continue;
+                };
+                let info = self.geometry.triangle_info(index);
+                let mesh = &self.scene.meshes[info.mesh as usize];
+                if mesh.shading != Shading::Smooth {
+                    continue;
+                }
+                let sign = facing_sign(ng, -rays[k].direction);
+                let normals = signed_normals(mesh, info.face, sign);
+                let n = interpolated(normals, barycentric_weights(b1, b2));
+                for axis in 0..3 {
+                    smooth[g][axis][l] = n[axis];
+                }
+                smooth_hits |= 1 << k;
+            }
+        }
+        for g in 0..hits.len().div_ceil(POINT_LANES) {
+            let lanes = (smooth_hits >> (g * POINT_LANES)) as u32 & 0xff;
+            if lanes == 0 {
+                continue;
+            }
+            let (unit, valid) = self.kernels.normalize_lanes(&smooth[g]);
+            for l in 0..POINT_LANES {
+                if (lanes >> l) & 1 == 0 {
+                    continue;
+                }
+                let k = g * POINT_LANES + l;
+                // `normalize_or`'s fallback: the geometric normal on the viewer's side.
+                let ng = ahead[k].0;
+                ahead[k].1 = if (valid >> l) & 1 != 0 {
+                    Vec3::new(unit[0][l], unit[1][l], unit[2][l])
+                } else {
+                    facing_sign(ng, -rays[k].direction) * ng
+                };
             }
         }
     }
 
     /// The direction and distance from each of `hits`' shading points (spheres' at their
-    /// `projected` points) to each light with a position, [`POINT_LANES`] hits at a time, into
+    /// re-projected points in `ahead`) to each light with a position, [`POINT_LANES`] hits at a time, into
     /// `aims` (light by light; none for directional lights, and none at all without lights
     /// that have a position). The square root and divisions of one hit would hold up all of
     /// its shading; the lanes' are in flight together.
     #[inline(always)]
-    fn aim_at_lights(
-        &self,
-        hits: &[Option<Hit>],
-        projected: &Projected,
-        aims: &mut Vec<Option<Aims>>,
-    ) {
+    fn aim_at_lights(&self, hits: &[Option<Hit>], ahead: &Ahead, aims: &mut Vec<Option<Aims>>) {
         let lights = &self.scene.lights;
         let mut positioned = false;
         for light in lights {
@@ -486,7 +573,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 Some(Hit {
                     kind: HitKind::Sphere(_),
                     ..
-                }) => projected[k].0,
+                }) => ahead[k].0,
                 Some(Hit {
                     kind: HitKind::Triangle { index, b1, b2 },
                     ..
@@ -563,26 +650,28 @@ impl<K: Kernels> Integrator<'_, K> {
         }
     }
 
-    /// The shader's terms at a hit, into `terms`; on a sphere at `projected`, the hit point
-    /// re-projected onto it and the outward normal there, when they are already known.
+    /// The shader's terms at a hit, into `terms`, with the hit's [`Ahead`] vectors when they
+    /// are already known.
     #[inline(always)]
     fn shade_hit<T: HitTerms>(
         &self,
         ray: &Ray,
         hit: Hit,
-        projected: Option<(Vec3, Vec3)>,
+        ahead: Option<(Vec3, Vec3)>,
         terms: &mut T,
     ) {
         let view = -ray.direction;
         let surface = match hit.kind {
             HitKind::Sphere(index) => {
-                let projected = match projected {
+                let projected = match ahead {
                     Some(projected) => projected,
                     None => self.geometry.sphere(index).surface_point(ray.at(hit.t)),
                 };
                 self.sphere_surface(ray, index, projected)
             }
-            HitKind::Triangle { index, b1, b2 } => self.triangle_surface(view, index, b1, b2),
+            HitKind::Triangle { index, b1, b2 } => {
+                self.triangle_surface(view, index, (b1, b2), ahead)
+            }
         };
         if surface.material.maps.any() {
             let (uv, tangents) = self.parameterization(ray, hit);
@@ -696,14 +785,25 @@ impl<K: Kernels> Integrator<'_, K> {
         }
     }
 
-    /// The surface of triangle `index` at barycentric weights `b1`, `b2`, seen from `view`.
+    /// The surface of triangle `index` at barycentric weights `b1`, `b2`, seen from `view`,
+    /// with its unit normals `oriented` when they are already known (see
+    /// [`Integrator::orient_triangle_hits`]).
     #[inline(always)]
-    fn triangle_surface(&self, view: Vec3, index: u32, b1: f32, b2: f32) -> Surface<'_> {
+    fn triangle_surface(
+        &self,
+        view: Vec3,
+        index: u32,
+        (b1, b2): (f32, f32),
+        oriented: Option<(Vec3, Vec3)>,
+    ) -> Surface<'_> {
         let (triangle, info) = self.geometry.triangle(index);
         let mesh = &self.scene.meshes[info.mesh as usize];
         let point = triangle.point(b1, b2);
-        let ng = triangle.normal().normalize();
-        let sign = if ng.dot(view) < 0.0 { -1.0 } else { 1.0 };
+        let ng = match oriented {
+            Some((ng, _)) => ng,
+            None => triangle.normal().normalize(),
+        };
+        let sign = facing_sign(ng, view);
         let geometric_normal = sign * ng;
         let [v0, v1, v2] = triangle.vertices;
         let mut surface = Surface {
@@ -718,8 +818,8 @@ impl<K: Kernels> Integrator<'_, K> {
         if mesh.shading == Shading::Flat {
             return surface;
         }
-        let weights = [1.0 - b1 - b2, b1, b2];
-        let normals = mesh.face_normals(info.face as usize).map(|n| sign * n);
+        let weights = barycentric_weights(b1, b2);
+        let normals = signed_normals(mesh, info.face, sign);
         if self.terminator_fix {
             surface.shadow_origin =
                 shadow_terminator_origin(point, triangle.vertices, normals, weights);
@@ -733,9 +833,10 @@ impl<K: Kernels> Integrator<'_, K> {
             surface.gouraud = Some((vertices, weights));
             return surface;
         }
-        let interpolated =
-            weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2];
-        let normal = interpolated.normalize_or(geometric_normal);
+        let normal = match oriented {
+            Some((_, normal)) => normal,
+            None => interpolated(normals, weights).normalize_or(geometric_normal),
+        };
         surface.normal = if normal.dot(view) < 0.0 {
             -normal
         } else {
@@ -780,6 +881,31 @@ impl<K: Kernels> Integrator<'_, K> {
         };
         Ray::new(start, direction, tmax)
     }
+}
+
+/// +1 where the unit normal `ng` faces the viewer along `view`, else −1.
+#[inline(always)]
+fn facing_sign(ng: Vec3, view: Vec3) -> f32 {
+    if ng.dot(view) < 0.0 { -1.0 } else { 1.0 }
+}
+
+/// The weights of a triangle's vertices at barycentric coordinates `b1`, `b2`.
+#[inline(always)]
+fn barycentric_weights(b1: f32, b2: f32) -> [f32; 3] {
+    [1.0 - b1 - b2, b1, b2]
+}
+
+/// The vertex normals of `mesh`'s face `face` times `sign`.
+#[inline(always)]
+fn signed_normals(mesh: &crate::geometry::Mesh, face: u32, sign: f32) -> [Vec3; 3] {
+    let [a, b, c] = mesh.face_normals(face as usize);
+    [sign * a, sign * b, sign * c]
+}
+
+/// The vertex `normals` interpolated with `weights` (not normalized).
+#[inline(always)]
+fn interpolated(normals: [Vec3; 3], weights: [f32; 3]) -> Vec3 {
+    weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2]
 }
 
 /// The BVH position of the triangle `hit` met, if it met one.

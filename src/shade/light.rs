@@ -269,6 +269,26 @@ pub fn towards_lanes_portable(points: &PointLanes, to: Vec3) -> TowardsLanes {
     out
 }
 
+/// Each of [`POINT_LANES`] vectors (component by component) scaled to unit length as glam's
+/// `normalize` and `normalize_or` do it, `v · (1 / √(v·v))`, and which lanes that leaves
+/// finite (a bit each; `normalize_or` takes its fallback in the others), to the bit.
+#[inline(always)]
+// The lane index runs over several arrays at once.
+#[allow(clippy::needless_range_loop)]
+pub fn normalize_lanes_portable(v: &PointLanes) -> (PointLanes, u32) {
+    let mut out = [[0.0; POINT_LANES]; 3];
+    let mut valid = 0;
+    for l in 0..POINT_LANES {
+        let (x, y, z) = (v[0][l], v[1][l], v[2][l]);
+        let rcp = 1.0 / ((x * x) + (y * y) + (z * z)).sqrt();
+        valid |= ((rcp.is_finite() && rcp > 0.0) as u32) << l;
+        out[0][l] = x * rcp;
+        out[1][l] = y * rcp;
+        out[2][l] = z * rcp;
+    }
+    (out, valid)
+}
+
 /// Unit direction and distance from `from` to `to`, `None` when they coincide.
 #[inline(always)]
 fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f32)> {
@@ -399,5 +419,63 @@ mod tests {
             valid > 1400 && valid < 1600,
             "{valid} of 1600 points have a direction"
         );
+    }
+
+    /// Every level's `normalize_lanes`.
+    struct Normalize<'a>(&'a PointLanes);
+
+    impl crate::simd::SimdWork for Normalize<'_> {
+        type Output = (PointLanes, u32);
+        #[inline(always)]
+        fn run<K: crate::simd::Kernels>(self, kernels: K) -> (PointLanes, u32) {
+            kernels.normalize_lanes(self.0)
+        }
+    }
+
+    #[test]
+    fn normalized_lanes_are_glam_s_normalize_or_at_every_level() {
+        let mut state = 0x9e37_79b9u32;
+        let mut random = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        let fallback = Vec3::new(0.25, -0.5, 2.0);
+        let mut fallbacks = 0;
+        for group in 0..200 {
+            let mut v = [[0.0; POINT_LANES]; 3];
+            let mut expected = Vec::new();
+            for l in 0..POINT_LANES {
+                let scale = [1e-23, 1e-3, 1.0, 1e5, 1e20][(group + l) % 5];
+                let mut vector = Vec3::new(random(), random(), random()) * scale;
+                if (group * POINT_LANES + l).is_multiple_of(23) {
+                    vector = Vec3::ZERO;
+                }
+                for axis in 0..3 {
+                    v[axis][l] = vector[axis];
+                }
+                expected.push(vector.normalize_or(fallback));
+            }
+            for simd in crate::simd::Simd::supported() {
+                let (unit, valid) = simd.dispatch(Normalize(&v));
+                for (l, want) in expected.iter().enumerate() {
+                    let got = if (valid >> l) & 1 != 0 {
+                        Vec3::new(unit[0][l], unit[1][l], unit[2][l])
+                    } else {
+                        fallback
+                    };
+                    assert_eq!(
+                        got.to_array().map(f32::to_bits),
+                        want.to_array().map(f32::to_bits),
+                        "{:?}, lane {l}",
+                        simd.level()
+                    );
+                }
+            }
+            fallbacks += expected.iter().filter(|&&e| e == fallback).count();
+        }
+        // Zero vectors and those whose squared length underflows or overflows take it.
+        assert!(fallbacks > 400 && fallbacks < 900, "{fallbacks} fallbacks");
     }
 }

@@ -27,7 +27,7 @@ mod texture;
 
 pub use light::{
     Falloff, Light, LightSample, POINT_LANES, PointLanes, SpotCone, TowardsLanes,
-    towards_lanes_portable,
+    normalize_lanes_portable, towards_lanes_portable,
 };
 pub use material::Material;
 pub use phong::{

@@ -259,6 +259,35 @@ pub(super) unsafe fn towards_lanes_avx2(points: &PointLanes, to: Vec3) -> Toward
     }
 }
 
+/// [`crate::shade::normalize_lanes_portable`] in AVX2 registers, the same operations in the
+/// same order.
+#[inline(always)]
+pub(super) unsafe fn normalize_lanes_avx2(v: &PointLanes) -> (PointLanes, u32) {
+    // SAFETY: the caller proves the CPU has AVX2 (see the module).
+    unsafe {
+        let (x, y, z) = (from_lanes(v[0]), from_lanes(v[1]), from_lanes(v[2]));
+        let squared = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
+            _mm256_mul_ps(z, z),
+        );
+        let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(squared));
+        // `is_finite() && > 0`, as in `surface_points_avx2`.
+        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), rcp);
+        let valid = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY)),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
+        );
+        (
+            [
+                to_lanes(_mm256_mul_ps(x, rcp)),
+                to_lanes(_mm256_mul_ps(y, rcp)),
+                to_lanes(_mm256_mul_ps(z, rcp)),
+            ],
+            _mm256_movemask_ps(valid) as u32,
+        )
+    }
+}
+
 /// Prefetches every cache line of `item` into all cache levels. An SSE instruction, which every
 /// x86-64 CPU has: unlike the kernels above it needs no AVX2, so it is a safe function.
 #[inline(always)]

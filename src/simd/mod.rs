@@ -195,6 +195,10 @@ pub trait Kernels: Copy {
     /// ([`crate::shade::towards_lanes_portable`]).
     fn towards_lanes(self, points: &PointLanes, to: Vec3) -> TowardsLanes;
 
+    /// Eight vectors scaled to unit length, and which lanes that leaves finite
+    /// ([`crate::shade::normalize_lanes_portable`]).
+    fn normalize_lanes(self, v: &PointLanes) -> (PointLanes, u32);
+
     /// Asks the CPU to bring `item`'s cache lines in ahead of its use (a hint: nothing at the
     /// portable level).
     fn prefetch<T: ?Sized>(self, item: &T);
@@ -240,6 +244,11 @@ impl Kernels for Portable {
     #[inline(always)]
     fn towards_lanes(self, points: &PointLanes, to: Vec3) -> TowardsLanes {
         crate::shade::towards_lanes_portable(points, to)
+    }
+
+    #[inline(always)]
+    fn normalize_lanes(self, v: &PointLanes) -> (PointLanes, u32) {
+        crate::shade::normalize_lanes_portable(v)
     }
 
     #[inline(always)]
@@ -312,6 +321,12 @@ macro_rules! avx2_kernels {
             fn towards_lanes(self, points: &PointLanes, to: Vec3) -> TowardsLanes {
                 // SAFETY: as for `wide_node_hits`.
                 unsafe { avx2::towards_lanes_avx2(points, to) }
+            }
+
+            #[inline(always)]
+            fn normalize_lanes(self, v: &PointLanes) -> (PointLanes, u32) {
+                // SAFETY: as for `wide_node_hits`.
+                unsafe { avx2::normalize_lanes_avx2(v) }
             }
 
             #[inline(always)]
