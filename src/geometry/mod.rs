@@ -39,7 +39,7 @@ pub use sphere::{
 pub use triangle::{PackedTriangle, RayShear, Triangle};
 pub use wide::{WideBvh, WideNode, WideRay, wide_node_hits_portable};
 
-/// A deterministic xorshift generator of numbers in [−1, 1], for the geometry tests.
+/// A deterministic xorshift generator of numbers in [−1, 1], for tests.
 #[cfg(test)]
 pub(crate) fn test_random(mut state: u32) -> impl FnMut() -> f32 {
     move || {

@@ -377,13 +377,7 @@ mod tests {
             falloff: Falloff::None,
         };
         let position = light.position().unwrap();
-        let mut state = 0x2545_f491u32;
-        let mut random = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state as f32 / u32::MAX as f32 * 2.0 - 1.0
-        };
+        let mut random = crate::geometry::test_random(0x2545_f491);
         let mut valid = 0;
         for group in 0..200 {
             let mut points = [[0.0; POINT_LANES]; 3];
@@ -434,13 +428,7 @@ mod tests {
 
     #[test]
     fn normalized_lanes_are_glam_s_normalize_or_at_every_level() {
-        let mut state = 0x9e37_79b9u32;
-        let mut random = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state as f32 / u32::MAX as f32 * 2.0 - 1.0
-        };
+        let mut random = crate::geometry::test_random(0x9e37_79b9);
         let fallback = Vec3::new(0.25, -0.5, 2.0);
         let mut fallbacks = 0;
         for group in 0..200 {
