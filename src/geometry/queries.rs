@@ -142,12 +142,6 @@ impl Geometry {
         )
     }
 
-    /// The sphere at BVH position 0, if there are spheres.
-    #[inline(always)]
-    pub fn first_sphere(&self) -> Option<&Sphere> {
-        self.spheres.as_ref().map(|s| s.get(0))
-    }
-
     /// The sphere at a BVH position from a [`Hit`].
     #[inline(always)]
     pub fn sphere(&self, index: u32) -> &Sphere {

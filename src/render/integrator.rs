@@ -164,7 +164,8 @@ struct LightTerms {
 
 /// What shading a block needs besides its rays, kept from block to block so that it allocates
 /// once: the terms of each light (light after light, so that each light's shadow rays are one
-/// packet as they come, and each ray's terms are still summed in the lights' order).
+/// packet as they come, and each ray's terms are still summed in the lights' order), and what
+/// is found for all of the block's hits before they are shaded.
 pub(super) struct BlockShading {
     lights: Vec<LightTerms>,
     ahead: Ahead,
@@ -299,14 +300,14 @@ impl<K: Kernels> Integrator<'_, K> {
     /// that is (see [`Integrator::trace_object`]).
     #[inline(always)]
     pub fn color_of(&self, ray: &Ray, hit: Option<Hit>, counts: &mut RayCounts) -> (Vec3, u32) {
-        self.color_projected(ray, hit, None, (0, &[]), counts)
+        self.color_ahead(ray, hit, None, (0, &[]), counts)
     }
 
     /// [`Integrator::color_of`], with the hit's [`Ahead`] vectors when they are already known,
     /// and its position in its block with the block's directions to the lights (see
     /// [`aimed_sample`]).
     #[inline(always)]
-    fn color_projected(
+    fn color_ahead(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
@@ -365,8 +366,8 @@ impl<K: Kernels> Integrator<'_, K> {
         let aims = &shading.aims[..];
         if !packets {
             for k in 0..rays.len() {
-                let hit = (hits[k], Some(ahead[k]));
-                colors[k] = self.color_projected(&rays[k], hit.0, hit.1, (k, aims), counts);
+                let ray = &rays[k];
+                colors[k] = self.color_ahead(ray, hits[k], Some(ahead[k]), (k, aims), counts);
             }
             return;
         }
@@ -417,7 +418,7 @@ impl<K: Kernels> Integrator<'_, K> {
     /// and division would hold up all of its shading, while the lanes' are in flight together.
     #[inline(always)]
     fn project_sphere_hits(&self, rays: &[Ray], hits: &[Option<Hit>], ahead: &mut Ahead) {
-        if self.geometry.first_sphere().is_none() {
+        if self.geometry.counts().0 == 0 {
             return;
         }
         // Lanes past the hits of the last group keep earlier points; their answers go nowhere.
@@ -550,10 +551,10 @@ impl<K: Kernels> Integrator<'_, K> {
     }
 
     /// The direction and distance from each of `hits`' shading points (spheres' at their
-    /// re-projected points in `ahead`) to each light with a position, [`POINT_LANES`] hits at a time, into
-    /// `aims` (light by light; none for directional lights, and none at all without lights
-    /// that have a position). The square root and divisions of one hit would hold up all of
-    /// its shading; the lanes' are in flight together.
+    /// re-projected points in `ahead`) to each light with a position, [`POINT_LANES`] hits at
+    /// a time, into `aims` (light by light; none for directional lights, and none at all
+    /// without lights that have a position). The square root and divisions of one hit would
+    /// hold up all of its shading; the lanes' are in flight together.
     #[inline(always)]
     fn aim_at_lights(&self, hits: &[Option<Hit>], ahead: &Ahead, aims: &mut Vec<Option<Aims>>) {
         let lights = &self.scene.lights;

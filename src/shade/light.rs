@@ -244,7 +244,7 @@ impl TowardsLanes {
     }
 }
 
-/// The unit direction and distance from each of `points` to `to`: [`towards`]'s arithmetic lane
+/// The unit direction and distance from each of `points` to `to`: `towards`'s arithmetic lane
 /// by lane, so each lane is what [`Light::direction_from`] gives for that point, to the bit.
 #[inline(always)]
 // The lane index runs over several arrays at once.
