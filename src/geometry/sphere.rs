@@ -130,16 +130,18 @@ impl Sphere {
     }
 }
 
-/// Points near spheres, [`SPHERE_LANES`] at once in f64 lanes, for [`crate::simd::Kernels::surface_points`]:
-/// lane `l` holds a hit point computed as `o + t·d` and the center and radius of the sphere hit.
+/// Points near spheres, [`SPHERE_LANES`] at once, for
+/// [`crate::simd::Kernels::surface_points`]: lane `l` holds a hit point computed as `o + t·d`
+/// and the center and radius of the sphere hit. The kernels compute in f64, as
+/// [`Sphere::surface_point`] does.
 #[derive(Clone, Copy, Debug)]
 pub struct SurfaceLanes {
     /// The sphere's center, per axis.
-    pub center: [[f64; SPHERE_LANES]; 3],
+    pub center: [[f32; SPHERE_LANES]; 3],
     /// The point near its surface, per axis.
-    pub near: [[f64; SPHERE_LANES]; 3],
+    pub near: [[f32; SPHERE_LANES]; 3],
     /// The sphere's radius.
-    pub radius: [f64; SPHERE_LANES],
+    pub radius: [f32; SPHERE_LANES],
 }
 
 /// Each lane's [`Sphere::surface_point`]: the point on the sphere and the outward unit normal,
@@ -164,9 +166,8 @@ impl SurfacePoints {
     }
 }
 
-/// The portable [`crate::simd::Kernels::surface_points`]: [`Sphere::surface_point`]'s operations lane by
-/// lane (`DVec3::try_normalize` falling back to +z), so each lane's answer is the same to the
-/// bit.
+/// The portable [`crate::simd::Kernels::surface_points`]: [`Sphere::surface_point`] lane by
+/// lane.
 #[inline(always)]
 // The lane index runs over several arrays at once.
 #[allow(clippy::needless_range_loop)]
@@ -176,22 +177,16 @@ pub fn surface_points_portable(lanes: &SurfaceLanes) -> SurfacePoints {
         normal: [[0.0; SPHERE_LANES]; 3],
     };
     for l in 0..SPHERE_LANES {
-        let mut f = [0.0; 3];
+        let (c, p) = (&lanes.center, &lanes.near);
+        let sphere = Sphere {
+            center: Vec3::new(c[0][l], c[1][l], c[2][l]),
+            radius: lanes.radius[l],
+            material: 0,
+        };
+        let (point, normal) = sphere.surface_point(Vec3::new(p[0][l], p[1][l], p[2][l]));
         for axis in 0..3 {
-            f[axis] = lanes.near[axis][l] - lanes.center[axis][l];
-        }
-        let rcp = 1.0 / ((f[0] * f[0]) + (f[1] * f[1]) + (f[2] * f[2])).sqrt();
-        let normalized = rcp.is_finite() && rcp > 0.0;
-        for axis in 0..3 {
-            let n = if normalized {
-                f[axis] * rcp
-            } else if axis == 2 {
-                1.0
-            } else {
-                0.0
-            };
-            out.point[axis][l] = (lanes.center[axis][l] + lanes.radius[l] * n) as f32;
-            out.normal[axis][l] = n as f32;
+            out.point[axis][l] = point[axis];
+            out.normal[axis][l] = normal[axis];
         }
     }
     out
@@ -428,10 +423,10 @@ mod tests {
             };
             for (l, (near, sphere)) in group.iter().enumerate() {
                 for axis in 0..3 {
-                    lanes.center[axis][l] = f64::from(sphere.center[axis]);
-                    lanes.near[axis][l] = f64::from(near[axis]);
+                    lanes.center[axis][l] = sphere.center[axis];
+                    lanes.near[axis][l] = near[axis];
                 }
-                lanes.radius[l] = f64::from(sphere.radius);
+                lanes.radius[l] = sphere.radius;
             }
             for simd in crate::simd::Simd::supported() {
                 let points = simd.dispatch(Project(&lanes));

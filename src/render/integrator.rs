@@ -440,10 +440,10 @@ impl<K: Kernels> Integrator<'_, K> {
             let sphere = self.geometry.sphere(index);
             let near = rays[k].at(t);
             for axis in 0..3 {
-                lanes.center[axis][n] = f64::from(sphere.center[axis]);
-                lanes.near[axis][n] = f64::from(near[axis]);
+                lanes.center[axis][n] = sphere.center[axis];
+                lanes.near[axis][n] = near[axis];
             }
-            lanes.radius[n] = f64::from(sphere.radius);
+            lanes.radius[n] = sphere.radius;
             at[n] = k;
             n += 1;
             if n == SPHERE_LANES {

@@ -154,8 +154,8 @@ impl Light {
 
     /// The light arriving along the unit `direction` towards it from `distance` away, as
     /// [`Light::direction_from`] gives them for a point: [`Light::illuminate`] for a front end
-    /// that found the direction and distance itself (several points at once, with
-    /// [`towards_lanes_portable`]'s arithmetic).
+    /// that found the direction and distance itself (several points at once, as
+    /// [`towards_lanes_portable`] does).
     #[inline(always)]
     pub fn arriving(&self, direction: Vec3, distance: f32) -> Option<LightSample> {
         match *self {
@@ -244,47 +244,42 @@ impl TowardsLanes {
     }
 }
 
-/// The unit direction and distance from each of `points` to `to`: `towards`'s arithmetic lane
-/// by lane, so each lane is what [`Light::direction_from`] gives for that point, to the bit.
+/// The unit direction and distance from each of `points` to `to`, each lane what
+/// [`Light::direction_from`] gives for that point (`towards` lane by lane).
 #[inline(always)]
 // The lane index runs over several arrays at once.
 #[allow(clippy::needless_range_loop)]
 pub fn towards_lanes_portable(points: &PointLanes, to: Vec3) -> TowardsLanes {
-    let mut out = TowardsLanes {
-        direction: [[0.0; POINT_LANES]; 3],
-        distance: [0.0; POINT_LANES],
-        valid: 0,
-    };
+    let mut out = TowardsLanes::default();
     for l in 0..POINT_LANES {
-        let x = to.x - points[0][l];
-        let y = to.y - points[1][l];
-        let z = to.z - points[2][l];
-        let distance = ((x * x) + (y * y) + (z * z)).sqrt();
-        out.valid |= ((distance > 0.0 && distance.is_finite()) as u32) << l;
-        out.direction[0][l] = x / distance;
-        out.direction[1][l] = y / distance;
-        out.direction[2][l] = z / distance;
+        let point = Vec3::new(points[0][l], points[1][l], points[2][l]);
+        let Some((direction, distance)) = towards(point, to) else {
+            continue;
+        };
+        out.valid |= 1 << l;
+        for axis in 0..3 {
+            out.direction[axis][l] = direction[axis];
+        }
         out.distance[l] = distance;
     }
     out
 }
 
-/// Each of [`POINT_LANES`] vectors (component by component) scaled to unit length as glam's
-/// `normalize` and `normalize_or` do it, `v · (1 / √(v·v))`, and which lanes that leaves
-/// finite (a bit each; `normalize_or` takes its fallback in the others), to the bit.
+/// Each of [`POINT_LANES`] vectors (component by component) times the reciprocal of its length,
+/// as glam's `normalize` and `normalize_or` scale it, and which lanes that leaves finite (a bit
+/// each; `normalize_or` takes its fallback in the others).
 #[inline(always)]
-// The lane index runs over several arrays at once.
-#[allow(clippy::needless_range_loop)]
 pub fn normalize_lanes_portable(v: &PointLanes) -> (PointLanes, u32) {
     let mut out = [[0.0; POINT_LANES]; 3];
     let mut valid = 0;
     for l in 0..POINT_LANES {
-        let (x, y, z) = (v[0][l], v[1][l], v[2][l]);
-        let rcp = 1.0 / ((x * x) + (y * y) + (z * z)).sqrt();
+        let vector = Vec3::new(v[0][l], v[1][l], v[2][l]);
+        let rcp = vector.length_recip();
         valid |= ((rcp.is_finite() && rcp > 0.0) as u32) << l;
-        out[0][l] = x * rcp;
-        out[1][l] = y * rcp;
-        out[2][l] = z * rcp;
+        let unit = vector * rcp;
+        for axis in 0..3 {
+            out[axis][l] = unit[axis];
+        }
     }
     (out, valid)
 }

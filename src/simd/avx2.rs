@@ -196,7 +196,8 @@ pub(super) unsafe fn lanes_triangle_avx2(
 pub(super) unsafe fn surface_points_avx2(lanes: &SurfaceLanes) -> SurfacePoints {
     // SAFETY: the caller proves the CPU has AVX2 (see the module).
     unsafe {
-        let load = |v: &[f64; 4]| _mm256_loadu_pd(v.as_ptr());
+        // f32 to f64 is exact, as `as_dvec3` is.
+        let load = |v: &[f32; 4]| _mm256_cvtps_pd(_mm_loadu_ps(v.as_ptr()));
         let mut f = [_mm256_setzero_pd(); 3];
         for axis in 0..3 {
             f[axis] = _mm256_sub_pd(load(&lanes.near[axis]), load(&lanes.center[axis]));
@@ -237,16 +238,8 @@ pub(super) unsafe fn towards_lanes_avx2(points: &PointLanes, to: Vec3) -> Toward
         let x = _mm256_sub_ps(_mm256_set1_ps(to.x), from_lanes(points[0]));
         let y = _mm256_sub_ps(_mm256_set1_ps(to.y), from_lanes(points[1]));
         let z = _mm256_sub_ps(_mm256_set1_ps(to.z), from_lanes(points[2]));
-        let distance = _mm256_sqrt_ps(_mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
-            _mm256_mul_ps(z, z),
-        ));
-        // `> 0 && is_finite()`: above zero and |distance| below infinity (false for NaN).
-        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), distance);
-        let valid = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_GT_OQ>(distance, _mm256_setzero_ps()),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY)),
-        );
+        let distance = length_ps(x, y, z);
+        let valid = positive_finite_ps(distance);
         TowardsLanes {
             direction: [
                 to_lanes(_mm256_div_ps(x, distance)),
@@ -266,17 +259,8 @@ pub(super) unsafe fn normalize_lanes_avx2(v: &PointLanes) -> (PointLanes, u32) {
     // SAFETY: the caller proves the CPU has AVX2 (see the module).
     unsafe {
         let (x, y, z) = (from_lanes(v[0]), from_lanes(v[1]), from_lanes(v[2]));
-        let squared = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
-            _mm256_mul_ps(z, z),
-        );
-        let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(squared));
-        // `is_finite() && > 0`, as in `surface_points_avx2`.
-        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), rcp);
-        let valid = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY)),
-            _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
-        );
+        let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), length_ps(x, y, z));
+        let valid = positive_finite_ps(rcp);
         (
             [
                 to_lanes(_mm256_mul_ps(x, rcp)),
@@ -284,6 +268,32 @@ pub(super) unsafe fn normalize_lanes_avx2(v: &PointLanes) -> (PointLanes, u32) {
                 to_lanes(_mm256_mul_ps(z, rcp)),
             ],
             _mm256_movemask_ps(valid) as u32,
+        )
+    }
+}
+
+/// glam's `length` of eight vectors given component by component: `√((x·x + y·y) + z·z)`.
+#[inline(always)]
+unsafe fn length_ps(x: __m256, y: __m256, z: __m256) -> __m256 {
+    // SAFETY: as for the kernels that call it.
+    unsafe {
+        _mm256_sqrt_ps(_mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
+            _mm256_mul_ps(z, z),
+        ))
+    }
+}
+
+/// The lanes of `v` above zero and finite (`v > 0.0 && v.is_finite()`, false for NaN), as a
+/// mask of all-ones lanes.
+#[inline(always)]
+unsafe fn positive_finite_ps(v: __m256) -> __m256 {
+    // SAFETY: as for the kernels that call it.
+    unsafe {
+        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(v, _mm256_setzero_ps()),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY)),
         )
     }
 }
