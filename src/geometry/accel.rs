@@ -35,6 +35,8 @@ pub struct Accel<P> {
     pub(super) primitives: Vec<P>,
     /// For each BVH position, the primitive's input position.
     original: Vec<u32>,
+    /// The bounds of all parts, as (min, max).
+    bounds: (Vec3, Vec3),
 }
 
 /// One CWBVH and where its primitives start among the accel's positions.
@@ -92,8 +94,11 @@ impl<P> Accel<P> {
             parts: Vec::with_capacity(built.len()),
             primitives: Vec::with_capacity(primitives.len()),
             original: Vec::with_capacity(primitives.len()),
+            bounds: (Vec3::ZERO, Vec3::ZERO),
         };
+        let mut all = obvhs::aabb::Aabb::empty();
         for (bvh, order) in built {
+            all = all.union(&bvh.total_aabb);
             accel.parts.push(Part {
                 wide: WideBvh::from_cwbvh(&bvh),
                 bounds: bvh.total_aabb,
@@ -105,6 +110,7 @@ impl<P> Accel<P> {
                 .extend(order.iter().map(|&i| P::from(&primitives[i as usize])));
             accel.original.extend(order);
         }
+        accel.bounds = (all.min.into(), all.max.into());
         Some(accel)
     }
 }
@@ -166,11 +172,9 @@ impl<P> Accel<P> {
     }
 
     /// The bounds of everything in it, as (min, max).
+    #[inline(always)]
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        let b = self.parts.iter().fold(obvhs::aabb::Aabb::empty(), |b, p| {
-            b.union(&p.bvh.total_aabb)
-        });
-        (b.min.into(), b.max.into())
+        self.bounds
     }
 
     /// Closest-hit traversal: `test` is asked for the distance of each primitive the ray may

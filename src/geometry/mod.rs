@@ -11,6 +11,7 @@
 //! the instruction set level chosen once at run time ([`crate::simd`]).
 
 mod accel;
+mod beam;
 mod bundle;
 mod frustum;
 mod mesh;
@@ -23,6 +24,7 @@ mod triangle;
 mod wide;
 
 pub use accel::{Accel, SPLIT_BUILD_MIN};
+pub use beam::Beam;
 pub use bundle::{BUNDLE_PRIMITIVES, Bundle};
 pub use frustum::Frustum;
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use super::accel::PrimitiveTest;
 use super::{
-    Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_LANES, Sphere,
+    Accel, Beam, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_LANES, Sphere,
     SphereRays, Triangle, TriangleInfo,
 };
 use crate::simd::{Kernels, Simd, SimdWork};
@@ -341,7 +341,7 @@ impl Geometry {
             return;
         };
         if spheres.len() <= LANE_SPHERES {
-            any_sphere_lanes(&spheres.primitives, rays, out);
+            any_sphere_lanes(&spheres_in_beam(spheres, rays), rays, out);
             return;
         }
         for i in 0..rays.len() {
@@ -478,6 +478,47 @@ pub(super) fn nearer_triangle(t: f32, index: u32, best: Option<Hit>) -> bool {
 /// time, rather than traverse their BVH ray by ray: about what one ray's traversal of a
 /// one-node BVH and its sphere tests cost.
 pub const LANE_SPHERES: usize = 8;
+
+/// Those of `spheres` (at most [`LANE_SPHERES`]) that may meet one of `rays`: where there are
+/// several, the ones inside the rays' [`Beam`].
+#[inline(always)]
+fn spheres_in_beam(spheres: &Accel<Sphere>, rays: &[Ray]) -> InBeam {
+    let primitives = &spheres.primitives;
+    let mut kept = InBeam {
+        spheres: [primitives[0]; LANE_SPHERES],
+        len: 0,
+    };
+    let beam = if primitives.len() > 1 {
+        Beam::new(rays, spheres.bounds())
+    } else {
+        None
+    };
+    for sphere in primitives {
+        let may_meet = match &beam {
+            Some(beam) => beam.may_meet(sphere),
+            None => true,
+        };
+        if may_meet {
+            kept.spheres[kept.len] = *sphere;
+            kept.len += 1;
+        }
+    }
+    kept
+}
+
+/// Up to [`LANE_SPHERES`] spheres, kept by [`spheres_in_beam`].
+struct InBeam {
+    spheres: [Sphere; LANE_SPHERES],
+    len: usize,
+}
+
+impl std::ops::Deref for InBeam {
+    type Target = [Sphere];
+    #[inline(always)]
+    fn deref(&self) -> &[Sphere] {
+        &self.spheres[..self.len]
+    }
+}
 
 /// Sets `occluded[i]` where one of `spheres` lies along `rays[i]`, testing every sphere against
 /// [`SPHERE_LANES`] rays at once; a group stops once all its rays are occluded.
