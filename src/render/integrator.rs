@@ -16,7 +16,7 @@ use crate::shade::{
     Light, LightSample, LightTerm, Material, POINT_LANES, ShadingTerms, ShadingVertex,
     TowardsLanes, shade_gouraud_terms, shade_terms,
 };
-use crate::simd::{Kernels, Portable};
+use crate::simd::{Kernels, Portable, SimdWork};
 
 /// Rays traced, for statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -755,13 +755,13 @@ impl<K: Kernels> Integrator<'_, K> {
         tangents: [Vec3; 2],
         terms: &mut T,
     ) {
-        let (material, normal, tangent) = textured_at(
-            surface.material,
-            &self.scene.textures,
+        let (material, normal, tangent) = self.kernels.apart(TexturedAt {
+            material: surface.material,
+            textures: &self.scene.textures,
             uv,
-            surface.normal,
+            normal: surface.normal,
             tangents,
-        );
+        });
         self.shade_surface(surface, Some((normal, tangent)), view, &material, terms);
     }
 
@@ -938,16 +938,35 @@ fn sphere_uv(n: Vec3) -> glam::Vec2 {
 
 /// [`Material::textured`] at `uv`, the shading normal `normal` perturbed by the material's
 /// bump map if it has one (`tangents` are ∂p/∂u and ∂p/∂v there), and for anisotropic
-/// materials the unit u tangent perpendicular to that normal. Kept out of line so that the
-/// code of scenes without textures stays small (texture lookups cost far more than the call).
-#[cold]
-#[inline(never)]
-fn textured_at(
-    material: &Material,
-    textures: &[crate::shade::Texture],
+/// materials the unit u tangent perpendicular to that normal. Run out of line through
+/// [`Kernels::apart`], so that the code of scenes without textures stays small (texture lookups
+/// cost far more than the call) while the lookups are still compiled for the level.
+struct TexturedAt<'a> {
+    material: &'a Material,
+    textures: &'a [crate::shade::Texture],
     uv: glam::Vec2,
     normal: Vec3,
     tangents: [Vec3; 2],
+}
+
+impl SimdWork for TexturedAt<'_> {
+    type Output = (Material, Vec3, Option<Vec3>);
+    #[inline(always)]
+    fn run<K: Kernels>(self, _: K) -> Self::Output {
+        textured_at(self)
+    }
+}
+
+/// See [`TexturedAt`].
+#[inline(always)]
+fn textured_at(
+    TexturedAt {
+        material,
+        textures,
+        uv,
+        normal,
+        tangents,
+    }: TexturedAt,
 ) -> (Material, Vec3, Option<Vec3>) {
     let normal = match material.maps.bump {
         Some((texture, scale)) => {

@@ -29,14 +29,26 @@ impl Texture {
         let y = (1.0 - uv.y) * h - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
-        let column = |i: f32| (i.rem_euclid(w) as u32).min(self.width - 1);
-        let row = |j: f32| (j.rem_euclid(h) as u32).min(self.height - 1);
-        let (c0, c1, r0, r1) = (column(x0), column(x0 + 1.0), row(y0), row(y0 + 1.0));
+        let (c0, c1) = (wrapped(x0, self.width), wrapped(x0 + 1.0, self.width));
+        let (r0, r1) = (wrapped(y0, self.height), wrapped(y0 + 1.0, self.height));
         let at = |c: u32, r: u32| self.texels[(r * self.width + c) as usize];
         let top = at(c0, r0) * (1.0 - fx) + at(c1, r0) * fx;
         let bottom = at(c0, r1) * (1.0 - fx) + at(c1, r1) * fx;
         top * (1.0 - fy) + bottom * fy
     }
+}
+
+/// The texel index that the whole number `i` wraps to among `n`: `i.rem_euclid(n)`, computed on
+/// integers where `i` fits in one (f32 remainders are a software routine), which is exact as
+/// that remainder is.
+#[inline(always)]
+fn wrapped(i: f32, n: u32) -> u32 {
+    let index = if i.abs() < 16_777_216.0 {
+        (i as i32).rem_euclid(n as i32) as u32
+    } else {
+        i.rem_euclid(n as f32) as u32
+    };
+    index.min(n - 1)
 }
 
 /// What of a material depends on the surface's parameterization: colors from textures (indices
@@ -128,6 +140,31 @@ mod tests {
         assert!((front - n).length() > 0.1);
         assert_eq!(bumped_normal(n, dpdu, dpdv, Vec2::ZERO), n);
         assert_eq!(bumped_normal(n, Vec3::ZERO, dpdv, g), n);
+    }
+
+    #[test]
+    fn wrapping_is_the_f32_remainder() {
+        let specials = [
+            0.0,
+            -0.0,
+            -1.0,
+            16_777_215.0,
+            -16_777_215.0,
+            16_777_216.0,
+            -3e9,
+            4e12,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        for n in [1, 2, 3, 7, 64, 1000, 4096, 65_535] {
+            let whole = (-3000..3000).map(|i| i as f32);
+            for i in whole.chain(specials) {
+                let f32_remainder = (i.rem_euclid(n as f32) as u32).min(n - 1);
+                assert_eq!(wrapped(i, n), f32_remainder, "{i} mod {n}");
+            }
+        }
     }
 
     #[test]
