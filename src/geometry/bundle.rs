@@ -287,7 +287,11 @@ impl Geometry {
         out: &mut [Option<Hit>],
         lanes: &mut PacketLanes,
     ) {
-        if rays.len() < super::packet::FEWEST_RAYS || bundle.triangles.len < BUNDLE_LANE_TRIANGLES {
+        if bundle.triangles.len == 0 {
+            out[..rays.len()].fill(None);
+        } else if rays.len() < super::packet::FEWEST_RAYS
+            || bundle.triangles.len < BUNDLE_LANE_TRIANGLES
+        {
             for i in 0..rays.len() {
                 out[i] = self.nearest_bundle_triangle(&rays[i], bundle);
             }
