@@ -7,7 +7,8 @@
 //! the sphere path. [`Geometry::bundle`] finds the few primitives a block of camera rays can
 //! meet (through a [`Frustum`]), which those rays then test without traversing
 //! ([`Geometry::bundle_hits`]); the rays of other blocks traverse the BVHs together as a packet
-//! ([`Geometry::packet_hits`]). All three ways find the same hit for a ray. The queries run at
+//! ([`Geometry::packet_hits`]). All three ways find the same hit for a ray. A packet of shadow
+//! rays tests only the spheres near it (inside its [`Beam`]). The queries run at
 //! the instruction set level chosen once at run time ([`crate::simd`]).
 
 mod accel;
