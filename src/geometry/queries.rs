@@ -352,18 +352,17 @@ impl Geometry {
     }
 
     /// Whether shadow rays gain from going through [`Geometry::packet_occluded`] together: where
-    /// the triangles go as packets ([`Geometry::packets_pay`]), or where there are no triangles
-    /// and at most [`LANE_SPHERES`] spheres, each tested against [`SPHERE_LANES`] rays at once.
-    /// (Spheres on a floor of a few triangles gain no more from the lanes than keeping the
-    /// shading terms for them costs.)
+    /// the triangles go as packets ([`Geometry::packets_pay`]), or where there are at most
+    /// [`LANE_SPHERES`] spheres, which a packet tests [`SPHERE_LANES`] rays at a time, and only
+    /// those inside its [`Beam`]. (Triangles whose BVH is only its root, a floor or a gem, gain
+    /// nothing from a packet, whose bookkeeping costs about what such a ray costs alone.)
     #[inline(always)]
     pub fn shadow_packets_pay(&self) -> bool {
         self.packets_pay()
-            || (self.triangles.is_none()
-                && self
-                    .spheres
-                    .as_ref()
-                    .is_some_and(|s| s.len() <= LANE_SPHERES))
+            || self
+                .spheres
+                .as_ref()
+                .is_some_and(|s| s.len() <= LANE_SPHERES)
     }
 
     /// [`Geometry::occluded`] with `kernels`, compiled into its caller (as
@@ -479,8 +478,8 @@ pub(super) fn nearer_triangle(t: f32, index: u32, best: Option<Hit>) -> bool {
 /// one-node BVH and its sphere tests cost.
 pub const LANE_SPHERES: usize = 8;
 
-/// Those of `spheres` (at most [`LANE_SPHERES`]) that may meet one of `rays`: where there are
-/// several, the ones inside the rays' [`Beam`].
+/// Those of `spheres` (at most [`LANE_SPHERES`]) that may meet one of `rays`: the ones inside
+/// the rays' [`Beam`].
 #[inline(always)]
 fn spheres_in_beam(spheres: &Accel<Sphere>, rays: &[Ray]) -> InBeam {
     let primitives = &spheres.primitives;
@@ -488,11 +487,7 @@ fn spheres_in_beam(spheres: &Accel<Sphere>, rays: &[Ray]) -> InBeam {
         spheres: [primitives[0]; LANE_SPHERES],
         len: 0,
     };
-    let beam = if primitives.len() > 1 {
-        Beam::new(rays, spheres.bounds())
-    } else {
-        None
-    };
+    let beam = Beam::new(rays, spheres.bounds());
     for sphere in primitives {
         let may_meet = match &beam {
             Some(beam) => beam.may_meet(sphere),
