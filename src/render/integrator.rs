@@ -447,18 +447,22 @@ impl<K: Kernels> Integrator<'_, K> {
             at[n] = k;
             n += 1;
             if n == SPHERE_LANES {
-                let surfaces = self.kernels.surface_points(&lanes);
-                for l in 0..SPHERE_LANES {
-                    ahead[at[l]] = surfaces.lane(l);
-                }
+                self.project_lanes(&lanes, &at, ahead);
                 n = 0;
             }
         }
         if n > 0 {
-            let surfaces = self.kernels.surface_points(&lanes);
-            for l in 0..n {
-                ahead[at[l]] = surfaces.lane(l);
-            }
+            self.project_lanes(&lanes, &at[..n], ahead);
+        }
+    }
+
+    /// The points and normals of the first `at.len()` of `lanes` into `ahead`, each at its
+    /// hit's position in `at`.
+    #[inline(always)]
+    fn project_lanes(&self, lanes: &SurfaceLanes, at: &[usize], ahead: &mut Ahead) {
+        let surfaces = self.kernels.surface_points(lanes);
+        for l in 0..at.len() {
+            ahead[at[l]] = surfaces.lane(l);
         }
     }
 
@@ -662,20 +666,22 @@ impl<K: Kernels> Integrator<'_, K> {
         terms: &mut T,
     ) {
         let view = -ray.direction;
-        let surface = match hit.kind {
+        // A sphere hit's outward normal, which its texture coordinates are found from.
+        let (surface, outward) = match hit.kind {
             HitKind::Sphere(index) => {
                 let projected = match ahead {
                     Some(projected) => projected,
                     None => self.geometry.sphere(index).surface_point(ray.at(hit.t)),
                 };
-                self.sphere_surface(ray, index, projected)
+                (self.sphere_surface(ray, index, projected), projected.1)
             }
-            HitKind::Triangle { index, b1, b2 } => {
-                self.triangle_surface(view, index, (b1, b2), ahead)
-            }
+            HitKind::Triangle { index, b1, b2 } => (
+                self.triangle_surface(view, index, (b1, b2), ahead),
+                Vec3::ZERO,
+            ),
         };
         if surface.material.maps.any() {
-            let (uv, tangents) = self.parameterization(ray, hit);
+            let (uv, tangents) = self.parameterization(hit, outward);
             return self.shade_textured(&surface, view, uv, tangents, terms);
         }
         self.shade_surface(&surface, None, view, surface.material, terms);
@@ -724,20 +730,20 @@ impl<K: Kernels> Integrator<'_, K> {
         }
     }
 
-    /// The texture coordinates of `hit` (of `ray`) and the tangents ∂p/∂u, ∂p/∂v there.
+    /// The texture coordinates of `hit` and the tangents ∂p/∂u, ∂p/∂v there; `outward` is a
+    /// sphere hit's outward unit normal (triangle hits do not read it).
     #[inline(always)]
-    fn parameterization(&self, ray: &Ray, hit: Hit) -> (glam::Vec2, [Vec3; 2]) {
+    fn parameterization(&self, hit: Hit, outward: Vec3) -> (glam::Vec2, [Vec3; 2]) {
         match hit.kind {
             HitKind::Sphere(index) => {
-                let sphere = self.geometry.sphere(index);
-                let (_, outward) = sphere.surface_point(ray.at(hit.t));
-                sphere_uv_and_tangents(outward, sphere.radius)
+                sphere_uv_and_tangents(outward, self.geometry.sphere(index).radius)
             }
             HitKind::Triangle { index, b1, b2 } => {
                 let (triangle, info) = self.geometry.triangle(index);
                 let mesh = &self.scene.meshes[info.mesh as usize];
                 let uv = mesh.face_uvs(info.face as usize);
-                let at = (1.0 - b1 - b2) * uv[0] + b1 * uv[1] + b2 * uv[2];
+                let [w0, w1, w2] = barycentric_weights(b1, b2);
+                let at = w0 * uv[0] + w1 * uv[1] + w2 * uv[2];
                 (at, triangle_tangents(triangle.vertices, uv))
             }
         }
