@@ -4,13 +4,16 @@
 //! Shadow rays towards one point light end near one point, and those towards a directional
 //! light run parallel, so the capsule of a block's shadow rays is thin, and a sphere that lies
 //! outside it is hit by none of them: [`super::Geometry::packet_occluded`] tests only the
-//! spheres that [`Beam::may_meet`]. The capsule is padded well beyond the rounding of its own
-//! arithmetic and of the sphere test, so a sphere it leaves out is one the test would find no
-//! hit on, and the answers are the same as testing every sphere.
+//! spheres that [`Beam::may_meet`]. With more than [`LANE_SPHERES`] spheres, those are found
+//! by walking the spheres' BVH with the capsule ([`spheres_in_beam`]), and a packet whose
+//! capsule holds too many of them traverses the BVH ray by ray. The capsule is padded well
+//! beyond the rounding of its own arithmetic and of the sphere test, so a sphere it leaves out
+//! is one the test would find no hit on, and the answers are the same as testing every sphere.
 
 use glam::{Vec3, Vec3A};
 
-use super::{Ray, Sphere};
+use super::wide::{EMPTY, LEAF, leaf_primitives};
+use super::{Accel, Ray, Sphere};
 
 /// The capsule's padding, relative to the magnitudes involved: several hundred times the f32
 /// rounding of each step, and small enough to cull spheres a shadow ray passes at a distance.
@@ -76,7 +79,19 @@ impl Beam {
     /// the capsule, with room to spare for rounding.
     #[inline(always)]
     pub fn may_meet(&self, sphere: &Sphere) -> bool {
-        let center = Vec3A::from(sphere.center);
+        self.may_meet_ball(Vec3A::from(sphere.center), sphere.radius)
+    }
+
+    /// Whether the box from `min` to `max` may hold a point of the capsule: false only when
+    /// the ball around the box (its center, half its diagonal) lies wholly outside it.
+    #[inline(always)]
+    fn may_meet_box(&self, min: Vec3A, max: Vec3A) -> bool {
+        self.may_meet_ball((min + max) * 0.5, (max - min).length() * 0.5)
+    }
+
+    /// Whether the ball of `radius` around `center` may meet the capsule.
+    #[inline(always)]
+    fn may_meet_ball(&self, center: Vec3A, radius: f32) -> bool {
         let axis = self.end - self.start;
         let along = axis.length_squared();
         let s = if along > 0.0 {
@@ -85,12 +100,124 @@ impl Beam {
             0.0
         };
         let gap = (center - (self.start + s * axis)).length_squared();
-        let padding =
-            SLACK * (self.scale + center.abs().max_element() + sphere.radius + self.radius);
-        let reach = sphere.radius + self.radius + padding;
-        // A NaN anywhere keeps the sphere.
+        let padding = SLACK * (self.scale + center.abs().max_element() + radius + self.radius);
+        let reach = radius + self.radius + padding;
+        // A NaN anywhere keeps the ball.
         gap <= reach * reach || gap.is_nan() || reach.is_nan()
     }
+}
+
+/// The most spheres a packet's shadow rays test directly, [`SPHERE_LANES`](super::SPHERE_LANES)
+/// rays at a time,
+/// rather than traverse their BVH ray by ray: about what one ray's traversal of a one-node BVH
+/// and its sphere tests cost.
+pub const LANE_SPHERES: usize = 16;
+
+/// Nodes of the spheres' BVH that [`spheres_in_beam`] visits before it gives up: a beam that
+/// reaches more of the tree meets more spheres than [`LANE_SPHERES`] in all but contrived
+/// cases.
+const BEAM_NODES: usize = 16;
+
+/// The BVH positions of up to [`LANE_SPHERES`] spheres that a packet's rays may meet.
+pub(super) struct InBeam {
+    positions: [u32; LANE_SPHERES],
+    len: usize,
+}
+
+impl InBeam {
+    /// Keeps the sphere at `position`; false when there is no room left.
+    #[inline(always)]
+    fn keep(&mut self, position: usize) -> bool {
+        if self.len == LANE_SPHERES {
+            return false;
+        }
+        self.positions[self.len] = position as u32;
+        self.len += 1;
+        true
+    }
+}
+
+impl std::ops::Deref for InBeam {
+    type Target = [u32];
+    #[inline(always)]
+    fn deref(&self) -> &[u32] {
+        &self.positions[..self.len]
+    }
+}
+
+/// The BVH positions of the spheres that may meet one of `rays`: those inside the rays' [`Beam`], found among at
+/// most [`LANE_SPHERES`] spheres directly and among more through their BVH. Every sphere a ray
+/// can hit is among them: it lies inside the boxes of the nodes above it, so the beam meets
+/// those too. `None` when the rays should traverse the BVH one by one instead: more spheres
+/// than [`LANE_SPHERES`] in the beam, more than [`BEAM_NODES`] nodes to visit, or no beam
+/// (rays starting before their origin) with more than [`LANE_SPHERES`] spheres.
+#[inline(always)]
+pub(super) fn spheres_in_beam(spheres: &Accel<Sphere>, rays: &[Ray]) -> Option<InBeam> {
+    let primitives = &spheres.primitives;
+    let mut kept = InBeam {
+        positions: [0; LANE_SPHERES],
+        len: 0,
+    };
+    let beam = Beam::new(rays, spheres.bounds());
+    if primitives.len() <= LANE_SPHERES {
+        // A plain index loop, as elsewhere in the per-packet code.
+        #[allow(clippy::needless_range_loop)]
+        for position in 0..primitives.len() {
+            let may_meet = match &beam {
+                Some(beam) => beam.may_meet(&primitives[position]),
+                None => true,
+            };
+            if may_meet {
+                kept.keep(position);
+            }
+        }
+        return Some(kept);
+    }
+    let beam = beam?;
+    let mut visited = 0;
+    let mut stack = [0u32; BEAM_NODES];
+    for part in &spheres.parts {
+        let nodes = part.wide.nodes();
+        if nodes.is_empty() {
+            continue;
+        }
+        let mut depth = 1;
+        stack[0] = 0;
+        while depth > 0 {
+            depth -= 1;
+            visited += 1;
+            if visited > BEAM_NODES {
+                return None;
+            }
+            let node = &nodes[stack[depth] as usize];
+            for c in 0..8 {
+                let child = node.child[c];
+                if child == EMPTY {
+                    continue;
+                }
+                let min = Vec3A::new(node.min[0][c], node.min[1][c], node.min[2][c]);
+                let max = Vec3A::new(node.max[0][c], node.max[1][c], node.max[2][c]);
+                if !beam.may_meet_box(min, max) {
+                    continue;
+                }
+                if child & LEAF != 0 {
+                    for k in leaf_primitives(child) {
+                        let position = part.offset + k;
+                        if beam.may_meet(&primitives[position]) && !kept.keep(position) {
+                            return None;
+                        }
+                    }
+                } else {
+                    if depth == BEAM_NODES {
+                        return None;
+                    }
+                    stack[depth] = child;
+                    depth += 1;
+                }
+            }
+        }
+    }
+    Some(kept)
 }
 
 /// Where `ray` ends, followed at most `reach` far.
@@ -167,6 +294,45 @@ mod tests {
         }
         // The test means something only if the capsule culls and keeps spheres.
         assert!(culled > 1000 && kept > 1000, "{culled} culled, {kept} kept");
+    }
+
+    #[test]
+    fn spheres_found_through_the_bvh_include_every_sphere_a_ray_hits() {
+        let mut random = test_random(0x0b5e_a3c4);
+        let (mut answered, mut culled, mut too_many) = (0, 0, 0);
+        for (round, rays) in packets().into_iter().enumerate() {
+            let scale = rays[0].origin.abs().max_element().max(1e-3);
+            // 12 to 400 spheres, from few enough to test directly to a deep tree, some of them
+            // large beside small ones (as a ground sphere), so that node boxes are coarse.
+            let count = [12, 40, 150, 400][round % 4];
+            let spheres: Vec<Sphere> = (0..count)
+                .map(|k| Sphere {
+                    center: rays[0].origin + Vec3::new(random(), random(), random()) * scale * 6.0,
+                    radius: random().abs() * scale * if k == 0 { 3.0 } else { 0.3 },
+                    material: 0,
+                })
+                .collect();
+            let accel = Accel::<Sphere>::build(&spheres).unwrap();
+            let Some(kept) = spheres_in_beam(&accel, &rays) else {
+                too_many += 1;
+                continue;
+            };
+            answered += 1;
+            culled += accel.len() - kept.len();
+            for (position, sphere) in accel.primitives.iter().enumerate() {
+                if kept.contains(&(position as u32)) {
+                    continue;
+                }
+                for ray in &rays {
+                    assert_eq!(sphere.intersect(ray), f32::INFINITY, "{sphere:?} {ray:?}");
+                }
+            }
+        }
+        // Meaningful only if packets get answers that leave spheres out, and others fall back.
+        assert!(
+            answered > 50 && culled > 5000 && too_many > 10,
+            "{answered} answered, {culled} culled, {too_many} too many"
+        );
     }
 
     #[test]

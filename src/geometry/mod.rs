@@ -25,7 +25,7 @@ mod triangle;
 mod wide;
 
 pub use accel::{Accel, SPLIT_BUILD_MIN};
-pub use beam::Beam;
+pub use beam::{Beam, LANE_SPHERES};
 pub use bundle::{BUNDLE_PRIMITIVES, Bundle};
 pub use frustum::Frustum;
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
@@ -34,7 +34,7 @@ pub use packet::{
     BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, PACKET, PacketLanes,
     lanes_box_hits_portable, lanes_triangle_portable,
 };
-pub use queries::{Geometry, Hit, HitKind, LANE_SPHERES};
+pub use queries::{Geometry, Hit, HitKind};
 pub use ray::Ray;
 pub use sphere::{
     SPHERE_LANES, Sphere, SphereRays, SurfaceLanes, SurfacePoints, surface_points_portable,

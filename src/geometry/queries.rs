@@ -10,8 +10,9 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::accel::PrimitiveTest;
+use super::beam::spheres_in_beam;
 use super::{
-    Accel, Beam, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_LANES, Sphere,
+    Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_LANES, Sphere,
     SphereRays, Triangle, TriangleInfo,
 };
 use crate::simd::{Kernels, Simd, SimdWork};
@@ -298,8 +299,9 @@ impl Geometry {
     /// Whether anything lies along each of `rays` (at most [`super::PACKET`] shadow rays, one
     /// block's towards one light), into `out`: what [`Geometry::occluded`] answers, with the
     /// triangles traced as one packet whose rays retire at their first hit (a few rays, and
-    /// rays through a BVH of one node, are traced one by one) and up to [`LANE_SPHERES`]
-    /// spheres tested against [`SPHERE_LANES`] rays at once.
+    /// rays through a BVH of one node, are traced one by one) and the spheres inside the
+    /// rays' [`Beam`](super::Beam), when there are at most [`LANE_SPHERES`](super::LANE_SPHERES) of them, tested
+    /// against [`SPHERE_LANES`] rays at once.
     pub fn packet_occluded(&self, rays: &[Ray], out: &mut [bool]) {
         let lanes = &mut PacketLanes::default();
         self.simd.dispatch(PacketOccluded(self, rays, out, lanes))
@@ -340,8 +342,8 @@ impl Geometry {
         let Some(spheres) = &self.spheres else {
             return;
         };
-        if spheres.len() <= LANE_SPHERES {
-            any_sphere_lanes(&spheres_in_beam(spheres, rays), rays, out);
+        if let Some(near) = spheres_in_beam(spheres, rays) {
+            any_sphere_lanes(&spheres.primitives, &near, rays, out);
             return;
         }
         for i in 0..rays.len() {
@@ -352,17 +354,13 @@ impl Geometry {
     }
 
     /// Whether shadow rays gain from going through [`Geometry::packet_occluded`] together: where
-    /// the triangles go as packets ([`Geometry::packets_pay`]), or where there are at most
-    /// [`LANE_SPHERES`] spheres, which a packet tests [`SPHERE_LANES`] rays at a time, and only
-    /// those inside its [`Beam`]. (Triangles whose BVH is only its root, a floor or a gem, gain
-    /// nothing from a packet, whose bookkeeping costs about what such a ray costs alone.)
+    /// the triangles go as packets ([`Geometry::packets_pay`]), or where there are spheres, of
+    /// which a packet tests only those inside its [`Beam`](super::Beam), [`SPHERE_LANES`] rays
+    /// at a time. (Triangles whose BVH is only its root, a floor or a gem, gain nothing from a
+    /// packet, whose bookkeeping costs about what such a ray costs alone.)
     #[inline(always)]
     pub fn shadow_packets_pay(&self) -> bool {
-        self.packets_pay()
-            || self
-                .spheres
-                .as_ref()
-                .is_some_and(|s| s.len() <= LANE_SPHERES)
+        self.packets_pay() || self.spheres.is_some()
     }
 
     /// [`Geometry::occluded`] with `kernels`, compiled into its caller (as
@@ -473,62 +471,20 @@ pub(super) fn nearer_triangle(t: f32, index: u32, best: Option<Hit>) -> bool {
     }
 }
 
-/// The most spheres whose shadow rays test each sphere directly, [`SPHERE_LANES`] rays at a
-/// time, rather than traverse their BVH ray by ray: about what one ray's traversal of a
-/// one-node BVH and its sphere tests cost.
-pub const LANE_SPHERES: usize = 8;
-
-/// Those of `spheres` (at most [`LANE_SPHERES`]) that may meet one of `rays`: the ones inside
-/// the rays' [`Beam`].
+/// Sets `occluded[i]` where one of the spheres at `positions` lies along `rays[i]`, testing
+/// each against [`SPHERE_LANES`] rays at once; a group stops once all its rays are occluded.
 #[inline(always)]
-fn spheres_in_beam(spheres: &Accel<Sphere>, rays: &[Ray]) -> InBeam {
-    let primitives = &spheres.primitives;
-    let mut kept = InBeam {
-        spheres: [primitives[0]; LANE_SPHERES],
-        len: 0,
-    };
-    let beam = Beam::new(rays, spheres.bounds());
-    for sphere in primitives {
-        let may_meet = match &beam {
-            Some(beam) => beam.may_meet(sphere),
-            None => true,
-        };
-        if may_meet {
-            kept.spheres[kept.len] = *sphere;
-            kept.len += 1;
-        }
-    }
-    kept
-}
-
-/// Up to [`LANE_SPHERES`] spheres, kept by [`spheres_in_beam`].
-struct InBeam {
-    spheres: [Sphere; LANE_SPHERES],
-    len: usize,
-}
-
-impl std::ops::Deref for InBeam {
-    type Target = [Sphere];
-    #[inline(always)]
-    fn deref(&self) -> &[Sphere] {
-        &self.spheres[..self.len]
-    }
-}
-
-/// Sets `occluded[i]` where one of `spheres` lies along `rays[i]`, testing every sphere against
-/// [`SPHERE_LANES`] rays at once; a group stops once all its rays are occluded.
-#[inline(always)]
-fn any_sphere_lanes(spheres: &[Sphere], rays: &[Ray], occluded: &mut [bool]) {
+fn any_sphere_lanes(spheres: &[Sphere], positions: &[u32], rays: &[Ray], occluded: &mut [bool]) {
     let mut start = 0;
     while start < rays.len() {
         let end = rays.len().min(start + SPHERE_LANES);
         let group = &mut occluded[start..end];
         let lanes = SphereRays::new(&rays[start..end]);
-        for sphere in spheres {
+        for &position in positions {
             if !group.contains(&false) {
                 break;
             }
-            let t = sphere.intersect_lanes(&lanes);
+            let t = spheres[position as usize].intersect_lanes(&lanes);
             for l in 0..group.len() {
                 group[l] |= t[l] < f32::INFINITY;
             }
