@@ -107,15 +107,15 @@ impl Beam {
     }
 }
 
-/// The most spheres a packet's shadow rays test directly, [`SPHERE_LANES`](super::SPHERE_LANES)
-/// rays at a time,
-/// rather than traverse their BVH ray by ray: about what one ray's traversal of a one-node BVH
-/// and its sphere tests cost.
+/// The most spheres a packet's shadow rays test, [`SPHERE_LANES`](super::SPHERE_LANES) rays at
+/// a time, rather than traverse their BVH ray by ray (on 48 spheres, keeping up to 8 left more
+/// packets to single rays, and up to 32 saved nothing more); scenes with at most this many
+/// spheres test each against the capsule without walking their BVH.
 pub const LANE_SPHERES: usize = 16;
 
-/// Nodes of the spheres' BVH that [`spheres_in_beam`] visits before it gives up: a beam that
-/// reaches more of the tree meets more spheres than [`LANE_SPHERES`] in all but contrived
-/// cases.
+/// Nodes of the spheres' BVH that [`spheres_in_beam`] visits before it gives up, which bounds
+/// the walk wasted where a capsule holds too many spheres (on 48 spheres, 8 cost more and 32
+/// saved nothing).
 const BEAM_NODES: usize = 16;
 
 /// The BVH positions of up to [`LANE_SPHERES`] spheres that a packet's rays may meet.
