@@ -39,11 +39,11 @@ pub struct Accel<P> {
     bounds: (Vec3, Vec3),
 }
 
-/// One CWBVH and where its primitives start among the accel's positions.
+/// One BVH and where its primitives start among the accel's positions.
 #[derive(Clone, Debug)]
 pub(super) struct Part {
-    pub(super) bvh: CwBvh,
-    /// The same tree with float child boxes, which the traversals walk.
+    /// The CWBVH's tree with float child boxes, which the traversals and gathers walk (the
+    /// CWBVH itself is not kept).
     pub(super) wide: WideBvh,
     /// The bounds of the whole part.
     pub(super) bounds: obvhs::aabb::Aabb,
@@ -102,7 +102,6 @@ impl<P> Accel<P> {
             accel.parts.push(Part {
                 wide: WideBvh::from_cwbvh(&bvh),
                 bounds: bvh.total_aabb,
-                bvh,
                 offset: accel.primitives.len(),
             });
             accel
@@ -235,6 +234,114 @@ impl<P> Accel<P> {
             }
         }
         false
+    }
+}
+
+/// A region of space whose primitives [`Accel::gather`] collects: a bundle's frustum, a shadow
+/// packet's beam. Both tests may answer true for what lies outside, never false for what lies
+/// inside.
+pub(super) trait Region<P> {
+    /// Whether the region may reach into the box from `min` to `max`.
+    fn may_reach_box(&self, min: Vec3, max: Vec3) -> bool;
+    /// Whether the region may reach `primitive` itself.
+    fn may_reach(&self, primitive: &P) -> bool;
+}
+
+/// Up to `N` BVH positions, as [`Accel::gather`] collects them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Positions<const N: usize> {
+    ids: [u32; N],
+    len: usize,
+}
+
+impl<const N: usize> Default for Positions<N> {
+    fn default() -> Self {
+        Self {
+            ids: [0; N],
+            len: 0,
+        }
+    }
+}
+
+impl<const N: usize> Positions<N> {
+    /// Adds `position` while fewer than `room` (at most `N`) are held; false when full.
+    #[inline(always)]
+    pub(super) fn push(&mut self, position: usize, room: usize) -> bool {
+        if self.len >= room.min(N) {
+            return false;
+        }
+        self.ids[self.len] = position as u32;
+        self.len += 1;
+        true
+    }
+}
+
+impl<const N: usize> std::ops::Deref for Positions<N> {
+    type Target = [u32];
+    #[inline(always)]
+    fn deref(&self) -> &[u32] {
+        &self.ids[..self.len]
+    }
+}
+
+impl<P> Accel<P> {
+    /// Adds to `out` the positions of the primitives in leaves whose boxes `region` may reach
+    /// and which it may reach themselves, walking at most `NODES` nodes; false when more than
+    /// `room` would be held or more nodes would be walked. Every primitive inside the region is
+    /// among them, since its box lies inside the boxes of all the nodes above it.
+    #[inline(always)]
+    pub(super) fn gather<R: Region<P>, const N: usize, const NODES: usize>(
+        &self,
+        region: &R,
+        out: &mut Positions<N>,
+        room: usize,
+    ) -> bool {
+        let mut visited = 0;
+        let mut stack = [0u32; NODES];
+        for part in &self.parts {
+            let nodes = &part.wide.nodes;
+            if nodes.is_empty() {
+                continue;
+            }
+            let mut depth = 1;
+            stack[0] = 0;
+            while depth > 0 {
+                depth -= 1;
+                visited += 1;
+                if visited > NODES {
+                    return false;
+                }
+                let node = &nodes[stack[depth] as usize];
+                for c in 0..8 {
+                    let child = node.child[c];
+                    if child == wide::EMPTY {
+                        continue;
+                    }
+                    let min = Vec3::new(node.min[0][c], node.min[1][c], node.min[2][c]);
+                    let max = Vec3::new(node.max[0][c], node.max[1][c], node.max[2][c]);
+                    if !region.may_reach_box(min, max) {
+                        continue;
+                    }
+                    if child & wide::LEAF != 0 {
+                        for k in wide::leaf_primitives(child) {
+                            let position = part.offset + k;
+                            if region.may_reach(&self.primitives[position])
+                                && !out.push(position, room)
+                            {
+                                return false;
+                            }
+                        }
+                    } else {
+                        if depth == NODES {
+                            return false;
+                        }
+                        stack[depth] = child;
+                        depth += 1;
+                    }
+                }
+            }
+        }
+        true
     }
 }
 

@@ -12,7 +12,7 @@
 
 use glam::{Vec3, Vec3A};
 
-use super::wide::{EMPTY, LEAF, leaf_primitives};
+use super::accel::{Positions, Region};
 use super::{Accel, Ray, Sphere};
 
 /// The capsule's padding, relative to the magnitudes involved: several hundred times the f32
@@ -82,13 +82,6 @@ impl Beam {
         self.may_meet_ball(Vec3A::from(sphere.center), sphere.radius)
     }
 
-    /// Whether the box from `min` to `max` may hold a point of the capsule: false only when
-    /// the ball around the box (its center, half its diagonal) lies wholly outside it.
-    #[inline(always)]
-    fn may_meet_box(&self, min: Vec3A, max: Vec3A) -> bool {
-        self.may_meet_ball((min + max) * 0.5, (max - min).length() * 0.5)
-    }
-
     /// Whether the ball of `radius` around `center` may meet the capsule.
     #[inline(always)]
     fn may_meet_ball(&self, center: Vec3A, radius: f32) -> bool {
@@ -118,46 +111,33 @@ pub const LANE_SPHERES: usize = 16;
 /// saved nothing).
 const BEAM_NODES: usize = 16;
 
-/// The BVH positions of up to [`LANE_SPHERES`] spheres that a packet's rays may meet.
-pub(super) struct InBeam {
-    positions: [u32; LANE_SPHERES],
-    len: usize,
-}
-
-impl InBeam {
-    /// Keeps the sphere at `position`; false when there is no room left.
+/// What a beam may reach of the spheres' BVH: boxes and spheres that may meet the capsule.
+impl Region<Sphere> for Beam {
     #[inline(always)]
-    fn keep(&mut self, position: usize) -> bool {
-        if self.len == LANE_SPHERES {
-            return false;
-        }
-        self.positions[self.len] = position as u32;
-        self.len += 1;
-        true
+    fn may_reach_box(&self, min: Vec3, max: Vec3) -> bool {
+        let (min, max) = (Vec3A::from(min), Vec3A::from(max));
+        self.may_meet_ball((min + max) * 0.5, (max - min).length() * 0.5)
+    }
+
+    #[inline(always)]
+    fn may_reach(&self, sphere: &Sphere) -> bool {
+        self.may_meet(sphere)
     }
 }
 
-impl std::ops::Deref for InBeam {
-    type Target = [u32];
-    #[inline(always)]
-    fn deref(&self) -> &[u32] {
-        &self.positions[..self.len]
-    }
-}
-
-/// The BVH positions of the spheres that may meet one of `rays`: those inside the rays' [`Beam`], found among at
-/// most [`LANE_SPHERES`] spheres directly and among more through their BVH. Every sphere a ray
-/// can hit is among them: it lies inside the boxes of the nodes above it, so the beam meets
-/// those too. `None` when the rays should traverse the BVH one by one instead: more spheres
-/// than [`LANE_SPHERES`] in the beam, more than [`BEAM_NODES`] nodes to visit, or no beam
-/// (rays starting before their origin) with more than [`LANE_SPHERES`] spheres.
+/// The BVH positions of the spheres that may meet one of `rays`: those inside the rays'
+/// [`Beam`], found among at most [`LANE_SPHERES`] spheres directly and among more by walking
+/// their BVH ([`Accel::gather`]), which finds every sphere a ray can hit. `None` when the rays
+/// should traverse the BVH one by one instead: more than [`LANE_SPHERES`] spheres in the beam,
+/// more than [`BEAM_NODES`] nodes to walk, or no beam (rays starting before their origin) with
+/// more than [`LANE_SPHERES`] spheres.
 #[inline(always)]
-pub(super) fn spheres_in_beam(spheres: &Accel<Sphere>, rays: &[Ray]) -> Option<InBeam> {
+pub(super) fn spheres_in_beam(
+    spheres: &Accel<Sphere>,
+    rays: &[Ray],
+) -> Option<Positions<LANE_SPHERES>> {
     let primitives = &spheres.primitives;
-    let mut kept = InBeam {
-        positions: [0; LANE_SPHERES],
-        len: 0,
-    };
+    let mut kept = Positions::default();
     let beam = Beam::new(rays, spheres.bounds());
     if primitives.len() <= LANE_SPHERES {
         // A plain index loop, as elsewhere in the per-packet code.
@@ -168,56 +148,17 @@ pub(super) fn spheres_in_beam(spheres: &Accel<Sphere>, rays: &[Ray]) -> Option<I
                 None => true,
             };
             if may_meet {
-                kept.keep(position);
+                kept.push(position, LANE_SPHERES);
             }
         }
         return Some(kept);
     }
     let beam = beam?;
-    let mut visited = 0;
-    let mut stack = [0u32; BEAM_NODES];
-    for part in &spheres.parts {
-        let nodes = part.wide.nodes();
-        if nodes.is_empty() {
-            continue;
-        }
-        let mut depth = 1;
-        stack[0] = 0;
-        while depth > 0 {
-            depth -= 1;
-            visited += 1;
-            if visited > BEAM_NODES {
-                return None;
-            }
-            let node = &nodes[stack[depth] as usize];
-            for c in 0..8 {
-                let child = node.child[c];
-                if child == EMPTY {
-                    continue;
-                }
-                let min = Vec3A::new(node.min[0][c], node.min[1][c], node.min[2][c]);
-                let max = Vec3A::new(node.max[0][c], node.max[1][c], node.max[2][c]);
-                if !beam.may_meet_box(min, max) {
-                    continue;
-                }
-                if child & LEAF != 0 {
-                    for k in leaf_primitives(child) {
-                        let position = part.offset + k;
-                        if beam.may_meet(&primitives[position]) && !kept.keep(position) {
-                            return None;
-                        }
-                    }
-                } else {
-                    if depth == BEAM_NODES {
-                        return None;
-                    }
-                    stack[depth] = child;
-                    depth += 1;
-                }
-            }
-        }
+    if spheres.gather::<_, _, BEAM_NODES>(&beam, &mut kept, LANE_SPHERES) {
+        Some(kept)
+    } else {
+        None
     }
-    Some(kept)
 }
 
 /// Where `ray` ends, followed at most `reach` far.

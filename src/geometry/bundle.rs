@@ -11,7 +11,8 @@
 
 use obvhs::Boundable;
 
-use super::{Accel, Frustum, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_LANES, SphereRays};
+use super::accel::{Positions, Region};
+use super::{Frustum, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_LANES, SphereRays};
 use crate::simd::{Kernels, SimdWork};
 
 /// The most primitives a bundle's rays test directly: a rejected triangle or sphere costs a
@@ -29,81 +30,24 @@ const BUNDLE_NODES: usize = 32;
 /// The primitives (BVH positions) a bundle of rays may hit, by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Bundle {
-    spheres: Positions,
-    triangles: Positions,
+    spheres: Positions<BUNDLE_PRIMITIVES>,
+    triangles: Positions<BUNDLE_PRIMITIVES>,
 }
 
-/// Up to [`BUNDLE_PRIMITIVES`] BVH positions.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-struct Positions {
-    ids: [u32; BUNDLE_PRIMITIVES],
-    len: usize,
-}
-
-impl Positions {
-    fn as_slice(&self) -> &[u32] {
-        &self.ids[..self.len]
-    }
-}
-
-impl<P: Boundable> Accel<P> {
-    /// Adds to `out` the positions of the primitives in leaves whose boxes `frustum` may touch
-    /// and whose own (unquantized) boxes it may touch too; false when there are more than
-    /// `out` holds or the search visits more than [`BUNDLE_NODES`] nodes.
+/// What a frustum may reach of a BVH: the leaves whose boxes it may touch, and in them the
+/// primitives whose own (unquantized) boxes it may touch too.
+impl<P: Boundable> Region<P> for Frustum {
     #[inline(always)]
-    fn frustum_candidates(&self, frustum: &Frustum, out: &mut Positions, room: usize) -> bool {
-        let mut visited = 0;
-        let mut stack = [0u32; BUNDLE_NODES];
-        for part in &self.parts {
-            let nodes = &part.bvh.nodes;
-            if nodes.is_empty() {
-                continue;
-            }
-            let mut depth = 1;
-            stack[0] = 0;
-            while depth > 0 {
-                depth -= 1;
-                visited += 1;
-                if visited > BUNDLE_NODES {
-                    return false;
-                }
-                let node = &nodes[stack[depth] as usize];
-                for child in 0..8 {
-                    if node.is_child_empty(child) {
-                        continue;
-                    }
-                    let b = node.child_aabb(child);
-                    if !frustum.may_touch(b.min.into(), b.max.into()) {
-                        continue;
-                    }
-                    if node.is_leaf(child) {
-                        let (start, count) = node.child_primitives(child);
-                        for k in start..start + count {
-                            let position = part.offset + k as usize;
-                            // Child boxes are quantized to a grid of a 255th of the node's
-                            // extent: next to a huge primitive (a ground sphere), a small one's
-                            // box can be many times its size.
-                            let own = self.primitives[position].aabb();
-                            if !frustum.may_touch(own.min.into(), own.max.into()) {
-                                continue;
-                            }
-                            if out.len == room {
-                                return false;
-                            }
-                            out.ids[out.len] = position as u32;
-                            out.len += 1;
-                        }
-                    } else {
-                        if depth == BUNDLE_NODES {
-                            return false;
-                        }
-                        stack[depth] = node.child_node_index(child);
-                        depth += 1;
-                    }
-                }
-            }
-        }
-        true
+    fn may_reach_box(&self, min: glam::Vec3, max: glam::Vec3) -> bool {
+        self.may_touch(min, max)
+    }
+
+    #[inline(always)]
+    fn may_reach(&self, primitive: &P) -> bool {
+        // Child boxes are quantized to a grid of a 255th of the node's extent: next to a huge
+        // primitive (a ground sphere), a small one's box can be many times its size.
+        let own = primitive.aabb();
+        self.may_touch(own.min.into(), own.max.into())
     }
 }
 
@@ -114,13 +58,17 @@ impl Geometry {
     pub fn bundle(&self, frustum: &Frustum) -> Option<Bundle> {
         let mut bundle = Bundle::default();
         if let Some(spheres) = &self.spheres
-            && !spheres.frustum_candidates(frustum, &mut bundle.spheres, BUNDLE_PRIMITIVES)
+            && !spheres.gather::<_, _, BUNDLE_NODES>(
+                frustum,
+                &mut bundle.spheres,
+                BUNDLE_PRIMITIVES,
+            )
         {
             return None;
         }
         if let Some(triangles) = &self.triangles {
-            let room = BUNDLE_PRIMITIVES - bundle.spheres.len;
-            if !triangles.frustum_candidates(frustum, &mut bundle.triangles, room) {
+            let room = BUNDLE_PRIMITIVES - bundle.spheres.len();
+            if !triangles.gather::<_, _, BUNDLE_NODES>(frustum, &mut bundle.triangles, room) {
                 return None;
             }
         }
@@ -192,10 +140,10 @@ impl Geometry {
     fn nearest_bundle_triangle(&self, ray: &Ray, bundle: &Bundle) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
-        if bundle.triangles.len > 0 {
+        if !bundle.triangles.is_empty() {
             let packed = self.packed();
             let shear = ray.shear();
-            for &id in bundle.triangles.as_slice() {
+            for &id in &bundle.triangles[..] {
                 let query = Ray {
                     tmax: if best.is_some() { tmax.next_up() } else { tmax },
                     ..*ray
@@ -226,7 +174,7 @@ impl Geometry {
         let Some(spheres) = &self.spheres else {
             return;
         };
-        if bundle.spheres.len == 0 {
+        if bundle.spheres.is_empty() {
             return;
         }
         let mut start = 0;
@@ -238,7 +186,7 @@ impl Geometry {
                     lanes.tmax[l] = h.t;
                 }
             }
-            for &id in bundle.spheres.as_slice() {
+            for &id in &bundle.spheres[..] {
                 let t = spheres.primitives[id as usize].intersect_lanes(&lanes);
                 for l in 0..end - start {
                     if t[l] < lanes.tmax[l] {
@@ -287,10 +235,10 @@ impl Geometry {
         out: &mut [Option<Hit>],
         lanes: &mut PacketLanes,
     ) {
-        if bundle.triangles.len == 0 {
+        if bundle.triangles.is_empty() {
             out[..rays.len()].fill(None);
         } else if rays.len() < super::packet::FEWEST_RAYS
-            || bundle.triangles.len < BUNDLE_LANE_TRIANGLES
+            || bundle.triangles.len() < BUNDLE_LANE_TRIANGLES
         {
             for i in 0..rays.len() {
                 out[i] = self.nearest_bundle_triangle(&rays[i], bundle);
@@ -299,7 +247,7 @@ impl Geometry {
             super::packet::bundle_triangles(
                 kernels,
                 self.packed(),
-                bundle.triangles.as_slice(),
+                &bundle.triangles,
                 rays,
                 out,
                 lanes,

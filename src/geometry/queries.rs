@@ -300,8 +300,9 @@ impl Geometry {
     /// block's towards one light), into `out`: what [`Geometry::occluded`] answers, with the
     /// triangles traced as one packet whose rays retire at their first hit (a few rays, and
     /// rays through a BVH of one node, are traced one by one) and the spheres inside the
-    /// rays' [`Beam`](super::Beam), when there are at most [`LANE_SPHERES`](super::LANE_SPHERES) of them, tested
-    /// against [`SPHERE_LANES`] rays at once.
+    /// rays' [`Beam`](super::Beam), when there are at most
+    /// [`LANE_SPHERES`](super::LANE_SPHERES) of them, tested against [`SPHERE_LANES`] rays at
+    /// once.
     pub fn packet_occluded(&self, rays: &[Ray], out: &mut [bool]) {
         let lanes = &mut PacketLanes::default();
         self.simd.dispatch(PacketOccluded(self, rays, out, lanes))
