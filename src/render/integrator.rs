@@ -96,10 +96,18 @@ const POINT_GROUPS: usize = crate::geometry::PACKET / POINT_LANES;
 
 /// The direction and distance from each hit point of a block to one light, by position in the
 /// block (see [`Integrator::aim_at_lights`]).
-type Aims = [TowardsLanes; POINT_GROUPS];
+type Aims = [AimLanes; POINT_GROUPS];
 
-/// What a light delivers at hit `ray`'s shading `point`: from the direction and distance found
-/// ahead in `aims` (light by light, none for a light without a position), else
+/// The directions and distances from [`POINT_LANES`] hit points to one light, and the light's
+/// falloff factor at each distance.
+#[derive(Clone, Copy, Debug, Default)]
+struct AimLanes {
+    towards: TowardsLanes,
+    falloff: [f32; POINT_LANES],
+}
+
+/// What a light delivers at hit `ray`'s shading `point`: from the direction, distance and
+/// falloff found ahead in `aims` (light by light, none for a light without a position), else
 /// [`Light::illuminate`].
 #[inline(always)]
 fn aimed_sample(
@@ -111,8 +119,9 @@ fn aimed_sample(
 ) -> Option<LightSample> {
     match aims.get(index) {
         Some(Some(aims)) => {
-            let (direction, distance) = aims[ray / POINT_LANES].lane(ray % POINT_LANES)?;
-            light.arriving(direction, distance)
+            let (group, lane) = (&aims[ray / POINT_LANES], ray % POINT_LANES);
+            let (direction, distance) = group.towards.lane(lane)?;
+            light.arriving_with_falloff(direction, distance, group.falloff[lane])
         }
         _ => light.illuminate(point),
     }
@@ -596,9 +605,16 @@ impl<K: Kernels> Integrator<'_, K> {
                 aims[i] = None;
                 continue;
             };
-            let aim = aims[i].get_or_insert([TowardsLanes::default(); POINT_GROUPS]);
+            let falloff = lights[i].falloff();
+            let aim = aims[i].get_or_insert([AimLanes::default(); POINT_GROUPS]);
             for g in 0..groups {
-                aim[g] = self.kernels.towards_lanes(&points[g], position);
+                let towards = self.kernels.towards_lanes(&points[g], position);
+                // The falloff's divisions of a group side by side, not one in each hit's shading.
+                let factors = falloff.factor_lanes(&towards.distance);
+                aim[g] = AimLanes {
+                    towards,
+                    falloff: factors,
+                };
             }
         }
     }

@@ -38,6 +38,31 @@ impl Falloff {
             } => 1.0 / (constant + d * (linear + d * quadratic)),
         }
     }
+
+    /// [`Falloff::factor`] of each of `distances`, the same bits lane by lane, with the choice
+    /// made once for all of them so that the divisions run side by side.
+    #[inline(always)]
+    pub fn factor_lanes<const N: usize>(&self, distances: &[f32; N]) -> [f32; N] {
+        let mut out = [1.0; N];
+        match *self {
+            Falloff::None => {}
+            Falloff::InverseSquare => {
+                for (f, &d) in out.iter_mut().zip(distances) {
+                    *f = 1.0 / (d * d);
+                }
+            }
+            Falloff::Attenuation {
+                constant,
+                linear,
+                quadratic,
+            } => {
+                for (f, &d) in out.iter_mut().zip(distances) {
+                    *f = 1.0 / (constant + d * (linear + d * quadratic));
+                }
+            }
+        }
+        out
+    }
 }
 
 /// A light source, as the shader sees it.
@@ -158,11 +183,36 @@ impl Light {
     /// [`towards_lanes_portable`] does).
     #[inline(always)]
     pub fn arriving(&self, direction: Vec3, distance: f32) -> Option<LightSample> {
+        let factor = match *self {
+            Light::Point { falloff, .. } | Light::Spot { falloff, .. } => falloff.factor(distance),
+            Light::Directional { .. } => 1.0,
+        };
+        self.arriving_with_falloff(direction, distance, factor)
+    }
+
+    /// How the light falls off with distance: none for directional lights.
+    #[inline(always)]
+    pub fn falloff(&self) -> Falloff {
         match *self {
-            Light::Point { color, falloff, .. } => Some(LightSample {
+            Light::Point { falloff, .. } | Light::Spot { falloff, .. } => falloff,
+            Light::Directional { .. } => Falloff::None,
+        }
+    }
+
+    /// [`Light::arriving`] with the falloff factor at `distance` already found (by
+    /// [`Falloff::factor_lanes`] of [`Light::falloff`], for several points at once).
+    #[inline(always)]
+    pub fn arriving_with_falloff(
+        &self,
+        direction: Vec3,
+        distance: f32,
+        factor: f32,
+    ) -> Option<LightSample> {
+        match *self {
+            Light::Point { color, .. } => Some(LightSample {
                 direction,
                 distance,
-                color: color * falloff.factor(distance),
+                color: color * factor,
             }),
             Light::Directional { color, .. } => Some(LightSample {
                 direction,
@@ -173,7 +223,6 @@ impl Light {
                 direction: axis,
                 color,
                 cone,
-                falloff,
                 ..
             } => {
                 let spot = cone.factor(axis.dot(-direction));
@@ -183,7 +232,7 @@ impl Light {
                 Some(LightSample {
                     direction,
                     distance,
-                    color: color * (spot * falloff.factor(distance)),
+                    color: color * (spot * factor),
                 })
             }
         }
@@ -299,6 +348,31 @@ fn towards(from: Vec3, to: Vec3) -> Option<(Vec3, f32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn falloff_factors_in_lanes_are_each_distance_s_factor_to_the_bit() {
+        let mut random = crate::geometry::test_random(0x5eed_f0ff);
+        let attenuation = Falloff::Attenuation {
+            constant: 0.3,
+            linear: 0.07,
+            quadratic: 0.011,
+        };
+        for falloff in [Falloff::None, Falloff::InverseSquare, attenuation] {
+            for _ in 0..200 {
+                let distances: [f32; POINT_LANES] =
+                    std::array::from_fn(|_| (random() * 40.0 - 20.0).exp2());
+                let lanes = falloff.factor_lanes(&distances);
+                for l in 0..POINT_LANES {
+                    assert_eq!(
+                        lanes[l].to_bits(),
+                        falloff.factor(distances[l]).to_bits(),
+                        "{falloff:?} at {}",
+                        distances[l]
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn falloff_factors() {
