@@ -469,6 +469,29 @@ pub fn read_csv(path: &Path) -> Result<Vec<Point>, Error> {
         .collect()
 }
 
+/// The machine a report measured on, as a line under its table: the CPU's model, its logical
+/// cores and the instruction-set level phongrt's kernels ran at, so that runs on different
+/// machines are not read as a before and after.
+pub fn machine_line() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|info| {
+            info.lines().find_map(|line| {
+                let (key, value) = line.split_once(':')?;
+                (key.trim() == "model name").then(|| value.trim().to_string())
+            })
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let best = crate::simd::Simd::supported()
+        .last()
+        .map_or("portable", |s| s.level().name());
+    format!(
+        "Measured on {cpu}, {cores} logical cores; phongrt's kernels at {} (the best this CPU has: {best}).\n",
+        crate::simd::Simd::detect().level().name()
+    )
+}
+
 /// Runs the whole report; with `replot`, redraws the plot and summary from the existing CSV.
 pub fn run(options: &ReportOptions, replot: bool) -> Result<(), Error> {
     std::fs::create_dir_all(&options.output).map_err(internal)?;
@@ -482,7 +505,13 @@ pub fn run(options: &ReportOptions, replot: bool) -> Result<(), Error> {
     };
     plot(&points, &options.output.join("speed_vs_error.png"))?;
     let table = summary(&points);
-    std::fs::write(options.output.join("summary.md"), &table).map_err(internal)?;
+    // A replot does not know where its CSV was measured.
+    let text = if replot {
+        table.clone()
+    } else {
+        format!("{table}\n{}", machine_line())
+    };
+    std::fs::write(options.output.join("summary.md"), &text).map_err(internal)?;
     println!(
         "Time to reach relMSE ≤ 1e-4 (phongrt: whole process, its fastest point within the bound; Mitsuba: render only, t·relMSE/1e-4 from its longest run):\n{table}"
     );
@@ -492,6 +521,23 @@ pub fn run(options: &ReportOptions, replot: bool) -> Result<(), Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_machine_line_names_the_cpu_cores_and_the_kernels_level() {
+        let line = machine_line();
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        assert!(
+            line.contains(&format!(", {cores} logical cores;")),
+            "{line}"
+        );
+        let level = crate::simd::Simd::detect().level().name();
+        assert!(line.contains(&format!("kernels at {level} ")), "{line}");
+        assert!(
+            line.ends_with(").\n") && line.lines().count() == 1,
+            "{line}"
+        );
+        assert!(!line.starts_with("Measured on ,"), "{line}");
+    }
 
     fn point(renderer: &str, mode: &str, spp: u32, seconds: f64, rel_mse: f64) -> Point {
         Point {

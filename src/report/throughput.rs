@@ -105,7 +105,10 @@ pub fn run(options: &ReportOptions, dir: &Path) -> Result<String, Error> {
     };
     write("throughput.csv", &csv)?;
     let table = table(&points);
-    write("throughput.md", &table)?;
+    write(
+        "throughput.md",
+        &format!("{table}\n{}", super::machine_line()),
+    )?;
     Ok(table)
 }
 
