@@ -154,11 +154,9 @@ pub(super) fn spheres_in_beam(
         return Some(kept);
     }
     let beam = beam?;
-    if spheres.gather::<_, _, BEAM_NODES>(&beam, &mut kept, LANE_SPHERES) {
-        Some(kept)
-    } else {
-        None
-    }
+    spheres
+        .gather::<_, _, BEAM_NODES>(&beam, &mut kept, LANE_SPHERES)
+        .then_some(kept)
 }
 
 /// Where `ray` ends, followed at most `reach` far.

@@ -81,11 +81,6 @@ impl WideBvh {
             .collect();
         Self { nodes }
     }
-
-    /// The nodes.
-    pub fn nodes(&self) -> &[WideNode] {
-        &self.nodes
-    }
 }
 
 /// What the node test needs of a ray: where it starts, the inverse of its direction, which

@@ -39,27 +39,15 @@ impl Falloff {
         }
     }
 
-    /// [`Falloff::factor`] of each of `distances`, the same bits lane by lane, with the choice
-    /// made once for all of them so that the divisions run side by side.
+    /// [`Falloff::factor`] of each of `distances`, in a loop the compiler runs in vector lanes
+    /// (the choice of falloff is the same for all of them).
     #[inline(always)]
     pub fn factor_lanes<const N: usize>(&self, distances: &[f32; N]) -> [f32; N] {
         let mut out = [1.0; N];
-        match *self {
-            Falloff::None => {}
-            Falloff::InverseSquare => {
-                for (f, &d) in out.iter_mut().zip(distances) {
-                    *f = 1.0 / (d * d);
-                }
-            }
-            Falloff::Attenuation {
-                constant,
-                linear,
-                quadratic,
-            } => {
-                for (f, &d) in out.iter_mut().zip(distances) {
-                    *f = 1.0 / (constant + d * (linear + d * quadratic));
-                }
-            }
+        // A plain index loop: an iterator adaptor could be compiled apart from the caller's
+        // instruction set level.
+        for l in 0..N {
+            out[l] = self.factor(distances[l]);
         }
         out
     }
@@ -183,11 +171,7 @@ impl Light {
     /// [`towards_lanes_portable`] does).
     #[inline(always)]
     pub fn arriving(&self, direction: Vec3, distance: f32) -> Option<LightSample> {
-        let factor = match *self {
-            Light::Point { falloff, .. } | Light::Spot { falloff, .. } => falloff.factor(distance),
-            Light::Directional { .. } => 1.0,
-        };
-        self.arriving_with_falloff(direction, distance, factor)
+        self.arriving_with_falloff(direction, distance, self.falloff().factor(distance))
     }
 
     /// How the light falls off with distance: none for directional lights.
