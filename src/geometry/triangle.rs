@@ -6,7 +6,7 @@
 //! ray through an edge or vertex of a closed mesh always hits one of them. Edge functions that
 //! come out exactly zero are recomputed in f64, as the paper recommends.
 
-use glam::{BVec3, Vec3, Vec3A, Vec3Swizzles};
+use glam::{Vec3, Vec3A, Vec3Swizzles};
 use obvhs::{Boundable, aabb::Aabb};
 
 use super::Ray;
@@ -47,13 +47,16 @@ impl RayShear {
             (kx, ky, dx, dy) = (ky, kx, dy, dx);
         }
         let (sx, sy, sz) = (dx / dz, dy / dz, 1.0 / dz);
-        let axis = |k: usize| BVec3::new(k == 0, k == 1, k == 2);
-        let unit = |k: usize| Vec3::select(axis(k), Vec3::ONE, Vec3::ZERO);
-        let at_z = axis(kz);
+        // Stores at two indices: glam's `select` with masks built per axis was a branch or
+        // blend per component, 5% of a small scene's instructions.
+        let (mut row_x, mut row_y, mut row_z) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
+        (row_x[kx], row_x[kz]) = (1.0, -sx);
+        (row_y[ky], row_y[kz]) = (1.0, -sy);
+        row_z[kz] = sz;
         Self {
-            row_x: Vec3::select(at_z, Vec3::splat(-sx), unit(kx)),
-            row_y: Vec3::select(at_z, Vec3::splat(-sy), unit(ky)),
-            row_z: Vec3::select(at_z, Vec3::splat(sz), Vec3::ZERO),
+            row_x: Vec3::from_array(row_x),
+            row_y: Vec3::from_array(row_y),
+            row_z: Vec3::from_array(row_z),
         }
     }
 }
