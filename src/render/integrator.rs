@@ -247,8 +247,19 @@ struct Surface<'a> {
     magnitude: f32,
     /// The material there.
     material: &'a Material,
-    /// Gouraud triangles: the vertices to shade and the hit's barycentric weights.
-    gouraud: Option<([ShadingVertex; 3], [f32; 3])>,
+    /// Gouraud triangles: which triangle, and its vertices' shading ([`GouraudHit`]).
+    gouraud: Option<GouraudHit>,
+}
+
+/// A hit on a Gouraud-shaded triangle: the triangle's BVH position, the sign that turns its
+/// vertex normals to the viewer's side, and the hit's barycentric weights. The vertices are
+/// set up only when the terms are asked for ([`Integrator::gouraud_vertices`]): carried in
+/// every [`Surface`], they made it a copy of some 190 bytes per hit.
+#[derive(Clone, Copy)]
+struct GouraudHit {
+    index: u32,
+    sign: f32,
+    weights: [f32; 3],
 }
 
 impl<'a> Integrator<'a> {
@@ -720,11 +731,11 @@ impl<K: Kernels> Integrator<'_, K> {
             surface,
             terms,
         };
-        match &surface.gouraud {
-            Some((vertices, weights)) => shade_gouraud_terms(
+        match surface.gouraud {
+            Some(gouraud) => shade_gouraud_terms(
                 surface.point,
-                vertices,
-                *weights,
+                &self.gouraud_vertices(gouraud),
+                gouraud.weights,
                 material,
                 scene.ambient,
                 &scene.lights,
@@ -744,6 +755,20 @@ impl<K: Kernels> Integrator<'_, K> {
                 )
             }
         }
+    }
+
+    /// The vertices of a Gouraud `hit`'s triangle to shade: positions, unit normals on the
+    /// viewer's side and the view vectors there.
+    #[inline(always)]
+    fn gouraud_vertices(&self, hit: GouraudHit) -> [ShadingVertex; 3] {
+        let (triangle, info) = self.geometry.triangle(hit.index);
+        let mesh = &self.scene.meshes[info.mesh as usize];
+        let normals = signed_normals(mesh, info.face, hit.sign);
+        [0, 1, 2].map(|k| ShadingVertex {
+            position: triangle.vertices[k],
+            normal: normals[k],
+            view: self.camera.view_from(triangle.vertices[k]),
+        })
     }
 
     /// The texture coordinates of `hit` and the tangents ∂p/∂u, ∂p/∂v there; `outward` is a
@@ -848,12 +873,11 @@ impl<K: Kernels> Integrator<'_, K> {
                 shadow_terminator_origin(point, triangle.vertices, normals, weights);
         }
         if mesh.shading == Shading::Gouraud {
-            let vertices = [0, 1, 2].map(|k| ShadingVertex {
-                position: triangle.vertices[k],
-                normal: normals[k],
-                view: self.camera.view_from(triangle.vertices[k]),
+            surface.gouraud = Some(GouraudHit {
+                index,
+                sign,
+                weights,
             });
-            surface.gouraud = Some((vertices, weights));
             return surface;
         }
         let normal = match oriented {
