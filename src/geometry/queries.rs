@@ -208,7 +208,7 @@ impl Geometry {
             let mut test = NearestTriangle {
                 packed: &triangles.primitives,
                 ray,
-                shear: ray.shear(),
+                shear: LazyShear::new(ray),
                 best: None,
             };
             triangles.closest(kernels, ray, &mut test);
@@ -389,7 +389,7 @@ impl Geometry {
         let mut test = AnyTriangle {
             packed: &triangles.primitives,
             ray,
-            shear: ray.shear(),
+            shear: LazyShear::new(ray),
         };
         triangles.any(kernels, ray, &mut test)
     }
@@ -494,11 +494,42 @@ fn any_sphere_lanes(spheres: &[Sphere], positions: &[u32], rays: &[Ray], occlude
     }
 }
 
+/// A ray's [`RayShear`], found when a triangle test first needs it: most shadow rays in a scene
+/// with a floor meet no triangle's box, and found for every ray it was 4% of such a scene's
+/// instructions.
+#[derive(Clone, Copy)]
+struct LazyShear {
+    direction: glam::Vec3,
+    shear: Option<RayShear>,
+}
+
+impl LazyShear {
+    #[inline(always)]
+    fn new(ray: &Ray) -> Self {
+        Self {
+            direction: ray.direction,
+            shear: None,
+        }
+    }
+
+    #[inline(always)]
+    fn get(&mut self) -> RayShear {
+        match self.shear {
+            Some(shear) => shear,
+            None => {
+                let shear = RayShear::new(self.direction);
+                self.shear = Some(shear);
+                shear
+            }
+        }
+    }
+}
+
 /// The nearest triangle hit so far along `ray`.
 struct NearestTriangle<'a> {
     packed: &'a [PackedTriangle],
     ray: &'a Ray,
-    shear: RayShear,
+    shear: LazyShear,
     best: Option<Hit>,
 }
 
@@ -515,7 +546,7 @@ impl PrimitiveTest for NearestTriangle<'_> {
             },
             ..*self.ray
         };
-        match self.packed[position].intersect(&query, &self.shear) {
+        match self.packed[position].intersect(&query, &self.shear.get()) {
             Some(h) => {
                 if nearer_triangle(h.t, position as u32, self.best) {
                     self.best = Some(Hit {
@@ -559,14 +590,14 @@ impl PrimitiveTest for NearestSphere<'_> {
 struct AnyTriangle<'a> {
     packed: &'a [PackedTriangle],
     ray: &'a Ray,
-    shear: RayShear,
+    shear: LazyShear,
 }
 
 impl PrimitiveTest for AnyTriangle<'_> {
     #[inline(always)]
     fn distance(&mut self, _: f32, position: usize) -> f32 {
         self.packed[position]
-            .intersect(self.ray, &self.shear)
+            .intersect(self.ray, &self.shear.get())
             .map_or(f32::INFINITY, |h| h.t)
     }
 }
