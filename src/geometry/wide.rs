@@ -349,7 +349,25 @@ pub(super) fn any_below<K: Kernels>(
         }
         let node = &bvh.nodes[child as usize];
         let (mask, near) = kernels.wide_node_hits(node, &query);
-        push_nearest_last(kernels, bvh, &mut stack, node, mask, &near);
+        // Leaves entered are tested at once, not pushed and popped: any hit gives the answer,
+        // so the order of the tests does not change it.
+        let mut inner = 0;
+        let mut bits = mask;
+        while bits != 0 {
+            let c = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let child = node.child[c];
+            if child & LEAF == 0 {
+                inner |= 1 << c;
+                continue;
+            }
+            for k in leaf_primitives(child) {
+                if test.distance(query.tmax, offset + k) < query.tmax {
+                    return true;
+                }
+            }
+        }
+        push_nearest_last(kernels, bvh, &mut stack, node, inner, &near);
     }
     false
 }
