@@ -4,9 +4,10 @@
 //! obvhs's CWBVH is built for GPUs: child boxes quantized to bytes (80 bytes a node) and a
 //! traversal that keeps its state in bit masks. On a CPU the masks cost more than the memory they
 //! save, so each node is laid out again with its eight child boxes as floats, one array per plane
-//! ([`WideNode`]), decoded once from obvhs's quantized boxes. The traversal keeps a stack of the
-//! children a ray entered with the distance at which it entered them, nearest on top, and drops a
-//! child whose entry lies beyond the nearest hit so far.
+//! ([`WideNode`]), decoded once from obvhs's quantized boxes. The traversal goes on into the
+//! nearest child a ray entered, keeps the others on a stack with the distance at which it
+//! entered them, and drops a child whose entry lies beyond the nearest hit so far. Any-hit
+//! traversal tests the leaves it enters at once.
 //!
 //! The node test is one of the [`Kernels`]: eight slab tests at once in AVX2, or a loop that
 //! does exactly the same arithmetic, so every level finds the same children.
@@ -238,8 +239,12 @@ pub(super) fn closest_below<K: Kernels>(
     let mut query = *ray;
     let mut found = false;
     let mut stack = Stack::new((start, f32::NEG_INFINITY));
-    while let Some((child, entry)) = stack.pop() {
+    // The nearest child a node test entered is visited next without going through the stack
+    // (it was the one popped next); its entry lies below `tmax`, as the test asked.
+    let mut next = stack.pop();
+    while let Some((child, entry)) = next {
         if entry > query.tmax {
+            next = stack.pop();
             continue;
         }
         if child & LEAF != 0 {
@@ -250,28 +255,32 @@ pub(super) fn closest_below<K: Kernels>(
                     found = true;
                 }
             }
+            next = stack.pop();
             continue;
         }
         let node = &bvh.nodes[child as usize];
         let (mask, near) = kernels.wide_node_hits(node, &query);
-        push_nearest_last(kernels, bvh, &mut stack, node, mask, &near);
+        next = match push_all_but_nearest(kernels, bvh, &mut stack, node, mask, &near) {
+            Some(nearest) => Some(nearest),
+            None => stack.pop(),
+        };
     }
     found.then_some(query.tmax)
 }
 
-/// Pushes the children in `mask` onto `stack` with their entry distances, the nearest on top
-/// and the others below it in slot order.
+/// Pushes the children in `mask` but the nearest onto `stack` with their entry distances, in
+/// slot order, and returns the nearest (none when `mask` is empty).
 #[inline(always)]
-fn push_nearest_last<K: Kernels, E: StackEntry>(
+fn push_all_but_nearest<K: Kernels, E: StackEntry>(
     kernels: K,
     bvh: &WideBvh,
     stack: &mut Stack<E>,
     node: &WideNode,
     mask: u32,
     near: &[f32; 8],
-) {
+) -> Option<E> {
     if mask == 0 {
-        return;
+        return None;
     }
     let mut nearest = mask.trailing_zeros() as usize;
     let mut bits = mask & (mask - 1);
@@ -291,7 +300,7 @@ fn push_nearest_last<K: Kernels, E: StackEntry>(
         stack.push(E::new(child, near[far]));
         nearest = close;
     }
-    stack.push(E::new(node.child[nearest], near[nearest]));
+    Some(E::new(node.child[nearest], near[nearest]))
 }
 
 /// A traversal stack entry: a child slot's contents, with or without its entry distance.
@@ -338,13 +347,16 @@ pub(super) fn any_below<K: Kernels>(
 ) -> bool {
     let query = *ray;
     let mut stack = Stack::new(start);
-    while let Some(child) = stack.pop() {
+    // The nearest inner child entered is visited next without going through the stack.
+    let mut next = stack.pop();
+    while let Some(child) = next {
         if child & LEAF != 0 {
             for k in leaf_primitives(child) {
                 if test.distance(query.tmax, offset + k) < query.tmax {
                     return true;
                 }
             }
+            next = stack.pop();
             continue;
         }
         let node = &bvh.nodes[child as usize];
@@ -367,7 +379,10 @@ pub(super) fn any_below<K: Kernels>(
                 }
             }
         }
-        push_nearest_last(kernels, bvh, &mut stack, node, inner, &near);
+        next = match push_all_but_nearest(kernels, bvh, &mut stack, node, inner, &near) {
+            Some(nearest) => Some(nearest),
+            None => stack.pop(),
+        };
     }
     false
 }
