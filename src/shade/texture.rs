@@ -40,11 +40,17 @@ impl Texture {
 
 /// The texel index that the whole number `i` wraps to among `n`: `i.rem_euclid(n)`, computed on
 /// integers where `i` fits in one (f32 remainders are a software routine), which is exact as
-/// that remainder is.
+/// that remainder is, and without the integer division where `i` already lies in `0..n`.
 #[inline(always)]
 fn wrapped(i: f32, n: u32) -> u32 {
     let index = if i.abs() < 16_777_216.0 {
-        (i as i32).rem_euclid(n as i32) as u32
+        let i = i as i32;
+        // Four divisions a lookup, each of them as slow as a dozen multiplications.
+        if i >= 0 && (i as u32) < n {
+            i as u32
+        } else {
+            i.rem_euclid(n as i32) as u32
+        }
     } else {
         i.rem_euclid(n as f32) as u32
     };
