@@ -495,8 +495,7 @@ fn any_sphere_lanes(spheres: &[Sphere], positions: &[u32], rays: &[Ray], occlude
 }
 
 /// A ray's [`RayShear`], found when a triangle test first needs it: most shadow rays in a scene
-/// with a floor meet no triangle's box, and found for every ray it was 4% of such a scene's
-/// instructions.
+/// with a floor meet no triangle's box, and need none.
 #[derive(Clone, Copy)]
 struct LazyShear {
     direction: glam::Vec3,

@@ -47,8 +47,8 @@ impl RayShear {
             (kx, ky, dx, dy) = (ky, kx, dy, dx);
         }
         let (sx, sy, sz) = (dx / dz, dy / dz, 1.0 / dz);
-        // Stores at two indices: glam's `select` with masks built per axis was a branch or
-        // blend per component, 5% of a small scene's instructions.
+        // Two stores by index a row: glam's `select` over masks built per axis is a branch or
+        // blend per component, and every ray that meets a triangle's box pays for the shear.
         let (mut row_x, mut row_y, mut row_z) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
         (row_x[kx], row_x[kz]) = (1.0, -sx);
         (row_y[ky], row_y[kz]) = (1.0, -sy);

@@ -351,10 +351,8 @@ pub(super) fn any_below<K: Kernels>(
     let mut next = stack.pop();
     while let Some(child) = next {
         if child & LEAF != 0 {
-            for k in leaf_primitives(child) {
-                if test.distance(query.tmax, offset + k) < query.tmax {
-                    return true;
-                }
+            if any_in_leaf(child, &query, offset, test) {
+                return true;
             }
             next = stack.pop();
             continue;
@@ -371,18 +369,26 @@ pub(super) fn any_below<K: Kernels>(
             let child = node.child[c];
             if child & LEAF == 0 {
                 inner |= 1 << c;
-                continue;
-            }
-            for k in leaf_primitives(child) {
-                if test.distance(query.tmax, offset + k) < query.tmax {
-                    return true;
-                }
+            } else if any_in_leaf(child, &query, offset, test) {
+                return true;
             }
         }
         next = match push_all_but_nearest(kernels, bvh, &mut stack, node, inner, &near) {
             Some(nearest) => Some(nearest),
             None => stack.pop(),
         };
+    }
+    false
+}
+
+/// Whether `test` reports a distance below `ray.tmax` for a primitive of the leaf child slot
+/// `leaf` (whose positions start at `offset`).
+#[inline(always)]
+fn any_in_leaf(leaf: u32, ray: &WideRay, offset: usize, test: &mut impl PrimitiveTest) -> bool {
+    for k in leaf_primitives(leaf) {
+        if test.distance(ray.tmax, offset + k) < ray.tmax {
+            return true;
+        }
     }
     false
 }
