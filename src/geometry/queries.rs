@@ -208,7 +208,7 @@ impl Geometry {
             let mut test = NearestTriangle {
                 packed: &triangles.primitives,
                 ray,
-                shear: LazyShear::new(ray),
+                shear: LazyShear::default(),
                 best: None,
             };
             triangles.closest(kernels, ray, &mut test);
@@ -389,7 +389,7 @@ impl Geometry {
         let mut test = AnyTriangle {
             packed: &triangles.primitives,
             ray,
-            shear: LazyShear::new(ray),
+            shear: LazyShear::default(),
         };
         triangles.any(kernels, ray, &mut test)
     }
@@ -496,28 +496,18 @@ fn any_sphere_lanes(spheres: &[Sphere], positions: &[u32], rays: &[Ray], occlude
 
 /// A ray's [`RayShear`], found when a triangle test first needs it: most shadow rays in a scene
 /// with a floor meet no triangle's box, and need none.
-#[derive(Clone, Copy)]
-struct LazyShear {
-    direction: glam::Vec3,
-    shear: Option<RayShear>,
-}
+#[derive(Clone, Copy, Default)]
+struct LazyShear(Option<RayShear>);
 
 impl LazyShear {
+    /// The shear of `ray`, the ray every call of this one asks about.
     #[inline(always)]
-    fn new(ray: &Ray) -> Self {
-        Self {
-            direction: ray.direction,
-            shear: None,
-        }
-    }
-
-    #[inline(always)]
-    fn get(&mut self) -> RayShear {
-        match self.shear {
+    fn of(&mut self, ray: &Ray) -> RayShear {
+        match self.0 {
             Some(shear) => shear,
             None => {
-                let shear = RayShear::new(self.direction);
-                self.shear = Some(shear);
+                let shear = ray.shear();
+                self.0 = Some(shear);
                 shear
             }
         }
@@ -545,7 +535,7 @@ impl PrimitiveTest for NearestTriangle<'_> {
             },
             ..*self.ray
         };
-        match self.packed[position].intersect(&query, &self.shear.get()) {
+        match self.packed[position].intersect(&query, &self.shear.of(self.ray)) {
             Some(h) => {
                 if nearer_triangle(h.t, position as u32, self.best) {
                     self.best = Some(Hit {
@@ -596,7 +586,7 @@ impl PrimitiveTest for AnyTriangle<'_> {
     #[inline(always)]
     fn distance(&mut self, _: f32, position: usize) -> f32 {
         self.packed[position]
-            .intersect(self.ray, &self.shear.get())
+            .intersect(self.ray, &self.shear.of(self.ray))
             .map_or(f32::INFINITY, |h| h.t)
     }
 }

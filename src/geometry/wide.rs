@@ -260,18 +260,16 @@ pub(super) fn closest_below<K: Kernels>(
         }
         let node = &bvh.nodes[child as usize];
         let (mask, near) = kernels.wide_node_hits(node, &query);
-        next = match push_all_but_nearest(kernels, bvh, &mut stack, node, mask, &near) {
-            Some(nearest) => Some(nearest),
-            None => stack.pop(),
-        };
+        next = descend(kernels, bvh, &mut stack, node, mask, &near);
     }
     found.then_some(query.tmax)
 }
 
 /// Pushes the children in `mask` but the nearest onto `stack` with their entry distances, in
-/// slot order, and returns the nearest (none when `mask` is empty).
+/// slot order, and returns what the traversal visits next: that nearest child, or where
+/// `mask` is empty the top of the stack.
 #[inline(always)]
-fn push_all_but_nearest<K: Kernels, E: StackEntry>(
+fn descend<K: Kernels, E: StackEntry>(
     kernels: K,
     bvh: &WideBvh,
     stack: &mut Stack<E>,
@@ -280,7 +278,7 @@ fn push_all_but_nearest<K: Kernels, E: StackEntry>(
     near: &[f32; 8],
 ) -> Option<E> {
     if mask == 0 {
-        return None;
+        return stack.pop();
     }
     let mut nearest = mask.trailing_zeros() as usize;
     let mut bits = mask & (mask - 1);
@@ -373,10 +371,7 @@ pub(super) fn any_below<K: Kernels>(
                 return true;
             }
         }
-        next = match push_all_but_nearest(kernels, bvh, &mut stack, node, inner, &near) {
-            Some(nearest) => Some(nearest),
-            None => stack.pop(),
-        };
+        next = descend(kernels, bvh, &mut stack, node, inner, &near);
     }
     false
 }

@@ -485,7 +485,10 @@ pub fn machine_line() -> String {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let best = crate::simd::Simd::supported()
         .last()
-        .map_or("portable", |s| s.level().name());
+        .copied()
+        .unwrap_or(crate::simd::Simd::PORTABLE)
+        .level()
+        .name();
     format!(
         "Measured on {cpu}, {cores} logical cores; phongrt's kernels at {} (the best this CPU has: {best}).\n",
         crate::simd::Simd::detect().level().name()
