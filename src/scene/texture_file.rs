@@ -112,29 +112,54 @@ fn read_texture_with_digest(
             ),
         ));
     }
-    let image = reader()?
-        .decode()
-        .map_err(|e| {
-            texture_error(
-                path,
-                format!("is not a PNG or JPEG image phongrt can read: {e}"),
-            )
-        })?
-        .into_rgb32f();
+    let image = reader()?.decode().map_err(|e| {
+        texture_error(
+            path,
+            format!("is not a PNG or JPEG image phongrt can read: {e}"),
+        )
+    })?;
     let decode: fn(f32) -> f32 = match usage {
         TextureUse::Color => crate::image::srgb_to_linear,
         TextureUse::Data => |v| v,
     };
-    let texels = image
-        .pixels()
-        .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])))
-        .collect();
+    let texels = linear_texels(image, decode);
     let texture = Texture {
         width,
         height,
         texels,
     };
     Ok((texture, super::input_file::digest(&bytes)))
+}
+
+/// The texels of `image`, each channel mapped by `decode`. RGB and RGBA images of 8 bits go
+/// through a table of the 256 values, which gives the same numbers as the float image without a
+/// `powf` per channel; other layouts (gray converts to float differently) take the float image.
+fn linear_texels(image: image::DynamicImage, decode: fn(f32) -> f32) -> Vec<Vec3> {
+    let eight_bit = match image {
+        image::DynamicImage::ImageRgb8(image) => image,
+        image::DynamicImage::ImageRgba8(_) => image.into_rgb8(),
+        other => {
+            let image = other.into_rgb32f();
+            let mut texels = Vec::with_capacity(image.pixels().len());
+            for p in image.pixels() {
+                texels.push(Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])));
+            }
+            return texels;
+        }
+    };
+    let mut table = [0.0f32; 256];
+    for (v, entry) in table.iter_mut().enumerate() {
+        *entry = decode(v as f32 / 255.0);
+    }
+    let mut texels = Vec::with_capacity(eight_bit.pixels().len());
+    for p in eight_bit.pixels() {
+        texels.push(Vec3::new(
+            table[p[0] as usize],
+            table[p[1] as usize],
+            table[p[2] as usize],
+        ));
+    }
+    texels
 }
 
 #[cfg(test)]
@@ -164,5 +189,40 @@ mod tests {
         std::fs::write(&path, "not an image").unwrap();
         assert!(read_texture(&path, TextureUse::Color).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn texels_match_decoding_the_float_image() {
+        // Every 8-bit value in each channel, in each 8-bit layout.
+        let values: Vec<u8> = (0..=255).collect();
+        let rgb: Vec<u8> = values.iter().flat_map(|&v| [v, 255 - v, v / 2]).collect();
+        let rgba: Vec<u8> = values
+            .iter()
+            .flat_map(|&v| [v, 255 - v, v / 3, v])
+            .collect();
+        let images = [
+            image::DynamicImage::ImageLuma8(image::GrayImage::from_raw(256, 1, values).unwrap()),
+            image::DynamicImage::ImageRgb8(image::RgbImage::from_raw(256, 1, rgb).unwrap()),
+            image::DynamicImage::ImageRgba8(image::RgbaImage::from_raw(256, 1, rgba).unwrap()),
+        ];
+        let images = images.into_iter().chain([image::DynamicImage::ImageLumaA8(
+            image::GrayAlphaImage::from_raw(256, 1, (0..=255).flat_map(|v| [v, 255 - v]).collect())
+                .unwrap(),
+        )]);
+        for image in images {
+            for decode in [crate::image::srgb_to_linear as fn(f32) -> f32, |v| v] {
+                let table = linear_texels(image.clone(), decode);
+                let float = image.to_rgb32f();
+                for (t, p) in table.iter().zip(float.pixels()) {
+                    let want = Vec3::new(decode(p[0]), decode(p[1]), decode(p[2]));
+                    assert_eq!(
+                        t.to_array().map(f32::to_bits),
+                        want.to_array().map(f32::to_bits),
+                        "{:?}",
+                        image.color()
+                    );
+                }
+            }
+        }
     }
 }
