@@ -18,6 +18,9 @@ use ply_rs_bw::{
 use super::error::{InputError, InputErrorKind, Location};
 use super::input_file::{Content, read_input_file};
 use super::mtl::{self, MtlLibrary};
+use super::ply_payload::{
+    PLY_U, PLY_V, PlyPayload, is_index_list, read_binary_payload, vertex_slot,
+};
 use super::text_encoding::decode_text;
 
 /// A mesh as read from a file: positions in f64 (before any transform), optional vertex normals
@@ -427,12 +430,9 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
     })
 }
 
-/// A PLY vertex as read: position and normal components (NaN where absent).
+/// A PLY vertex as ply-rs-bw reads it (text payloads): x, y, z, nx, ny, nz, u and v, NaN
+/// where absent.
 struct PlyVertex([f64; 8]);
-
-/// The names PLY writers give texture coordinates.
-const PLY_U: [&str; 4] = ["u", "s", "texture_u", "texture_s"];
-const PLY_V: [&str; 4] = ["v", "t", "texture_v", "texture_t"];
 
 impl PropertyAccess for PlyVertex {
     fn new() -> Self {
@@ -440,16 +440,8 @@ impl PropertyAccess for PlyVertex {
     }
 
     fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
-        let slot = match name {
-            "x" => 0,
-            "y" => 1,
-            "z" => 2,
-            "nx" => 3,
-            "ny" => 4,
-            "nz" => 5,
-            u if PLY_U.contains(&u) => 6,
-            v if PLY_V.contains(&v) => 7,
-            _ => return PropertyAccessResult::Ignored,
+        let Some(slot) = vertex_slot(name) else {
+            return PropertyAccessResult::Ignored;
         };
         match scalar(&property) {
             Some(v) => {
@@ -461,7 +453,7 @@ impl PropertyAccess for PlyVertex {
     }
 }
 
-/// A PLY face as read: its vertex indices.
+/// A PLY face as ply-rs-bw reads it (text payloads): its vertex indices.
 struct PlyFace(Option<Vec<i64>>);
 
 impl PropertyAccess for PlyFace {
@@ -470,7 +462,7 @@ impl PropertyAccess for PlyFace {
     }
 
     fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
-        if name != "vertex_indices" && name != "vertex_index" {
+        if !is_index_list(name) {
             return PropertyAccessResult::Ignored;
         }
         self.0 = index_list(&property);
@@ -535,19 +527,21 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
     });
     let count = |name: &str| header.elements.get(name).map_or(0, |e| e.count as u64);
     check_memory(path, count("vertex"), count("face"))?;
-    let payload = read_ply_payload(path, &mut reader, &header).map_err(|e| {
-        if header.encoding == Encoding::Ascii {
-            return e;
-        }
-        match binary_ply_break(&header, bytes) {
-            Some(at) => mesh_error(path, format!("binary PLY payload breaks off: {at}")),
-            None => e,
-        }
-    })?;
     let header_lines = bytes
         .split(|&b| b == b'\n')
         .position(|l| l.starts_with(b"end_header"))
         .map_or(0, |i| i + 1);
+    let payload = if header.encoding == Encoding::Ascii {
+        read_ply_payload(path, &mut reader, &header)?
+    } else {
+        let start = bytes
+            .split_inclusive(|&b| b == b'\n')
+            .take(header_lines)
+            .map(<[u8]>::len)
+            .sum();
+        read_binary_payload(&header, bytes, start)
+            .map_err(|at| mesh_error(path, format!("binary PLY payload breaks off: {at}")))?
+    };
     let ascii = header.encoding == Encoding::Ascii;
     // The line of the record with this index among all elements' records (ASCII only).
     let record_location = |record: u64| {
@@ -557,8 +551,13 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         })
     };
     let mut mesh = MeshData::default();
+    let vertices = payload.vertices.len();
+    mesh.positions.reserve(vertices);
+    mesh.normals.reserve(if has_normals { vertices } else { 0 });
+    mesh.uvs.reserve(if has_uvs { vertices } else { 0 });
+    mesh.faces.reserve(payload.faces.len());
     for (i, v) in payload.vertices.iter().enumerate() {
-        let [x, y, z, nx, ny, nz, tu, tv] = v.0;
+        let [x, y, z, nx, ny, nz, tu, tv] = *v;
         if x.is_nan() && y.is_nan() && z.is_nan() {
             return Err(
                 mesh_error(path, format!("PLY vertex {i} has no numeric x, y and z"))
@@ -577,7 +576,7 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
     let count = mesh.positions.len() as i64;
     for (i, f) in payload.faces.iter().enumerate() {
         let location = record_location(payload.first_face + i as u64);
-        let list = f.0.as_ref().ok_or_else(|| {
+        let list = f.clone().map(|r| &payload.indices[r]).ok_or_else(|| {
             mesh_error(
                 path,
                 format!("PLY face {i} has no integer list `vertex_indices`"),
@@ -689,95 +688,37 @@ fn check_ply_header(path: &Path, header: &ply_rs_bw::ply::Header) -> Result<bool
         .all(|n| vertex.properties.get(*n).is_some()))
 }
 
-/// Where a binary PLY payload that ply-rs-bw refused ends before the header's records do: the
-/// element, the record's index and the count, walked from the declared property types.
-fn binary_ply_break(header: &ply_rs_bw::ply::Header, bytes: &[u8]) -> Option<String> {
-    use ply_rs_bw::ply::{PropertyType, ScalarType};
-    let size = |t: &ScalarType| match t {
-        ScalarType::Char | ScalarType::UChar => 1,
-        ScalarType::Short | ScalarType::UShort => 2,
-        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
-        ScalarType::Double => 8,
-    };
-    let big_endian = header.encoding == Encoding::BinaryBigEndian;
-    let end_header = bytes.windows(10).position(|w| w == b"end_header")?;
-    let mut at = end_header + bytes[end_header..].iter().position(|&b| b == b'\n')? + 1;
-    for element in header.elements.values() {
-        for record in 0..element.count {
-            for property in element.properties.values() {
-                let needed = match &property.data_type {
-                    PropertyType::Scalar(t) => size(t),
-                    PropertyType::List(count_type, item) => {
-                        let n = size(count_type);
-                        let count_bytes = bytes.get(at..at + n);
-                        let count = count_bytes.map(|b| {
-                            let mut word = [0u8; 8];
-                            if big_endian {
-                                word[8 - n..].copy_from_slice(b);
-                                u64::from_be_bytes(word)
-                            } else {
-                                word[..n].copy_from_slice(b);
-                                u64::from_le_bytes(word)
-                            }
-                        });
-                        match count {
-                            Some(c) => n.saturating_add((c as usize).saturating_mul(size(item))),
-                            None => n,
-                        }
-                    }
-                };
-                if bytes.len() - at < needed {
-                    return Some(format!(
-                        "{} {record} of {} (property `{}`) needs {needed} bytes at byte {at}, but the file ends at byte {}",
-                        element.name,
-                        element.count,
-                        property.name,
-                        bytes.len()
-                    ));
-                }
-                at += needed;
-            }
-        }
-    }
-    None
-}
-
-/// A PLY file's vertex and face records, and the index of each element's first record among
-/// the records of all elements in order.
-struct PlyPayload {
-    vertices: Vec<PlyVertex>,
-    faces: Vec<PlyFace>,
-    first_vertex: u64,
-    first_face: u64,
-}
-
-/// Reads every element's records after the header; other elements are read and dropped.
+/// Reads every element's records of a text payload with ply-rs-bw; other elements are read and
+/// dropped.
 fn read_ply_payload(
     path: &Path,
     reader: &mut Reader<Cursor<&[u8]>>,
     header: &ply_rs_bw::ply::Header,
 ) -> Result<PlyPayload, InputError> {
     let located = |e| ply_error(path, e);
-    let mut payload = PlyPayload {
-        vertices: Vec::new(),
-        faces: Vec::new(),
-        first_vertex: 0,
-        first_face: 0,
-    };
+    let mut payload = PlyPayload::default();
     let mut records = 0u64;
     for element in header.elements.values() {
         match element.name.as_str() {
             "vertex" => {
                 payload.first_vertex = records;
-                payload.vertices = Parser::<PlyVertex>::new()
+                let vertices = Parser::<PlyVertex>::new()
                     .read_payload_for_element(reader, element, header)
                     .map_err(located)?;
+                payload.vertices = vertices.into_iter().map(|v| v.0).collect();
             }
             "face" => {
                 payload.first_face = records;
-                payload.faces = Parser::<PlyFace>::new()
+                let faces = Parser::<PlyFace>::new()
                     .read_payload_for_element(reader, element, header)
                     .map_err(located)?;
+                for face in faces {
+                    payload.faces.push(face.0.map(|list| {
+                        let first = payload.indices.len();
+                        payload.indices.extend(list);
+                        first..payload.indices.len()
+                    }));
+                }
             }
             _ => {
                 Parser::<DefaultElement>::new()
@@ -793,6 +734,7 @@ fn read_ply_payload(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::Strategy;
 
     #[test]
     fn obj_quad_is_triangulated_with_normals() {
@@ -860,5 +802,177 @@ mod tests {
         let e = parse_ply(Path::new("bad.ply"), text.as_bytes()).unwrap_err();
         assert_eq!(e.location.map(|l| l.line), Some(13), "{e}");
         assert!(e.message.contains("vertex 7"), "{e}");
+    }
+
+    /// A PLY scalar type's name and size.
+    const TYPES: [(&str, usize); 8] = [
+        ("char", 1),
+        ("uchar", 1),
+        ("short", 2),
+        ("ushort", 2),
+        ("int", 4),
+        ("uint", 4),
+        ("float", 4),
+        ("double", 8),
+    ];
+
+    /// One property of a generated PLY element: a name, a type index into `TYPES`, and for a
+    /// list the length's type (an integer type) and the lengths' source.
+    #[derive(Clone, Debug)]
+    struct GenProperty {
+        name: &'static str,
+        item: usize,
+        list: Option<usize>,
+    }
+
+    fn gen_property(names: &'static [&'static str]) -> impl Strategy<Value = GenProperty> {
+        (
+            proptest::sample::select(names),
+            0..8usize,
+            proptest::option::weighted(0.3, 0..6usize),
+        )
+            .prop_map(|(name, item, list)| GenProperty { name, item, list })
+    }
+
+    /// Elements (name, record count, properties) in file order.
+    fn gen_elements() -> impl Strategy<Value = Vec<(&'static str, usize, Vec<GenProperty>)>> {
+        const VERTEX: &[&str] = &[
+            "x",
+            "y",
+            "z",
+            "nx",
+            "ny",
+            "nz",
+            "u",
+            "v",
+            "s",
+            "texture_t",
+            "red",
+        ];
+        const FACE: &[&str] = &["vertex_indices", "vertex_index", "flags"];
+        const OTHER: &[&str] = &["vertex1", "weight", "x"];
+        let vertex = (
+            0..5usize,
+            proptest::collection::vec(gen_property(VERTEX), 0..8),
+        )
+            .prop_map(|(n, p)| ("vertex", n, p));
+        let face = (
+            0..5usize,
+            proptest::collection::vec(gen_property(FACE), 0..3),
+        )
+            .prop_map(|(n, p)| ("face", n, p));
+        let other = (
+            0..3usize,
+            proptest::collection::vec(gen_property(OTHER), 0..3),
+        )
+            .prop_map(|(n, p)| ("edge", n, p));
+        (vertex, face, proptest::option::of(other), 0..3usize).prop_map(|(v, f, o, at)| {
+            let mut elements = vec![v, f];
+            if let Some(o) = o {
+                elements.insert(at.min(2), o);
+            }
+            elements
+        })
+    }
+
+    /// A binary PLY file of `elements`, its values and list lengths taken from `noise`.
+    fn binary_ply(
+        elements: &[(&str, usize, Vec<GenProperty>)],
+        big_endian: bool,
+        noise: &[u8],
+    ) -> Vec<u8> {
+        let mut text = format!(
+            "ply\nformat binary_{}_endian 1.0\n",
+            if big_endian { "big" } else { "little" }
+        );
+        for (name, count, properties) in elements {
+            text += &format!("element {name} {count}\n");
+            let mut seen = std::collections::HashSet::new();
+            for p in properties.iter().filter(|p| seen.insert(p.name)) {
+                match p.list {
+                    Some(c) => {
+                        text += &format!(
+                            "property list {} {} {}\n",
+                            TYPES[c].0, TYPES[p.item].0, p.name
+                        )
+                    }
+                    None => text += &format!("property {} {}\n", TYPES[p.item].0, p.name),
+                }
+            }
+        }
+        text += "end_header\n";
+        let mut bytes = text.into_bytes();
+        let mut noise = noise.iter().copied().cycle();
+        for (_, count, properties) in elements {
+            let mut seen = std::collections::HashSet::new();
+            let properties: Vec<_> = properties.iter().filter(|p| seen.insert(p.name)).collect();
+            for _ in 0..*count {
+                for p in &properties {
+                    let values = match p.list {
+                        Some(c) => {
+                            let n = noise.next().unwrap_or(0) % 5;
+                            let mut length = vec![0u8; TYPES[c].1];
+                            length[if big_endian { TYPES[c].1 - 1 } else { 0 }] = n;
+                            bytes.extend(length);
+                            n as usize
+                        }
+                        None => 1,
+                    };
+                    for _ in 0..values * TYPES[p.item].1 {
+                        bytes.push(noise.next().unwrap_or(0));
+                    }
+                }
+            }
+        }
+        bytes
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 3_000, failure_persistence: None, ..Default::default() })]
+
+        /// The binary payload reader against ply-rs-bw reading the same file: the same
+        /// records, or both refusing the file when it is cut short.
+        #[test]
+        fn binary_payload_reads_as_ply_rs_bw_does(
+            elements in gen_elements(),
+            big_endian in proptest::bool::ANY,
+            noise in proptest::collection::vec(proptest::num::u8::ANY, 1..64),
+            cut in proptest::option::of(0..400usize),
+        ) {
+            let mut bytes = binary_ply(&elements, big_endian, &noise);
+            let header_end = bytes.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+            if let Some(cut) = cut {
+                let payload = bytes.len() - header_end;
+                if payload == 0 {
+                    return Ok(());
+                }
+                bytes.truncate(header_end + cut % payload);
+            }
+            let mut reader = Reader::new(Cursor::new(&bytes[..]));
+            let header = Parser::<PlyVertex>::new().read_header(&mut reader).unwrap();
+            let theirs = read_ply_payload(Path::new("p.ply"), &mut reader, &header);
+            let ours = read_binary_payload(&header, &bytes, header_end);
+            match (ours, theirs) {
+                (Ok(ours), Ok(theirs)) => {
+                    let bits = |p: &PlyPayload| -> Vec<[u64; 8]> {
+                        p.vertices.iter().map(|v| v.map(f64::to_bits)).collect()
+                    };
+                    let lists = |p: &PlyPayload| -> Vec<Option<Vec<i64>>> {
+                        p.faces.iter().map(|f| f.clone().map(|r| p.indices[r].to_vec())).collect()
+                    };
+                    proptest::prop_assert_eq!(bits(&ours), bits(&theirs));
+                    proptest::prop_assert_eq!(lists(&ours), lists(&theirs));
+                    proptest::prop_assert_eq!(ours.first_vertex, theirs.first_vertex);
+                    proptest::prop_assert_eq!(ours.first_face, theirs.first_face);
+                }
+                (Err(_), Err(_)) => {}
+                (ours, theirs) => proptest::prop_assert!(
+                    false,
+                    "ours {:?}, ply-rs-bw {:?}",
+                    ours.map(|_| ()),
+                    theirs.map(|_| ())
+                ),
+            }
+        }
     }
 }

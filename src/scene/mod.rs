@@ -22,6 +22,7 @@ mod input_file;
 pub mod mesh_file;
 pub mod mtl;
 mod obj_materials;
+mod ply_payload;
 pub mod procedural;
 mod source_map;
 mod text_encoding;

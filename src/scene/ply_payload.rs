@@ -1,0 +1,292 @@
+//! The records of a PLY file that a mesh is made of: each vertex's position, normal and
+//! texture coordinates, and each face's index list. A binary payload is read here straight
+//! from its bytes, after ply-rs-bw has read the header: other properties and elements are
+//! stepped over, and a file that ends early is named by element, record and byte. Text
+//! payloads are read by ply-rs-bw and gathered into the same form.
+
+use std::ops::Range;
+
+use ply_rs_bw::ply::{Encoding, Header, PropertyType, ScalarType};
+
+/// A PLY file's vertex and face records, and the index of each element's first record among
+/// the records of all elements in order.
+#[derive(Debug, Default, PartialEq)]
+pub(super) struct PlyPayload {
+    /// Per vertex x, y, z, nx, ny, nz, u and v as read; NaN where absent.
+    pub vertices: Vec<[f64; 8]>,
+    /// Each face's index list as a range of `indices`; `None` for a face without one.
+    pub faces: Vec<Option<Range<usize>>>,
+    /// The faces' vertex indices, one list after another.
+    pub indices: Vec<i64>,
+    pub first_vertex: u64,
+    pub first_face: u64,
+}
+
+/// The names PLY writers give texture coordinates.
+pub(super) const PLY_U: [&str; 4] = ["u", "s", "texture_u", "texture_s"];
+pub(super) const PLY_V: [&str; 4] = ["v", "t", "texture_v", "texture_t"];
+
+/// Where a vertex property goes among a vertex's eight numbers, if phongrt reads it.
+pub(super) fn vertex_slot(name: &str) -> Option<usize> {
+    Some(match name {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        "nx" => 3,
+        "ny" => 4,
+        "nz" => 5,
+        u if PLY_U.contains(&u) => 6,
+        v if PLY_V.contains(&v) => 7,
+        _ => return None,
+    })
+}
+
+/// Whether a face property holds the face's vertex indices.
+pub(super) fn is_index_list(name: &str) -> bool {
+    name == "vertex_indices" || name == "vertex_index"
+}
+
+/// The binary payload that starts at byte `start` of `bytes`. An `Err` says where it breaks
+/// off or holds a list length that cannot be.
+pub(super) fn read_binary_payload(
+    header: &Header,
+    bytes: &[u8],
+    start: usize,
+) -> Result<PlyPayload, String> {
+    let mut input = Input {
+        bytes,
+        at: start,
+        big_endian: header.encoding == Encoding::BinaryBigEndian,
+    };
+    let mut payload = PlyPayload::default();
+    let mut records = 0u64;
+    for element in header.elements.values() {
+        let kind = match element.name.as_str() {
+            "vertex" => Kind::Vertex,
+            "face" => Kind::Face,
+            _ => Kind::Other,
+        };
+        let mut fields = Vec::with_capacity(element.properties.len());
+        for property in element.properties.values() {
+            let target = match kind {
+                Kind::Vertex => vertex_slot(&property.name).map_or(Target::Nothing, Target::Slot),
+                Kind::Face if is_index_list(&property.name) => Target::Indices,
+                _ => Target::Nothing,
+            };
+            let shape = match &property.data_type {
+                PropertyType::Scalar(t) => Shape::Scalar(Number::of(t)),
+                PropertyType::List(ScalarType::Float | ScalarType::Double, _) => {
+                    return Err(format!(
+                        "{} property `{}` gives its list length as a float; PLY list lengths are integers",
+                        element.name, property.name
+                    ));
+                }
+                PropertyType::List(count, item) => Shape::List(Number::of(count), Number::of(item)),
+            };
+            fields.push((property.name.as_str(), shape, target));
+        }
+        // Reserved no further than the bytes left could hold, so a header's count is not
+        // trusted with memory.
+        let most = input.left().min(element.count);
+        match kind {
+            Kind::Vertex => {
+                payload.first_vertex = records;
+                payload.vertices.reserve(most);
+            }
+            Kind::Face => {
+                payload.first_face = records;
+                payload.faces.reserve(most);
+                payload.indices.reserve(most.saturating_mul(3));
+            }
+            Kind::Other => {}
+        }
+        for record in 0..element.count {
+            let mut vertex = [f64::NAN; 8];
+            let mut face = None;
+            for &(name, shape, target) in &fields {
+                let broke = |at: usize, needed: usize| {
+                    format!(
+                        "{} {record} of {} (property `{name}`) needs {needed} bytes at byte {at}, but the file ends at byte {}",
+                        element.name,
+                        element.count,
+                        bytes.len()
+                    )
+                };
+                match shape {
+                    Shape::Scalar(t) => {
+                        let at = input.at;
+                        let value = input.scalar(t).ok_or_else(|| broke(at, t.size()))?;
+                        match target {
+                            Target::Slot(slot) => vertex[slot] = value,
+                            // An index "list" that is a scalar is no list.
+                            Target::Indices => face = None,
+                            Target::Nothing => {}
+                        }
+                    }
+                    Shape::List(count_type, item) => {
+                        let at = input.at;
+                        let count_size = count_type.size();
+                        let count = input
+                            .integer(count_type)
+                            .ok_or_else(|| broke(at, count_size))?;
+                        let Ok(count) = usize::try_from(count) else {
+                            return Err(format!(
+                                "{} {record} of {} (property `{name}`) has a list of length {count} at byte {at}",
+                                element.name, element.count,
+                            ));
+                        };
+                        let list_bytes = count.saturating_mul(item.size());
+                        if input.left() < list_bytes {
+                            return Err(broke(at, count_size.saturating_add(list_bytes)));
+                        }
+                        let list = &bytes[input.at..input.at + list_bytes];
+                        input.at += list_bytes;
+                        if target == Target::Indices {
+                            let first = payload.indices.len();
+                            face = input
+                                .integers(item, list, &mut payload.indices)
+                                .then_some(first..payload.indices.len());
+                        }
+                    }
+                }
+            }
+            match kind {
+                Kind::Vertex => payload.vertices.push(vertex),
+                Kind::Face => payload.faces.push(face),
+                Kind::Other => {}
+            }
+        }
+        records += element.count as u64;
+    }
+    Ok(payload)
+}
+
+/// Which of phongrt's records an element holds.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Vertex,
+    Face,
+    Other,
+}
+
+/// How a property is laid out: one value, or a length and that many values.
+#[derive(Clone, Copy)]
+enum Shape {
+    Scalar(Number),
+    List(Number, Number),
+}
+
+/// A PLY scalar type.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Number {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Number {
+    fn of(t: &ScalarType) -> Self {
+        match t {
+            ScalarType::Char => Self::I8,
+            ScalarType::UChar => Self::U8,
+            ScalarType::Short => Self::I16,
+            ScalarType::UShort => Self::U16,
+            ScalarType::Int => Self::I32,
+            ScalarType::UInt => Self::U32,
+            ScalarType::Float => Self::F32,
+            ScalarType::Double => Self::F64,
+        }
+    }
+
+    /// Bytes of one value.
+    fn size(self) -> usize {
+        match self {
+            Self::I8 | Self::U8 => 1,
+            Self::I16 | Self::U16 => 2,
+            Self::I32 | Self::U32 | Self::F32 => 4,
+            Self::F64 => 8,
+        }
+    }
+}
+
+/// Where a property's values go.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Target {
+    /// One of a vertex's eight numbers.
+    Slot(usize),
+    /// The face's vertex indices.
+    Indices,
+    Nothing,
+}
+
+/// The payload's bytes and the position of the next value.
+struct Input<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    big_endian: bool,
+}
+
+impl Input<'_> {
+    fn left(&self) -> usize {
+        self.bytes.len().saturating_sub(self.at)
+    }
+
+    /// The next `N` bytes, in little-endian order.
+    fn take<const N: usize>(&mut self) -> Option<[u8; N]> {
+        let mut word: [u8; N] = self
+            .bytes
+            .get(self.at..self.at.checked_add(N)?)?
+            .try_into()
+            .ok()?;
+        self.at += N;
+        if self.big_endian {
+            word.reverse();
+        }
+        Some(word)
+    }
+
+    /// Appends the integers of type `t` in `list` (whole values, in this input's byte order)
+    /// to `out`; `false`, appending nothing, for a float type.
+    fn integers(&self, t: Number, list: &[u8], out: &mut Vec<i64>) -> bool {
+        if matches!(t, Number::F32 | Number::F64) {
+            return false;
+        }
+        let mut values = Input {
+            bytes: list,
+            at: 0,
+            big_endian: self.big_endian,
+        };
+        while let Some(value) = values.integer(t) {
+            out.push(value);
+        }
+        true
+    }
+
+    /// The next value of type `t`, as a number.
+    fn scalar(&mut self, t: Number) -> Option<f64> {
+        Some(match t {
+            Number::F32 => f32::from_le_bytes(self.take()?) as f64,
+            Number::F64 => f64::from_le_bytes(self.take()?),
+            _ => self.integer(t)? as f64,
+        })
+    }
+
+    /// The next value of integer type `t`; `None` at the end of the bytes or for a float
+    /// type, which list lengths and the index lists read here are not.
+    fn integer(&mut self, t: Number) -> Option<i64> {
+        Some(match t {
+            Number::I8 => i8::from_le_bytes(self.take()?) as i64,
+            Number::U8 => u8::from_le_bytes(self.take()?) as i64,
+            Number::I16 => i16::from_le_bytes(self.take()?) as i64,
+            Number::U16 => u16::from_le_bytes(self.take()?) as i64,
+            Number::I32 => i32::from_le_bytes(self.take()?) as i64,
+            Number::U32 => u32::from_le_bytes(self.take()?) as i64,
+            Number::F32 | Number::F64 => return None,
+        })
+    }
+}
