@@ -5,14 +5,9 @@
 //! ([`SPLIT_BUILD_MIN`] primitives or more) get two CWBVHs over the halves either side of the
 //! median centroid, built on two cores; a closest hit visits the nearer half first.
 
-use std::time::Duration;
-
 use glam::Vec3;
 use obvhs::{
-    Boundable, BvhBuildParams,
-    bvh2::reinsertion::ReinsertionOptimizer,
-    cwbvh::{CwBvh, builder::build_cwbvh, bvh2_to_cwbvh::bvh2_to_cwbvh},
-    ploc::PlocBuilder,
+    Boundable, BvhBuildParams, bvh2::reinsertion::ReinsertionOptimizer, ploc::PlocBuilder,
 };
 use rayon::prelude::*;
 
@@ -68,26 +63,16 @@ impl<P> Accel<P> {
         } else {
             vec![(0..primitives.len() as u32).collect()]
         };
-        let built: Vec<(CwBvh, Vec<u32>)> = groups
+        let built: Vec<(WideBvh, obvhs::aabb::Aabb, Vec<u32>)> = groups
             .into_par_iter()
             .map(|group| {
                 let subset: Vec<I> = group
                     .iter()
                     .map(|&i| primitives[i as usize].clone())
                     .collect();
-                let bvh = if split {
-                    build_large(&subset)
-                } else {
-                    // The slower presets build longer and give no faster frames.
-                    let mut build_time = Duration::ZERO;
-                    build_cwbvh(&subset, BvhBuildParams::very_fast_build(), &mut build_time)
-                };
-                let order = bvh
-                    .primitive_indices
-                    .iter()
-                    .map(|&k| group[k as usize])
-                    .collect();
-                (bvh, order)
+                let (wide, bounds, order) = build_wide(&subset);
+                let order = order.iter().map(|&k| group[k as usize]).collect();
+                (wide, bounds, order)
             })
             .collect();
         let mut accel = Self {
@@ -97,11 +82,11 @@ impl<P> Accel<P> {
             bounds: (Vec3::ZERO, Vec3::ZERO),
         };
         let mut all = obvhs::aabb::Aabb::empty();
-        for (bvh, order) in built {
-            all = all.union(&bvh.total_aabb);
+        for (wide, bounds, order) in built {
+            all = all.union(&bounds);
             accel.parts.push(Part {
-                wide: WideBvh::from_cwbvh(&bvh),
-                bounds: bvh.total_aabb,
+                wide,
+                bounds,
                 offset: accel.primitives.len(),
             });
             accel
@@ -114,10 +99,10 @@ impl<P> Accel<P> {
     }
 }
 
-/// obvhs's `very_fast_build` of a large set, without ordering each node's children by ray
-/// octant while converting to a CWBVH: that ordering costs more build time than it saves in
-/// traversal. The hits are the same either way.
-fn build_large<P: Boundable>(primitives: &[P]) -> CwBvh {
+/// The wide BVH over `primitives` from obvhs's `very_fast_build` binary tree (PLOC and
+/// reinsertion), its bounds, and the primitives' order in its leaves. The slower presets build
+/// longer and give no faster frames.
+fn build_wide<P: Boundable>(primitives: &[P]) -> (WideBvh, obvhs::aabb::Aabb, Vec<u32>) {
     let params = BvhBuildParams::very_fast_build();
     let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
         params.ploc_search_distance,
@@ -127,7 +112,9 @@ fn build_large<P: Boundable>(primitives: &[P]) -> CwBvh {
         params.search_depth_threshold,
     );
     ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
-    bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), false, false)
+    let (wide, order) =
+        WideBvh::from_bvh2(&bvh2).expect("PLOC builds a non-empty tree with a primitive a leaf");
+    (wide, bvh2.nodes[0].aabb, order)
 }
 
 /// The primitives (by input position) on either side of the median of their centroids along the

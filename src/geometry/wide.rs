@@ -1,18 +1,16 @@
-//! An 8-wide BVH with float child boxes for the CPU, laid out from obvhs's CWBVH, and its
+//! An 8-wide BVH with float child boxes for the CPU, collapsed from obvhs's binary BVH, and its
 //! closest-hit and any-hit traversals.
 //!
 //! obvhs's CWBVH is built for GPUs: child boxes quantized to bytes (80 bytes a node) and a
 //! traversal that keeps its state in bit masks. On a CPU the masks cost more than the memory they
-//! save, so each node is laid out again with its eight child boxes as floats, one array per plane
-//! ([`WideNode`]), decoded once from obvhs's quantized boxes. The traversal goes on into the
+//! save, so the binary tree obvhs builds is collapsed here instead, each node with its eight
+//! child boxes as exact floats, one array per plane ([`WideNode`]). The traversal goes on into the
 //! nearest child a ray entered, keeps the others on a stack with the distance at which it
 //! entered them, and drops a child whose entry lies beyond the nearest hit so far. Any-hit
 //! traversal tests the leaves it enters at once.
 //!
 //! The node test is one of the [`Kernels`]: eight slab tests at once in AVX2, or a loop that
 //! does exactly the same arithmetic, so every level finds the same children.
-
-use obvhs::cwbvh::CwBvh;
 
 use super::Ray;
 use super::accel::PrimitiveTest;
@@ -49,39 +47,130 @@ pub struct WideBvh {
     pub(super) nodes: Vec<WideNode>,
 }
 
+/// Most primitives a binary subtree may hold to become one leaf.
+pub(super) const MAX_LEAF: usize = 3;
+/// Most primitives a leaf slot can name (`count` has four bits); binary leaves of up to this
+/// many are taken whole.
+pub(super) const LEAF_CAPACITY: usize = 15;
+
 impl WideBvh {
-    /// The layout of `bvh`, whose leaves hold its primitive positions (leaf order).
-    pub fn from_cwbvh(bvh: &CwBvh) -> Self {
-        let nodes: Vec<WideNode> = bvh
-            .nodes
-            .iter()
-            .map(|node| {
-                let mut wide = WideNode {
-                    min: [[f32::INFINITY; 8]; 3],
-                    max: [[f32::NEG_INFINITY; 8]; 3],
-                    child: [EMPTY; 8],
-                };
-                for c in 0..8 {
-                    if node.is_child_empty(c) {
-                        continue;
-                    }
-                    let b = node.child_aabb(c);
-                    for axis in 0..3 {
-                        wide.min[axis][c] = b.min[axis];
-                        wide.max[axis][c] = b.max[axis];
-                    }
-                    wide.child[c] = if node.is_leaf(c) {
-                        let (first, count) = node.child_primitives(c);
-                        LEAF | first << 4 | count
-                    } else {
-                        node.child_node_index(c)
-                    };
+    /// The 8-wide layout of obvhs's binary BVH `bvh2`, with its exact float boxes, and the
+    /// order of its primitives (as `bvh2`'s primitive indices) in which the leaves hold them;
+    /// `None` for an empty tree or one with a leaf of more than [`LEAF_CAPACITY`] primitives.
+    ///
+    /// Each node takes the children of its binary subtree: the largest by surface area is
+    /// opened until there are eight or only binary leaves are left, the way Embree and tinybvh
+    /// collapse a binary tree. A child then left with at most [`MAX_LEAF`] primitives becomes a
+    /// leaf, any other child a node. Empty slots cost nothing in an eight-wide node test,
+    /// so opening small children pays: their leaves get smaller boxes.
+    pub fn from_bvh2(bvh2: &obvhs::bvh2::Bvh2) -> Option<(Self, Vec<u32>)> {
+        let tree = &bvh2.nodes;
+        let mut order = Vec::with_capacity(bvh2.primitive_indices.len());
+        let root = tree.first()?;
+        // Primitives under each binary node; children follow no fixed order in the list, so
+        // the counts come from a walk in which a node follows its children.
+        let mut count = vec![0u32; tree.len()];
+        let mut counting = vec![(0u32, false)];
+        while let Some((n, children_done)) = counting.pop() {
+            let node = &tree[n as usize];
+            if node.is_leaf() {
+                if node.prim_count as usize > LEAF_CAPACITY {
+                    return None;
                 }
-                wide
-            })
-            .collect();
-        Self { nodes }
+                count[n as usize] = node.prim_count;
+            } else if children_done {
+                let c = node.first_index as usize;
+                count[n as usize] = count[c] + count[c + 1];
+            } else {
+                counting.push((n, true));
+                counting.push((node.first_index, false));
+                counting.push((node.first_index + 1, false));
+            }
+        }
+        let empty = WideNode {
+            min: [[f32::INFINITY; 8]; 3],
+            max: [[f32::NEG_INFINITY; 8]; 3],
+            child: [EMPTY; 8],
+        };
+        let mut nodes = vec![empty];
+        let mut walk = Vec::new();
+        // A binary root small enough is one leaf under the wide root.
+        let mut pending = if root.is_leaf() || count[0] as usize <= MAX_LEAF {
+            set_child(
+                &mut nodes[0],
+                0,
+                &root.aabb,
+                leaf(bvh2, 0, &mut order, &mut walk),
+            );
+            Vec::new()
+        } else {
+            vec![(0u32, 0u32)]
+        };
+        // (binary node, wide node it becomes), children before siblings' subtrees.
+        while let Some((b, w)) = pending.pop() {
+            let first = tree[b as usize].first_index;
+            let mut children = [0u32; 8];
+            children[..2].copy_from_slice(&[first, first + 1]);
+            let mut n = 2;
+            while n < 8 {
+                let mut widest = None;
+                let mut area = f32::NEG_INFINITY;
+                for (i, &c) in children[..n].iter().enumerate() {
+                    let node = &tree[c as usize];
+                    if !node.is_leaf() && node.aabb.half_area() > area {
+                        area = node.aabb.half_area();
+                        widest = Some(i);
+                    }
+                }
+                let Some(i) = widest else { break };
+                let opened = tree[children[i] as usize].first_index;
+                children[i] = opened;
+                children[n] = opened + 1;
+                n += 1;
+            }
+            let mut inner = Vec::new();
+            for (slot, &c) in children[..n].iter().enumerate() {
+                let node = &tree[c as usize];
+                let child = if node.is_leaf() || count[c as usize] as usize <= MAX_LEAF {
+                    leaf(bvh2, c, &mut order, &mut walk)
+                } else {
+                    nodes.push(empty);
+                    inner.push((c, nodes.len() as u32 - 1));
+                    nodes.len() as u32 - 1
+                };
+                set_child(&mut nodes[w as usize], slot, &node.aabb, child);
+            }
+            // Popped in slot order, so leaves follow the nodes' slots depth first.
+            pending.extend(inner.into_iter().rev());
+        }
+        Some((Self { nodes }, order))
     }
+}
+
+/// Puts a child with box `bounds` into `slot` of `node`.
+fn set_child(node: &mut WideNode, slot: usize, bounds: &obvhs::aabb::Aabb, child: u32) {
+    for axis in 0..3 {
+        node.min[axis][slot] = bounds.min[axis];
+        node.max[axis][slot] = bounds.max[axis];
+    }
+    node.child[slot] = child;
+}
+
+/// The leaf slot for the primitives under binary node `n`, appended to `order`.
+fn leaf(bvh2: &obvhs::bvh2::Bvh2, n: u32, order: &mut Vec<u32>, walk: &mut Vec<u32>) -> u32 {
+    let first = order.len() as u32;
+    walk.push(n);
+    while let Some(n) = walk.pop() {
+        let node = &bvh2.nodes[n as usize];
+        if node.is_leaf() {
+            let prims = node.first_index as usize..(node.first_index + node.prim_count) as usize;
+            order.extend_from_slice(&bvh2.primitive_indices[prims]);
+        } else {
+            walk.push(node.first_index + 1);
+            walk.push(node.first_index);
+        }
+    }
+    LEAF | first << 4 | (order.len() as u32 - first)
 }
 
 /// What the node test needs of a ray: where it starts, the inverse of its direction, which
@@ -411,6 +500,83 @@ mod tests {
                     })
                 })
                 .collect()
+        }
+    }
+
+    /// Checks that `bvh`'s leaves hold each of `boxes`' indices once, in `order`, and that every
+    /// child box holds what lies under it; returns the largest leaf.
+    fn check_layout(bvh: &WideBvh, order: &[u32], boxes: &[obvhs::aabb::Aabb]) -> usize {
+        let mut seen = vec![0u32; boxes.len()];
+        let mut largest = 0;
+        let mut visits = vec![0u32; bvh.nodes.len()];
+        let mut pending = vec![0usize];
+        let contains = |node: &WideNode, slot: usize, b: &obvhs::aabb::Aabb| {
+            (0..3).all(|a| node.min[a][slot] <= b.min[a] && b.max[a] <= node.max[a][slot])
+        };
+        while let Some(n) = pending.pop() {
+            visits[n] += 1;
+            let node = &bvh.nodes[n];
+            for slot in 0..8 {
+                let child = node.child[slot];
+                if child == EMPTY {
+                    continue;
+                }
+                if child & LEAF != 0 {
+                    let prims = leaf_primitives(child);
+                    largest = largest.max(prims.len());
+                    for k in prims {
+                        seen[order[k] as usize] += 1;
+                        assert!(contains(node, slot, &boxes[order[k] as usize]));
+                    }
+                } else {
+                    let inner = &bvh.nodes[child as usize];
+                    for c in 0..8 {
+                        if inner.child[c] != EMPTY {
+                            let b = obvhs::aabb::Aabb::new(
+                                Vec3::new(inner.min[0][c], inner.min[1][c], inner.min[2][c]).into(),
+                                Vec3::new(inner.max[0][c], inner.max[1][c], inner.max[2][c]).into(),
+                            );
+                            assert!(contains(node, slot, &b));
+                        }
+                    }
+                    pending.push(child as usize);
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s == 1), "each primitive in one leaf");
+        assert!(visits.iter().all(|&v| v == 1), "each node reached once");
+        largest
+    }
+
+    #[test]
+    fn collapsed_trees_hold_every_primitive_once_inside_their_boxes() {
+        let mut random = super::super::test_random(0x9e37_79b9);
+        for count in [1, 2, 3, 4, 9, 700] {
+            let triangles: Vec<super::super::Triangle> = (0..count)
+                .map(|_| {
+                    let c = Vec3::new(random(), random(), random()) * 10.0;
+                    let mut corner = || c + Vec3::new(random(), random(), random()) * 0.4;
+                    super::super::Triangle {
+                        vertices: [corner(), corner(), corner()],
+                    }
+                })
+                .collect();
+            let boxes: Vec<_> = triangles.iter().map(obvhs::Boundable::aabb).collect();
+            let params = obvhs::BvhBuildParams::very_fast_build();
+            let ploc = obvhs::ploc::PlocBuilder::with_capacity(count).build(
+                params.ploc_search_distance,
+                &triangles,
+                (0..count as u32).collect(),
+                params.sort_precision,
+                params.search_depth_threshold,
+            );
+            let (bvh, order) = WideBvh::from_bvh2(&ploc).unwrap();
+            assert!(check_layout(&bvh, &order, &boxes) <= MAX_LEAF);
+            // obvhs's own binary build merges leaves of up to eight primitives.
+            let mut time = std::time::Duration::ZERO;
+            let merged = obvhs::bvh2::builder::build_bvh2(&triangles, params, &mut time);
+            let (bvh, order) = WideBvh::from_bvh2(&merged).unwrap();
+            assert!(check_layout(&bvh, &order, &boxes) <= LEAF_CAPACITY);
         }
     }
 
