@@ -1,8 +1,9 @@
-//! The obvhs CWBVHs over one kind of primitive, and their closest-hit and any-hit traversals.
+//! The wide BVHs over one kind of primitive, collapsed from obvhs's binary trees, and their
+//! closest-hit and any-hit traversals.
 //!
 //! Primitives are stored in the order of the BVH's leaves, so a traversal reads them
 //! sequentially; [`Accel::original_index`] maps back to the input order. Large sets
-//! ([`SPLIT_BUILD_MIN`] primitives or more) get two CWBVHs over the halves either side of the
+//! ([`SPLIT_BUILD_MIN`] primitives or more) get two BVHs over the halves either side of the
 //! median centroid, built on two cores; a closest hit visits the nearer half first.
 
 use glam::Vec3;
@@ -19,7 +20,7 @@ use crate::simd::Kernels;
 /// primitives, never on the thread count, so images do not either.
 pub const SPLIT_BUILD_MIN: usize = 32_768;
 
-/// CWBVHs over one kind of primitive, with the primitives in BVH order in the form `P` that the
+/// Wide BVHs over one kind of primitive, with the primitives in BVH order in the form `P` that the
 /// ray tests read: one BVH, or for large sets ([`SPLIT_BUILD_MIN`]) two over the halves on
 /// either side of the centroids' median along their longest axis, built in parallel. Positions
 /// run over the parts in turn.
@@ -37,8 +38,7 @@ pub struct Accel<P> {
 /// One BVH and where its primitives start among the accel's positions.
 #[derive(Clone, Debug)]
 pub(super) struct Part {
-    /// The CWBVH's tree with float child boxes, which the traversals and gathers walk (the
-    /// CWBVH itself is not kept).
+    /// The 8-wide tree with float child boxes, which the traversals and gathers walk.
     pub(super) wide: WideBvh,
     /// The bounds of the whole part.
     pub(super) bounds: obvhs::aabb::Aabb,

@@ -16,7 +16,7 @@ use super::{Frustum, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_LANES, Sph
 use crate::simd::{Kernels, SimdWork};
 
 /// The most primitives a bundle's rays test directly: a rejected triangle or sphere costs a
-/// fraction of a CWBVH node visit, so direct tests pay even for a few dozen primitives.
+/// fraction of a wide node visit, so direct tests pay even for a few dozen primitives.
 pub const BUNDLE_PRIMITIVES: usize = 32;
 
 /// Bundles with fewer triangles than this test them ray by ray: setting up eight rays a

@@ -2,7 +2,7 @@
 //! and the robust offsets that start shadow rays off a surface.
 //!
 //! The scene module hands over spheres and [`Mesh`]es already in world space; [`Geometry::build`]
-//! puts each kind of primitive in its own CWBVH (two for very large sets, see [`Accel`]) so that
+//! puts each kind of primitive in its own wide BVH (two for very large sets, see [`Accel`]) so that
 //! a scene without meshes never touches the triangle path and one without spheres never touches
 //! the sphere path. [`Geometry::bundle`] finds the few primitives a block of camera rays can
 //! meet (through a [`Frustum`]), which those rays then test without traversing
