@@ -56,11 +56,11 @@ pub(super) const LEAF_CAPACITY: usize = 15;
 impl WideBvh {
     /// The 8-wide layout of obvhs's binary BVH `bvh2`, with its exact float boxes, and the
     /// order of its primitives (as `bvh2`'s primitive indices) in which the leaves hold them;
-    /// `None` for an empty tree or one with a leaf of more than [`LEAF_CAPACITY`] primitives.
+    /// `None` for an empty tree or one with a leaf of more than fifteen primitives.
     ///
     /// Each node takes the children of its binary subtree: the largest by surface area is
     /// opened until there are eight or only binary leaves are left, the way Embree and tinybvh
-    /// collapse a binary tree. A child then left with at most [`MAX_LEAF`] primitives becomes a
+    /// collapse a binary tree. A child then left with at most three primitives becomes a
     /// leaf, any other child a node. Empty slots cost nothing in an eight-wide node test,
     /// so opening small children pays: their leaves get smaller boxes.
     pub fn from_bvh2(bvh2: &obvhs::bvh2::Bvh2) -> Option<(Self, Vec<u32>)> {
@@ -503,6 +503,22 @@ mod tests {
         }
     }
 
+    /// `count` triangles of edges up to 0.4 somewhere in a 10-wide cube.
+    fn small_triangles(
+        random: &mut impl FnMut() -> f32,
+        count: usize,
+    ) -> Vec<super::super::Triangle> {
+        (0..count)
+            .map(|_| {
+                let c = Vec3::new(random(), random(), random()) * 10.0;
+                let mut corner = || c + Vec3::new(random(), random(), random()) * 0.4;
+                super::super::Triangle {
+                    vertices: [corner(), corner(), corner()],
+                }
+            })
+            .collect()
+    }
+
     /// Checks that `bvh`'s leaves hold each of `boxes`' indices once, in `order`, and that every
     /// child box holds what lies under it; returns the largest leaf.
     fn check_layout(bvh: &WideBvh, order: &[u32], boxes: &[obvhs::aabb::Aabb]) -> usize {
@@ -552,15 +568,7 @@ mod tests {
     fn collapsed_trees_hold_every_primitive_once_inside_their_boxes() {
         let mut random = super::super::test_random(0x9e37_79b9);
         for count in [1, 2, 3, 4, 9, 700] {
-            let triangles: Vec<super::super::Triangle> = (0..count)
-                .map(|_| {
-                    let c = Vec3::new(random(), random(), random()) * 10.0;
-                    let mut corner = || c + Vec3::new(random(), random(), random()) * 0.4;
-                    super::super::Triangle {
-                        vertices: [corner(), corner(), corner()],
-                    }
-                })
-                .collect();
+            let triangles = small_triangles(&mut random, count);
             let boxes: Vec<_> = triangles.iter().map(obvhs::Boundable::aabb).collect();
             let params = obvhs::BvhBuildParams::very_fast_build();
             let ploc = obvhs::ploc::PlocBuilder::with_capacity(count).build(
@@ -585,15 +593,7 @@ mod tests {
         // Random triangles' BVH; rays of every octant, axis-parallel ones (infinite inverse)
         // and ones starting exactly on a child's plane (0 · ∞ = NaN in the slab test).
         let mut random = super::super::test_random(0x1234_5678);
-        let triangles: Vec<super::super::Triangle> = (0..2000)
-            .map(|_| {
-                let c = Vec3::new(random(), random(), random()) * 10.0;
-                let mut corner = || c + Vec3::new(random(), random(), random()) * 0.4;
-                super::super::Triangle {
-                    vertices: [corner(), corner(), corner()],
-                }
-            })
-            .collect();
+        let triangles = small_triangles(&mut random, 2000);
         let accel = super::super::Accel::<super::super::PackedTriangle>::build(&triangles).unwrap();
         let bvh = &accel.parts[0].wide;
         let on_plane = bvh.nodes[0].min[0][0];
