@@ -550,12 +550,39 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
             column: 1,
         })
     };
-    let mut mesh = MeshData::default();
-    let vertices = payload.vertices.len();
-    mesh.positions.reserve(vertices);
-    mesh.normals.reserve(if has_normals { vertices } else { 0 });
-    mesh.uvs.reserve(if has_uvs { vertices } else { 0 });
-    mesh.faces.reserve(payload.faces.len());
+    // Vertices and faces are checked and converted at once: faces need only the vertex count.
+    let (vertices, faces) = rayon::join(
+        || ply_vertices(path, &payload, has_normals, has_uvs, &record_location),
+        || ply_faces(path, &payload, &record_location),
+    );
+    let (positions, normals, uvs) = vertices?;
+    let mut mesh = MeshData {
+        positions,
+        normals,
+        uvs,
+        faces: faces?,
+        ..MeshData::default()
+    };
+    mesh.warnings = warnings;
+    Ok(mesh)
+}
+
+/// The positions, normals and texture coordinates of a PLY file's vertices.
+type PlyVertices = (Vec<DVec3>, Vec<Vec3>, Vec<glam::Vec2>);
+
+/// The positions, normals and texture coordinates of a PLY file's vertices, each checked to
+/// have a position.
+fn ply_vertices(
+    path: &Path,
+    payload: &PlyPayload,
+    has_normals: bool,
+    has_uvs: bool,
+    record_location: &(impl Fn(u64) -> Option<Location> + Sync),
+) -> Result<PlyVertices, InputError> {
+    let count = payload.vertices.len();
+    let mut positions = Vec::with_capacity(count);
+    let mut normals = Vec::with_capacity(if has_normals { count } else { 0 });
+    let mut uvs = Vec::with_capacity(if has_uvs { count } else { 0 });
     for (i, v) in payload.vertices.iter().enumerate() {
         let [x, y, z, nx, ny, nz, tu, tv] = *v;
         if x.is_nan() && y.is_nan() && z.is_nan() {
@@ -564,16 +591,26 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
                     .at(record_location(payload.first_vertex + i as u64)),
             );
         }
-        mesh.positions.push(DVec3::new(x, y, z));
+        positions.push(DVec3::new(x, y, z));
         if has_normals {
-            mesh.normals
-                .push(Vec3::new(nx as f32, ny as f32, nz as f32));
+            normals.push(Vec3::new(nx as f32, ny as f32, nz as f32));
         }
         if has_uvs {
-            mesh.uvs.push(glam::Vec2::new(tu as f32, tv as f32));
+            uvs.push(glam::Vec2::new(tu as f32, tv as f32));
         }
     }
-    let count = mesh.positions.len() as i64;
+    Ok((positions, normals, uvs))
+}
+
+/// A PLY file's faces as triangles (polygons as fans), each index checked against the vertex
+/// count.
+fn ply_faces(
+    path: &Path,
+    payload: &PlyPayload,
+    record_location: &(impl Fn(u64) -> Option<Location> + Sync),
+) -> Result<Vec<[u32; 3]>, InputError> {
+    let count = payload.vertices.len() as i64;
+    let mut faces = Vec::with_capacity(payload.faces.len());
     for (i, f) in payload.faces.iter().enumerate() {
         let location = record_location(payload.first_face + i as u64);
         let list = f.clone().map(|r| &payload.indices[r]).ok_or_else(|| {
@@ -591,12 +628,10 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
             .at(location));
         }
         for k in 1..list.len().saturating_sub(1) {
-            mesh.faces
-                .push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
+            faces.push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
         }
     }
-    mesh.warnings = warnings;
-    Ok(mesh)
+    Ok(faces)
 }
 
 /// `bytes` with header lines that start with no PLY keyword (free text some exporters write,

@@ -6,7 +6,8 @@
 
 use std::ops::Range;
 
-use ply_rs_bw::ply::{Encoding, Header, PropertyType, ScalarType};
+use ply_rs_bw::ply::{ElementDef, Encoding, Header, PropertyType, ScalarType};
+use rayon::prelude::*;
 
 /// A PLY file's vertex and face records, and the index of each element's first record among
 /// the records of all elements in order.
@@ -48,25 +49,92 @@ pub(super) fn is_index_list(name: &str) -> bool {
 
 /// The binary payload that starts at byte `start` of `bytes`. An `Err` says where it breaks
 /// off or holds a list length that cannot be.
+///
+/// An element starts where the records before it end, which is known before reading them when
+/// their records have a fixed size (scalars only, as vertices usually are): the elements up to
+/// the first one after a variable-sized element are read at once, on as many threads.
 pub(super) fn read_binary_payload(
     header: &Header,
     bytes: &[u8],
     start: usize,
 ) -> Result<PlyPayload, String> {
-    let mut input = Input {
-        bytes,
-        at: start,
-        big_endian: header.encoding == Encoding::BinaryBigEndian,
-    };
+    let big_endian = header.encoding == Encoding::BinaryBigEndian;
+    let mut plans = Vec::with_capacity(header.elements.len());
+    for element in header.elements.values() {
+        plans.push(Plan::of(element)?);
+    }
+    let mut starts = vec![start];
+    for plan in &plans {
+        let end = plan
+            .record_size
+            .and_then(|size| size.checked_mul(plan.element.count))
+            .and_then(|size| size.checked_add(starts[starts.len() - 1]))
+            .filter(|&end| end <= bytes.len());
+        match end {
+            Some(end) if starts.len() < plans.len() => starts.push(end),
+            _ => break,
+        }
+    }
+    starts.truncate(plans.len());
+    let mut read: Vec<Result<(Records, usize), String>> = plans[..starts.len()]
+        .par_iter()
+        .zip(&starts)
+        .map(|(plan, &at)| plan.read(bytes, at, big_endian))
+        .collect();
+    for plan in &plans[starts.len()..] {
+        let at = match read.last() {
+            Some(Ok((_, end))) => *end,
+            _ => break,
+        };
+        read.push(plan.read(bytes, at, big_endian));
+    }
     let mut payload = PlyPayload::default();
     let mut records = 0u64;
-    for element in header.elements.values() {
+    for (plan, result) in plans.iter().zip(read) {
+        let (element, _) = result?;
+        match plan.kind {
+            Kind::Vertex => {
+                payload.first_vertex = records;
+                payload.vertices = element.vertices;
+            }
+            Kind::Face => {
+                payload.first_face = records;
+                payload.faces = element.faces;
+                payload.indices = element.indices;
+            }
+            Kind::Other => {}
+        }
+        records += plan.element.count as u64;
+    }
+    Ok(payload)
+}
+
+/// How one element's records are read: what each property is and where its values go.
+struct Plan<'h> {
+    element: &'h ElementDef,
+    kind: Kind,
+    fields: Vec<(&'h str, Shape, Target)>,
+    /// Bytes of a record, when it has no lists.
+    record_size: Option<usize>,
+}
+
+/// One element's records as read.
+#[derive(Default)]
+struct Records {
+    vertices: Vec<[f64; 8]>,
+    faces: Vec<Option<Range<usize>>>,
+    indices: Vec<i64>,
+}
+
+impl<'h> Plan<'h> {
+    fn of(element: &'h ElementDef) -> Result<Self, String> {
         let kind = match element.name.as_str() {
             "vertex" => Kind::Vertex,
             "face" => Kind::Face,
             _ => Kind::Other,
         };
         let mut fields = Vec::with_capacity(element.properties.len());
+        let mut record_size = Some(0);
         for property in element.properties.values() {
             let target = match kind {
                 Kind::Vertex => vertex_slot(&property.name).map_or(Target::Nothing, Target::Slot),
@@ -74,36 +142,55 @@ pub(super) fn read_binary_payload(
                 _ => Target::Nothing,
             };
             let shape = match &property.data_type {
-                PropertyType::Scalar(t) => Shape::Scalar(Number::of(t)),
+                PropertyType::Scalar(t) => {
+                    record_size = record_size.map(|size| size + Number::of(t).size());
+                    Shape::Scalar(Number::of(t))
+                }
                 PropertyType::List(ScalarType::Float | ScalarType::Double, _) => {
                     return Err(format!(
                         "{} property `{}` gives its list length as a float; PLY list lengths are integers",
                         element.name, property.name
                     ));
                 }
-                PropertyType::List(count, item) => Shape::List(Number::of(count), Number::of(item)),
+                PropertyType::List(count, item) => {
+                    record_size = None;
+                    Shape::List(Number::of(count), Number::of(item))
+                }
             };
             fields.push((property.name.as_str(), shape, target));
         }
+        Ok(Self {
+            element,
+            kind,
+            fields,
+            record_size,
+        })
+    }
+
+    /// The element's records from byte `at` on, and where they end.
+    fn read(&self, bytes: &[u8], at: usize, big_endian: bool) -> Result<(Records, usize), String> {
+        let element = self.element;
+        let mut input = Input {
+            bytes,
+            at,
+            big_endian,
+        };
+        let mut out = Records::default();
         // Reserved no further than the bytes left could hold, so a header's count is not
         // trusted with memory.
         let most = input.left().min(element.count);
-        match kind {
-            Kind::Vertex => {
-                payload.first_vertex = records;
-                payload.vertices.reserve(most);
-            }
+        match self.kind {
+            Kind::Vertex => out.vertices.reserve(most),
             Kind::Face => {
-                payload.first_face = records;
-                payload.faces.reserve(most);
-                payload.indices.reserve(most.saturating_mul(3));
+                out.faces.reserve(most);
+                out.indices.reserve(most.saturating_mul(3));
             }
             Kind::Other => {}
         }
         for record in 0..element.count {
             let mut vertex = [f64::NAN; 8];
             let mut face = None;
-            for &(name, shape, target) in &fields {
+            for &(name, shape, target) in &self.fields {
                 let broke = |at: usize, needed: usize| {
                     format!(
                         "{} {record} of {} (property `{name}`) needs {needed} bytes at byte {at}, but the file ends at byte {}",
@@ -142,23 +229,22 @@ pub(super) fn read_binary_payload(
                         let list = &bytes[input.at..input.at + list_bytes];
                         input.at += list_bytes;
                         if target == Target::Indices {
-                            let first = payload.indices.len();
+                            let first = out.indices.len();
                             face = input
-                                .integers(item, list, &mut payload.indices)
-                                .then_some(first..payload.indices.len());
+                                .integers(item, list, &mut out.indices)
+                                .then_some(first..out.indices.len());
                         }
                     }
                 }
             }
-            match kind {
-                Kind::Vertex => payload.vertices.push(vertex),
-                Kind::Face => payload.faces.push(face),
+            match self.kind {
+                Kind::Vertex => out.vertices.push(vertex),
+                Kind::Face => out.faces.push(face),
                 Kind::Other => {}
             }
         }
-        records += element.count as u64;
+        Ok((out, input.at))
     }
-    Ok(payload)
 }
 
 /// Which of phongrt's records an element holds.
