@@ -13,7 +13,7 @@
 
 use serde::Serialize;
 
-use super::{Image, linear_to_srgb, srgb_to_linear};
+use super::{Image, byte_table, linear_to_srgb, srgb_to_linear};
 
 /// How far one image is from a reference.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -90,9 +90,13 @@ pub fn heatmap(ours: &Image, reference: &Image) -> Image {
         .apply_color_lut(&nv_flip::magma_lut())
         .to_vec();
     let mut map = Image::new(ours.width, ours.height);
+    let linear = byte_table(srgb_to_linear);
     for (p, c) in map.pixels.iter_mut().zip(bytes.chunks_exact(3)) {
-        *p = glam::Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
-            .map(|v| srgb_to_linear(v / 255.0));
+        *p = glam::Vec3::new(
+            linear[c[0] as usize],
+            linear[c[1] as usize],
+            linear[c[2] as usize],
+        );
     }
     map
 }

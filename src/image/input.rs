@@ -4,7 +4,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{ExrPart, Image, srgb_to_linear};
+use super::{ExrPart, Image, byte_table, srgb_to_linear};
 use crate::scene::{InputError, InputErrorKind};
 
 /// Reads an EXR image that is part of a larger one: its pixels (its data window), where it lies
@@ -85,8 +85,9 @@ pub fn read_image(path: &Path) -> Result<Image, InputError> {
                 })?
                 .to_rgb8();
             let mut out = Image::new(png.width(), png.height());
+            let linear = byte_table(srgb_to_linear);
             for (x, y, p) in png.enumerate_pixels() {
-                let c = p.0.map(|v| srgb_to_linear(v as f32 / 255.0));
+                let c = p.0.map(|v| linear[v as usize]);
                 out.set(x, y, Vec3::from_array(c));
             }
             Ok(out)

@@ -131,6 +131,16 @@ fn srgb8_with(thresholds: &[f32; 255], c: f32) -> u8 {
     thresholds.partition_point(|&t| t <= c) as u8
 }
 
+/// `decode(v / 255)` for every byte value `v`, so that 8-bit channels are looked up rather than
+/// decoded one by one (`srgb_to_linear` is a `powf`).
+pub fn byte_table(decode: fn(f32) -> f32) -> [f32; 256] {
+    let mut table = [0.0f32; 256];
+    for (v, entry) in table.iter_mut().enumerate() {
+        *entry = decode(v as f32 / 255.0);
+    }
+    table
+}
+
 /// The inverse of the sRGB transfer curve.
 #[inline]
 pub fn srgb_to_linear(c: f32) -> f32 {

@@ -147,10 +147,7 @@ fn linear_texels(image: image::DynamicImage, decode: fn(f32) -> f32) -> Vec<Vec3
             return texels;
         }
     };
-    let mut table = [0.0f32; 256];
-    for (v, entry) in table.iter_mut().enumerate() {
-        *entry = decode(v as f32 / 255.0);
-    }
+    let table = crate::image::byte_table(decode);
     let mut texels = Vec::with_capacity(eight_bit.pixels().len());
     for p in eight_bit.pixels() {
         texels.push(Vec3::new(
