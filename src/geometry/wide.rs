@@ -92,10 +92,11 @@ impl WideBvh {
             max: [[f32::NEG_INFINITY; 8]; 3],
             child: [EMPTY; 8],
         };
+        // A binary leaf, or a subtree small enough, becomes one leaf slot.
+        let is_leaf = |n: u32| tree[n as usize].is_leaf() || count[n as usize] as usize <= MAX_LEAF;
         let mut nodes = vec![empty];
         let mut walk = Vec::new();
-        // A binary root small enough is one leaf under the wide root.
-        let mut pending = if root.is_leaf() || count[0] as usize <= MAX_LEAF {
+        let mut pending = if is_leaf(0) {
             set_child(
                 &mut nodes[0],
                 0,
@@ -117,9 +118,11 @@ impl WideBvh {
                 let mut area = f32::NEG_INFINITY;
                 for (i, &c) in children[..n].iter().enumerate() {
                     let node = &tree[c as usize];
-                    if !node.is_leaf() && node.aabb.half_area() > area {
-                        area = node.aabb.half_area();
-                        widest = Some(i);
+                    if !node.is_leaf() {
+                        let a = node.aabb.half_area();
+                        if a > area {
+                            (area, widest) = (a, Some(i));
+                        }
                     }
                 }
                 let Some(i) = widest else { break };
@@ -128,20 +131,19 @@ impl WideBvh {
                 children[n] = opened + 1;
                 n += 1;
             }
-            let mut inner = Vec::new();
+            let inner = pending.len();
             for (slot, &c) in children[..n].iter().enumerate() {
-                let node = &tree[c as usize];
-                let child = if node.is_leaf() || count[c as usize] as usize <= MAX_LEAF {
+                let child = if is_leaf(c) {
                     leaf(bvh2, c, &mut order, &mut walk)
                 } else {
                     nodes.push(empty);
-                    inner.push((c, nodes.len() as u32 - 1));
+                    pending.push((c, nodes.len() as u32 - 1));
                     nodes.len() as u32 - 1
                 };
-                set_child(&mut nodes[w as usize], slot, &node.aabb, child);
+                set_child(&mut nodes[w as usize], slot, &tree[c as usize].aabb, child);
             }
-            // Popped in slot order, so leaves follow the nodes' slots depth first.
-            pending.extend(inner.into_iter().rev());
+            // Reversed to be popped in slot order, so leaves follow the nodes' slots depth first.
+            pending[inner..].reverse();
         }
         Some((Self { nodes }, order))
     }

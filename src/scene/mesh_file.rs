@@ -531,7 +531,8 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         .split(|&b| b == b'\n')
         .position(|l| l.starts_with(b"end_header"))
         .map_or(0, |i| i + 1);
-    let payload = if header.encoding == Encoding::Ascii {
+    let ascii = header.encoding == Encoding::Ascii;
+    let payload = if ascii {
         read_ply_payload(path, &mut reader, &header)?
     } else {
         let start = bytes
@@ -542,7 +543,6 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshData, InputError> {
         read_binary_payload(&header, bytes, start)
             .map_err(|at| mesh_error(path, format!("binary PLY payload breaks off: {at}")))?
     };
-    let ascii = header.encoding == Encoding::Ascii;
     // The line of the record with this index among all elements' records (ASCII only).
     let record_location = |record: u64| {
         ascii.then_some(Location {
@@ -910,20 +910,28 @@ mod tests {
         })
     }
 
-    /// A binary PLY file of `elements`, its values and list lengths taken from `noise`.
+    /// A binary PLY file of `elements` (a property named twice in one element declared once),
+    /// its values and list lengths taken from `noise`.
     fn binary_ply(
         elements: &[(&str, usize, Vec<GenProperty>)],
         big_endian: bool,
         noise: &[u8],
     ) -> Vec<u8> {
+        let elements: Vec<(&str, usize, Vec<&GenProperty>)> = elements
+            .iter()
+            .map(|(name, count, properties)| {
+                let mut seen = std::collections::HashSet::new();
+                let unique = properties.iter().filter(|p| seen.insert(p.name)).collect();
+                (*name, *count, unique)
+            })
+            .collect();
         let mut text = format!(
             "ply\nformat binary_{}_endian 1.0\n",
             if big_endian { "big" } else { "little" }
         );
-        for (name, count, properties) in elements {
+        for (name, count, properties) in &elements {
             text += &format!("element {name} {count}\n");
-            let mut seen = std::collections::HashSet::new();
-            for p in properties.iter().filter(|p| seen.insert(p.name)) {
+            for p in properties {
                 match p.list {
                     Some(c) => {
                         text += &format!(
@@ -938,11 +946,9 @@ mod tests {
         text += "end_header\n";
         let mut bytes = text.into_bytes();
         let mut noise = noise.iter().copied().cycle();
-        for (_, count, properties) in elements {
-            let mut seen = std::collections::HashSet::new();
-            let properties: Vec<_> = properties.iter().filter(|p| seen.insert(p.name)).collect();
+        for (_, count, properties) in &elements {
             for _ in 0..*count {
-                for p in &properties {
+                for p in properties {
                     let values = match p.list {
                         Some(c) => {
                             let n = noise.next().unwrap_or(0) % 5;

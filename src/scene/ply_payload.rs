@@ -71,10 +71,11 @@ pub(super) fn read_binary_payload(
             .and_then(|size| size.checked_add(starts[starts.len() - 1]))
             .filter(|&end| end <= bytes.len());
         match end {
-            Some(end) if starts.len() < plans.len() => starts.push(end),
-            _ => break,
+            Some(end) => starts.push(end),
+            None => break,
         }
     }
+    // The last end is no element's start.
     starts.truncate(plans.len());
     let mut read: Vec<Result<(Records, usize), String>> = plans[..starts.len()]
         .par_iter()
