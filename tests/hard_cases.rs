@@ -344,6 +344,44 @@ fn closed_meshes_are_watertight_from_inside() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A light inside a closed cube reaches every point of its inside, so every pixel of the camera
+/// inside it is lit: above the ambient term `ka` · ambient = 0.2 by at least the smallest
+/// unshadowed diffuse term, kd · cos θ / d² ≥ 0.5 · 0.5 / 1.84³ ≈ 0.040 at the corner of the
+/// face y = 1 farthest from the light at (0.3, 0.5, 0.2). At one sample, pixel centers, the
+/// middle row and column run exactly through the edges when the camera looks at a corner; there
+/// a hit point rounded past the edge lies outside the neighboring face, and a shadow ray that
+/// starts there crosses it. Every corner, at three scales and offsets.
+#[test]
+fn a_light_inside_a_cube_reaches_its_edges() {
+    let mut shadowed = Vec::new();
+    for (s, offset) in [
+        (1.0, DVec3::ZERO),
+        (1e-3, DVec3::new(2e-3, -1e-3, 5e-4)),
+        (1e3, DVec3::new(3e3, 1e3, -2e3)),
+    ] {
+        for corner in 0..8 {
+            let mut d = description("inside_cube");
+            let sign = |bit: i32| if corner & bit == 0 { 1.0 } else { -1.0 };
+            d.camera.look_at = (sign(1), sign(2), sign(4));
+            d.camera.up = Some(if corner & 2 == 0 {
+                (0.0, 1.0, 0.0)
+            } else {
+                (0.0, -1.0, 0.0)
+            });
+            let image = render_scene(&scene(moved(d, s, offset)));
+            let dark = image
+                .pixels
+                .iter()
+                .filter(|p| !p.cmpgt(Vec3::splat(0.2 + 0.03)).all())
+                .count();
+            if dark > 0 {
+                shadowed.push(format!("scale {s}, corner {corner}: {dark} pixels"));
+            }
+        }
+    }
+    assert!(shadowed.is_empty(), "shadowed: {shadowed:?}");
+}
+
 #[test]
 fn camera_inside_a_sphere_sees_only_the_sphere() {
     let sc = scene(description("inside_sphere"));

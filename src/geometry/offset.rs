@@ -9,6 +9,13 @@
 //! every scale and every distance from the origin, and it does not grow with the size of the
 //! scene (a 1000-unit ground sphere does not make small shadows shift).
 //!
+//! [`inset_from_edges`] keeps the origin inside its triangle: a hit on an edge, rounded an ulp
+//! past it, is outside the plane of the neighboring face too, and where the two meet at a crease
+//! the normal offset runs parallel to that plane, so the shadow ray would cross the neighbor
+//! right away. The point is moved the same relative distance inward from every edge it is closer
+//! to than that; the weights that distance takes are computed per triangle ahead of rendering
+//! ([`edge_insets`]), so that a hit away from the edges costs three comparisons.
+//!
 //! [`shadow_terminator_origin`] follows Hanika, "Hacking the Shadow Terminator" (Ray Tracing Gems
 //! II, 2021): on smooth-shaded triangles, the shadow ray starts from the point that the vertex
 //! normals' tangent planes predict, not from the flat triangle, so coarse meshes do not show the
@@ -28,6 +35,39 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, magnitude: f32) -> Vec3 {
         .max(point.abs().max_element())
         .max(f32::MIN_POSITIVE);
     point + normal * (scale * RELATIVE_OFFSET)
+}
+
+/// For each edge of the triangle `vertices` (edge k lies opposite vertex k), the weight of
+/// vertex k at which a point lies 64 ulps of the largest vertex coordinate inside that edge: that
+/// distance over the triangle's height above the edge, at most 1/3 (the centroid's weight).
+/// Computed in f64 once per triangle, for [`inset_from_edges`]; the triangle must not be
+/// degenerate.
+pub fn edge_insets(vertices: [Vec3; 3]) -> [f32; 3] {
+    let magnitude = vertices[0]
+        .abs()
+        .max(vertices[1].abs())
+        .max(vertices[2].abs())
+        .max_element()
+        .max(f32::MIN_POSITIVE);
+    let inset = f64::from(magnitude * RELATIVE_OFFSET);
+    let [a, b, c] = vertices.map(|v| v.as_dvec3());
+    let double_area = (b - a).cross(c - a).length();
+    // The height above edge k is twice the area over the edge's length.
+    [c - b, a - c, b - a].map(|edge| (inset * edge.length() / double_area).min(1.0 / 3.0) as f32)
+}
+
+/// The point with barycentric `weights` on the triangle `vertices`, moved inside every edge it
+/// lies within the inset of (the weights raised to the triangle's [`edge_insets`] and
+/// renormalized). Points farther inside are the weighted point itself.
+#[inline(always)]
+pub fn inset_from_edges(vertices: [Vec3; 3], weights: [f32; 3], insets: [f32; 3]) -> Vec3 {
+    let [a, b, c] = vertices;
+    if weights[0] >= insets[0] && weights[1] >= insets[1] && weights[2] >= insets[2] {
+        return a * weights[0] + b * weights[1] + c * weights[2];
+    }
+    let moved = [0, 1, 2].map(|k| weights[k].max(insets[k]));
+    let sum = moved[0] + moved[1] + moved[2];
+    (a * moved[0] + b * moved[1] + c * moved[2]) / sum
 }
 
 /// Hanika's shadow-ray origin for a smooth triangle: the hit point with barycentric weights
@@ -71,6 +111,72 @@ mod tests {
             );
             assert!(step <= 1e-5 * (p as f64).max(1e-30), "{p}: {step}");
         }
+    }
+
+    /// Distances of `p` inside each edge of the triangle, in f64 (negative outside).
+    fn inside_by(vertices: [Vec3; 3], p: Vec3) -> [f64; 3] {
+        let [a, b, c] = vertices.map(|v| v.as_dvec3());
+        let n = (b - a).cross(c - a);
+        let p = p.as_dvec3();
+        [(b, c), (c, a), (a, b)]
+            .map(|(u, v)| (v - u).cross(p - u).dot(n) / n.length() / (v - u).length())
+    }
+
+    #[test]
+    fn inset_moves_edge_points_inside_and_leaves_inner_points() {
+        let scales = [1e-3f32, 1.0, 1e3, 1e5];
+        for &s in &scales {
+            let vertices = [
+                Vec3::new(1.0, 1.0, -1.0),
+                Vec3::new(1.0, 1.0, 1.0),
+                Vec3::new(1.0, -1.0, 1.0),
+            ]
+            .map(|v| v * s + Vec3::new(0.3, -2.0, 0.7) * s);
+            let magnitude = vertices[0]
+                .abs()
+                .max(vertices[1].abs())
+                .max(vertices[2].abs())
+                .max_element();
+            let inset = f64::from(magnitude * RELATIVE_OFFSET);
+            // On each edge, at a vertex and a little outside: at least the inset inside every edge.
+            for weights in [
+                [0.0, 0.5, 0.5],
+                [0.5, 0.0, 0.5],
+                [0.3, 0.7, 0.0],
+                [1.0, 0.0, 0.0],
+                [-1e-6, 0.6, 0.400001],
+            ] {
+                let p = inset_from_edges(vertices, weights, edge_insets(vertices));
+                let [a, b, c] = vertices.map(|v| v.as_dvec3());
+                let plain = a * f64::from(weights[0])
+                    + b * f64::from(weights[1])
+                    + c * f64::from(weights[2]);
+                let moved = (p.as_dvec3() - plain).length();
+                assert!(
+                    moved <= 3.0 * inset,
+                    "{s} {weights:?}: moved {moved}, inset {inset}"
+                );
+                for d in inside_by(vertices, p) {
+                    assert!(d >= 0.9 * inset, "{s} {weights:?}: {d} < {inset}");
+                }
+            }
+            // Well inside: the weighted point itself.
+            let weights = [0.2, 0.3, 0.5];
+            let [a, b, c] = vertices;
+            assert_eq!(
+                inset_from_edges(vertices, weights, edge_insets(vertices)),
+                a * 0.2 + b * 0.3 + c * 0.5
+            );
+        }
+        // A triangle narrower than the inset gives its centroid.
+        let tiny = [
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1e-7, 0.0),
+            Vec3::new(1.0, 0.0, 1e-7),
+        ];
+        let centroid = (tiny[0] + tiny[1] + tiny[2]) / 3.0;
+        let p = inset_from_edges(tiny, [1.0, 0.0, 0.0], edge_insets(tiny));
+        assert!((p - centroid).length() < 1e-7, "{p} {centroid}");
     }
 
     #[test]

@@ -13,7 +13,7 @@ use super::accel::PrimitiveTest;
 use super::beam::spheres_in_beam;
 use super::{
     Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_LANES, Sphere,
-    SphereRays, Triangle, TriangleInfo,
+    SphereRays, Triangle, TriangleInfo, edge_insets,
 };
 use crate::simd::{Kernels, Simd, SimdWork};
 
@@ -47,6 +47,14 @@ pub struct Hit {
 /// would only add instructions.
 pub const SHADING_PREFETCH_TRIANGLES: usize = 32_768;
 
+/// What shading reads of a triangle besides its vertices, kept together so that one cache line
+/// brings it.
+#[derive(Clone, Copy, Debug)]
+struct TriangleRecord {
+    info: TriangleInfo,
+    insets: [f32; 3],
+}
+
 /// All of a scene's geometry: one set of BVHs per primitive kind, either absent when the scene
 /// has none.
 #[derive(Clone, Debug)]
@@ -54,8 +62,8 @@ pub struct Geometry {
     pub(super) spheres: Option<Accel<Sphere>>,
     /// The triangles, in BVH order as the ray test reads them.
     pub(super) triangles: Option<Accel<PackedTriangle>>,
-    /// For each triangle in BVH order, its mesh and face.
-    triangle_info: Vec<TriangleInfo>,
+    /// For each triangle in BVH order, its mesh and face and its edge insets.
+    triangle_records: Vec<TriangleRecord>,
     /// The instruction set the queries run on.
     simd: Simd,
     /// What building found in the meshes.
@@ -74,45 +82,47 @@ impl Geometry {
         // Sized once: on a large mesh, memory the kernel must clear is much of the build.
         let faces: usize = meshes.iter().map(|m| m.faces.len()).sum();
         let mut triangles = Vec::with_capacity(faces);
-        let mut info = Vec::with_capacity(faces);
+        let mut records = Vec::with_capacity(faces);
         for (m, mesh) in meshes.iter().enumerate() {
             // In parallel (in order): the f64 degeneracy test is a tenth of a large build.
-            let degenerate: Vec<bool> = (0..mesh.faces.len())
+            let insets: Vec<Option<[f32; 3]>> = (0..mesh.faces.len())
                 .into_par_iter()
                 .map(|f| {
-                    Triangle {
+                    let triangle = Triangle {
                         vertices: mesh.face_positions(f),
-                    }
-                    .is_degenerate()
+                    };
+                    (!triangle.is_degenerate()).then(|| edge_insets(triangle.vertices))
                 })
                 .collect();
-            for (f, &degenerate) in degenerate.iter().enumerate() {
-                if degenerate {
+            for (f, insets) in insets.into_iter().enumerate() {
+                let Some(insets) = insets else {
                     stats.degenerate_triangles += 1;
                     continue;
-                }
-                let triangle = Triangle {
-                    vertices: mesh.face_positions(f),
                 };
-                triangles.push(triangle);
-                info.push(TriangleInfo {
-                    mesh: m as u32,
-                    face: f as u32,
+                triangles.push(Triangle {
+                    vertices: mesh.face_positions(f),
+                });
+                records.push(TriangleRecord {
+                    info: TriangleInfo {
+                        mesh: m as u32,
+                        face: f as u32,
+                    },
+                    insets,
                 });
             }
         }
         let spheres = Accel::build(spheres);
         let triangles = Accel::build(&triangles);
-        let triangle_info = match &triangles {
+        let triangle_records = match &triangles {
             Some(t) => (0..t.len() as u32)
-                .map(|i| info[t.original_index(i) as usize])
+                .map(|i| records[t.original_index(i) as usize])
                 .collect(),
             None => Vec::new(),
         };
         Self {
             spheres,
             triangles,
-            triangle_info,
+            triangle_records,
             simd: Simd::detect(),
             mesh_stats: stats,
             build_seconds: start.elapsed().as_secs_f64(),
@@ -164,14 +174,20 @@ impl Geometry {
     pub fn triangle(&self, index: u32) -> (Triangle, TriangleInfo) {
         (
             Triangle::from(&self.packed()[index as usize]),
-            self.triangle_info[index as usize],
+            self.triangle_records[index as usize].info,
         )
+    }
+
+    /// The [`edge_insets`] of the triangle at a BVH position from a [`Hit`].
+    #[inline(always)]
+    pub fn edge_insets(&self, index: u32) -> [f32; 3] {
+        self.triangle_records[index as usize].insets
     }
 
     /// The mesh and face of the triangle at a BVH position from a [`Hit`].
     #[inline(always)]
     pub fn triangle_info(&self, index: u32) -> TriangleInfo {
-        self.triangle_info[index as usize]
+        self.triangle_records[index as usize].info
     }
 
     /// Whether the mesh data that shading reads (each triangle's mesh and face, the face's
@@ -180,13 +196,14 @@ impl Geometry {
     /// ([`SHADING_PREFETCH_TRIANGLES`]).
     #[inline(always)]
     pub(crate) fn mesh_data_outgrows_cache(&self) -> bool {
-        self.triangle_info.len() >= SHADING_PREFETCH_TRIANGLES
+        self.triangle_records.len() >= SHADING_PREFETCH_TRIANGLES
     }
 
-    /// Asks the CPU for the mesh and face of the triangle at a BVH position ahead of its use.
+    /// Asks the CPU for the mesh, face and edge insets of the triangle at a BVH position ahead
+    /// of its use.
     #[inline(always)]
     pub(crate) fn prefetch_triangle_info<K: Kernels>(&self, kernels: K, index: u32) {
-        kernels.prefetch(&self.triangle_info[index as usize]);
+        kernels.prefetch(&self.triangle_records[index as usize]);
     }
 
     /// The nearest hit along `ray` in `(tmin, tmax)`, by traversing the BVHs.

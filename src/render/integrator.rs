@@ -9,7 +9,7 @@ use glam::Vec3;
 use super::{Camera, RenderOptions, Trace};
 use crate::geometry::{
     Bundle, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_LANES, Shading, SurfaceLanes,
-    offset_ray_origin, shadow_terminator_origin,
+    inset_from_edges, offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
 use crate::shade::{
@@ -854,23 +854,25 @@ impl<K: Kernels> Integrator<'_, K> {
         let sign = facing_sign(ng, view);
         let geometric_normal = sign * ng;
         let [v0, v1, v2] = triangle.vertices;
+        let magnitude = v0.abs().max(v1.abs()).max(v2.abs()).max_element();
+        let weights = barycentric_weights(b1, b2);
+        let inside = inset_from_edges(triangle.vertices, weights, self.geometry.edge_insets(index));
         let mut surface = Surface {
             point,
             normal: geometric_normal,
             geometric_normal,
-            shadow_origin: point,
-            magnitude: v0.abs().max(v1.abs()).max(v2.abs()).max_element(),
+            shadow_origin: inside,
+            magnitude,
             material: &self.scene.materials[mesh.material as usize],
             gouraud: None,
         };
         if mesh.shading == Shading::Flat {
             return surface;
         }
-        let weights = barycentric_weights(b1, b2);
         let normals = signed_normals(mesh, info.face, sign);
         if self.terminator_fix {
             surface.shadow_origin =
-                shadow_terminator_origin(point, triangle.vertices, normals, weights);
+                shadow_terminator_origin(inside, triangle.vertices, normals, weights);
         }
         if mesh.shading == Shading::Gouraud {
             surface.gouraud = Some(GouraudHit {
