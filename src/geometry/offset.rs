@@ -40,20 +40,21 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, magnitude: f32) -> Vec3 {
 /// For each edge of the triangle `vertices` (edge k lies opposite vertex k), the weight of
 /// vertex k at which a point lies 64 ulps of the largest vertex coordinate inside that edge: that
 /// distance over the triangle's height above the edge, at most 1/3 (the centroid's weight).
-/// Computed in f64 once per triangle, for [`inset_from_edges`]; the triangle must not be
-/// degenerate.
-pub fn edge_insets(vertices: [Vec3; 3]) -> [f32; 3] {
-    let magnitude = vertices[0]
+/// Computed once per triangle, for [`inset_from_edges`], from twice the triangle's area in f64
+/// ([`super::Triangle::double_area`]), which thin triangles need; the edges' lengths need no
+/// such care.
+pub fn edge_insets(vertices: [Vec3; 3], double_area: f64) -> [f32; 3] {
+    let [a, b, c] = vertices;
+    let magnitude = a
         .abs()
-        .max(vertices[1].abs())
-        .max(vertices[2].abs())
+        .max(b.abs())
+        .max(c.abs())
         .max_element()
         .max(f32::MIN_POSITIVE);
-    let inset = f64::from(magnitude * RELATIVE_OFFSET);
-    let [a, b, c] = vertices.map(|v| v.as_dvec3());
-    let double_area = (b - a).cross(c - a).length();
     // The height above edge k is twice the area over the edge's length.
-    [c - b, a - c, b - a].map(|edge| (inset * edge.length() / double_area).min(1.0 / 3.0) as f32)
+    let inset = (f64::from(magnitude * RELATIVE_OFFSET) / double_area) as f32;
+    let lengths = Vec3::new((c - b).length(), (a - c).length(), (b - a).length());
+    (lengths * inset).min(Vec3::splat(1.0 / 3.0)).to_array()
 }
 
 /// The point with barycentric `weights` on the triangle `vertices`, moved inside every edge it
@@ -113,6 +114,10 @@ mod tests {
         }
     }
 
+    fn area(vertices: [Vec3; 3]) -> f64 {
+        super::super::Triangle { vertices }.double_area().unwrap()
+    }
+
     /// Distances of `p` inside each edge of the triangle, in f64 (negative outside).
     fn inside_by(vertices: [Vec3; 3], p: Vec3) -> [f64; 3] {
         let [a, b, c] = vertices.map(|v| v.as_dvec3());
@@ -146,7 +151,7 @@ mod tests {
                 [1.0, 0.0, 0.0],
                 [-1e-6, 0.6, 0.400001],
             ] {
-                let p = inset_from_edges(vertices, weights, edge_insets(vertices));
+                let p = inset_from_edges(vertices, weights, edge_insets(vertices, area(vertices)));
                 let [a, b, c] = vertices.map(|v| v.as_dvec3());
                 let plain = a * f64::from(weights[0])
                     + b * f64::from(weights[1])
@@ -164,7 +169,7 @@ mod tests {
             let weights = [0.2, 0.3, 0.5];
             let [a, b, c] = vertices;
             assert_eq!(
-                inset_from_edges(vertices, weights, edge_insets(vertices)),
+                inset_from_edges(vertices, weights, edge_insets(vertices, area(vertices))),
                 a * 0.2 + b * 0.3 + c * 0.5
             );
         }
@@ -175,7 +180,7 @@ mod tests {
             Vec3::new(1.0, 0.0, 1e-7),
         ];
         let centroid = (tiny[0] + tiny[1] + tiny[2]) / 3.0;
-        let p = inset_from_edges(tiny, [1.0, 0.0, 0.0], edge_insets(tiny));
+        let p = inset_from_edges(tiny, [1.0, 0.0, 0.0], edge_insets(tiny, area(tiny)));
         assert!((p - centroid).length() < 1e-7, "{p} {centroid}");
     }
 

@@ -84,14 +84,16 @@ impl Geometry {
         let mut triangles = Vec::with_capacity(faces);
         let mut records = Vec::with_capacity(faces);
         for (m, mesh) in meshes.iter().enumerate() {
-            // In parallel (in order): the f64 degeneracy test is a tenth of a large build.
+            // In parallel (in order): the f64 areas are a tenth of a large build.
             let insets: Vec<Option<[f32; 3]>> = (0..mesh.faces.len())
                 .into_par_iter()
                 .map(|f| {
                     let triangle = Triangle {
                         vertices: mesh.face_positions(f),
                     };
-                    (!triangle.is_degenerate()).then(|| edge_insets(triangle.vertices))
+                    triangle
+                        .double_area()
+                        .map(|area| edge_insets(triangle.vertices, area))
                 })
                 .collect();
             for (f, insets) in insets.into_iter().enumerate() {

@@ -175,13 +175,14 @@ impl Triangle {
         (b - a).cross(c - a).as_vec3()
     }
 
-    /// Whether the triangle has no usable area: its f64 normal is zero or not finite, or rounds
-    /// to zero in f32 (then [`Triangle::normal`] could not be normalized).
-    pub fn is_degenerate(&self) -> bool {
+    /// Twice the triangle's area, computed in f64; `None` when the triangle has no usable area:
+    /// its f64 normal is zero or not finite, or rounds to zero in f32 (then
+    /// [`Triangle::normal`] could not be normalized).
+    pub fn double_area(&self) -> Option<f64> {
         let [a, b, c] = self.vertices.map(|p| p.as_dvec3());
         let n = (b - a).cross(c - a);
         let area = n.length();
-        !(area > 0.0 && area.is_finite()) || n.as_vec3() == Vec3::ZERO
+        (area > 0.0 && area.is_finite() && n.as_vec3() != Vec3::ZERO).then_some(area)
     }
 
     /// The point with barycentric weights `(1 − b1 − b2, b1, b2)`.
