@@ -131,30 +131,48 @@ fn read_texture_with_digest(
     Ok((texture, super::input_file::digest(&bytes)))
 }
 
-/// The texels of `image`, each channel mapped by `decode`. RGB and RGBA images of 8 bits go
-/// through a table of the 256 values, which gives the same numbers as the float image without a
-/// `powf` per channel; other layouts (gray converts to float differently) take the float image.
+/// The texels of `image`, each channel mapped by `decode`. Images of 8 bits go through a table
+/// of the 256 values, which gives the same numbers as the float image without a `powf` per
+/// channel: RGB and RGBA through `decode(v / 255)`, gray through the image crate's own gray to
+/// float conversion of each value (which differs from v / 255 by an ulp for some). Other
+/// layouts take the float image.
 fn linear_texels(image: image::DynamicImage, decode: fn(f32) -> f32) -> Vec<Vec3> {
-    let eight_bit = match image {
-        image::DynamicImage::ImageRgb8(image) => image,
-        image::DynamicImage::ImageRgba8(_) => image.into_rgb8(),
-        other => {
-            let image = other.into_rgb32f();
-            let mut texels = Vec::with_capacity(image.pixels().len());
-            for p in image.pixels() {
-                texels.push(Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])));
-            }
-            return texels;
-        }
+    let gray = match image {
+        image::DynamicImage::ImageRgb8(image) => return rgb8_texels(&image, decode),
+        image::DynamicImage::ImageRgba8(_) => return rgb8_texels(&image.into_rgb8(), decode),
+        image::DynamicImage::ImageLuma8(image) => image,
+        image::DynamicImage::ImageLumaA8(_) => image.into_luma8(),
+        other => return float_texels(&other.into_rgb32f(), decode),
     };
+    let ramp = image::GrayImage::from_raw(256, 1, (0..=255).collect())
+        .expect("a 256 × 1 ramp holds 256 values");
+    let table = float_texels(&image::DynamicImage::ImageLuma8(ramp).into_rgb32f(), decode);
+    let mut texels = Vec::with_capacity(gray.pixels().len());
+    for p in gray.pixels() {
+        texels.push(table[p[0] as usize]);
+    }
+    texels
+}
+
+/// The texels of an 8-bit RGB image, each channel mapped by `decode` through a table.
+fn rgb8_texels(image: &image::RgbImage, decode: fn(f32) -> f32) -> Vec<Vec3> {
     let table = crate::image::byte_table(decode);
-    let mut texels = Vec::with_capacity(eight_bit.pixels().len());
-    for p in eight_bit.pixels() {
+    let mut texels = Vec::with_capacity(image.pixels().len());
+    for p in image.pixels() {
         texels.push(Vec3::new(
             table[p[0] as usize],
             table[p[1] as usize],
             table[p[2] as usize],
         ));
+    }
+    texels
+}
+
+/// The texels of a float RGB image, each channel mapped by `decode`.
+fn float_texels(image: &image::Rgb32FImage, decode: fn(f32) -> f32) -> Vec<Vec3> {
+    let mut texels = Vec::with_capacity(image.pixels().len());
+    for p in image.pixels() {
+        texels.push(Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])));
     }
     texels
 }
