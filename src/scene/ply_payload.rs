@@ -188,7 +188,13 @@ impl<'h> Plan<'h> {
             }
             Kind::Other => {}
         }
-        for record in 0..element.count {
+        let first = match self.fields[..] {
+            [(_, Shape::List(count_type, item), Target::Indices)] => {
+                index_lists(&mut input, (count_type, item), element.count, &mut out)
+            }
+            _ => 0,
+        };
+        for record in first..element.count {
             let mut vertex = [f64::NAN; 8];
             let mut face = None;
             for &(name, shape, target) in &self.fields {
@@ -246,6 +252,38 @@ impl<'h> Plan<'h> {
         }
         Ok((out, input.at))
     }
+}
+
+/// The records of a face element whose only property is its index list, of `count_type`
+/// lengths and integer `item`s, read from `input` for as long as they are whole: the number of
+/// records read, with `input` after the last. The general loop takes over from the first record
+/// that is not (it says what is wrong with it), and float items are left to it entirely.
+fn index_lists(
+    input: &mut Input,
+    (count_type, item): (Number, Number),
+    records: usize,
+    out: &mut Records,
+) -> usize {
+    if matches!(item, Number::F32 | Number::F64) {
+        return 0;
+    }
+    let size = item.size();
+    for record in 0..records {
+        let start = input.at;
+        let list = input
+            .integer(count_type)
+            .and_then(|n| usize::try_from(n).ok()?.checked_mul(size))
+            .and_then(|bytes| input.bytes.get(input.at..input.at.checked_add(bytes)?));
+        let Some(list) = list else {
+            input.at = start;
+            return record;
+        };
+        input.at += list.len();
+        let first = out.indices.len();
+        input.integers(item, list, &mut out.indices);
+        out.faces.push(Some(first..out.indices.len()));
+    }
+    records
 }
 
 /// Which of phongrt's records an element holds.
@@ -324,6 +362,7 @@ impl Input<'_> {
     }
 
     /// The next `N` bytes, in little-endian order.
+    #[inline]
     fn take<const N: usize>(&mut self) -> Option<[u8; N]> {
         let mut word: [u8; N] = self
             .bytes
@@ -339,6 +378,7 @@ impl Input<'_> {
 
     /// Appends the integers of type `t` in `list` (whole values, in this input's byte order)
     /// to `out`; `false`, appending nothing, for a float type.
+    #[inline]
     fn integers(&self, t: Number, list: &[u8], out: &mut Vec<i64>) -> bool {
         if matches!(t, Number::F32 | Number::F64) {
             return false;
@@ -355,6 +395,7 @@ impl Input<'_> {
     }
 
     /// The next value of type `t`, as a number.
+    #[inline]
     fn scalar(&mut self, t: Number) -> Option<f64> {
         Some(match t {
             Number::F32 => f32::from_le_bytes(self.take()?) as f64,
@@ -365,6 +406,7 @@ impl Input<'_> {
 
     /// The next value of integer type `t`; `None` at the end of the bytes or for a float
     /// type, which list lengths and the index lists read here are not.
+    #[inline]
     fn integer(&mut self, t: Number) -> Option<i64> {
         Some(match t {
             Number::I8 => i8::from_le_bytes(self.take()?) as i64,
