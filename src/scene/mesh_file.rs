@@ -610,22 +610,31 @@ fn ply_faces(
     record_location: &(impl Fn(u64) -> Option<Location> + Sync),
 ) -> Result<Vec<[u32; 3]>, InputError> {
     let count = payload.vertices.len() as i64;
+    // All indices at once (a loop the compiler vectorizes); the face of a bad one is looked
+    // for only when there is one.
+    let in_range = payload
+        .indices
+        .iter()
+        .fold(true, |ok, &k| ok & (0..count).contains(&k));
     let mut faces = Vec::with_capacity(payload.faces.len());
     for (i, f) in payload.faces.iter().enumerate() {
-        let location = record_location(payload.first_face + i as u64);
-        let list = f.clone().map(|r| &payload.indices[r]).ok_or_else(|| {
-            mesh_error(
+        let Some(list) = f.clone().map(|r| &payload.indices[r]) else {
+            return Err(mesh_error(
                 path,
                 format!("PLY face {i} has no integer list `vertex_indices`"),
             )
-            .at(location)
-        })?;
-        if let Some(&bad) = list.iter().find(|&&k| k < 0 || k >= count) {
+            .at(record_location(payload.first_face + i as u64)));
+        };
+        if !in_range && let Some(&bad) = list.iter().find(|&&k| !(0..count).contains(&k)) {
             return Err(mesh_error(
                 path,
                 format!("PLY face {i} refers to vertex {bad}, but the file has {count} vertices"),
             )
-            .at(location));
+            .at(record_location(payload.first_face + i as u64)));
+        }
+        if let &[a, b, c] = list {
+            faces.push([a as u32, b as u32, c as u32]);
+            continue;
         }
         for k in 1..list.len().saturating_sub(1) {
             faces.push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
