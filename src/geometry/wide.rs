@@ -68,23 +68,29 @@ impl WideBvh {
         let mut order = Vec::with_capacity(bvh2.primitive_indices.len());
         let root = tree.first()?;
         // Primitives under each binary node; children follow no fixed order in the list, so
-        // the counts come from a walk in which a node follows its children.
+        // the counts are summed over the nodes in reverse of an order in which every node
+        // comes before its children.
         let mut count = vec![0u32; tree.len()];
-        let mut counting = vec![(0u32, false)];
-        while let Some((n, children_done)) = counting.pop() {
+        let mut parents_first = Vec::with_capacity(tree.len());
+        parents_first.push(0u32);
+        let mut next = 0;
+        while let Some(&n) = parents_first.get(next) {
+            next += 1;
             let node = &tree[n as usize];
             if node.is_leaf() {
                 if node.prim_count as usize > LEAF_CAPACITY {
                     return None;
                 }
                 count[n as usize] = node.prim_count;
-            } else if children_done {
+            } else {
+                parents_first.extend([node.first_index, node.first_index + 1]);
+            }
+        }
+        for &n in parents_first.iter().rev() {
+            let node = &tree[n as usize];
+            if !node.is_leaf() {
                 let c = node.first_index as usize;
                 count[n as usize] = count[c] + count[c + 1];
-            } else {
-                counting.push((n, true));
-                counting.push((node.first_index, false));
-                counting.push((node.first_index + 1, false));
             }
         }
         let empty = WideNode {
@@ -94,7 +100,9 @@ impl WideBvh {
         };
         // A binary leaf, or a subtree small enough, becomes one leaf slot.
         let is_leaf = |n: u32| tree[n as usize].is_leaf() || count[n as usize] as usize <= MAX_LEAF;
-        let mut nodes = vec![empty];
+        // A wide node holds up to eight of the binary tree's nodes below it.
+        let mut nodes = Vec::with_capacity(tree.len() / 7 + 1);
+        nodes.push(empty);
         let mut walk = Vec::new();
         let mut pending = if is_leaf(0) {
             set_child(
