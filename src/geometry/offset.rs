@@ -45,11 +45,8 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, magnitude: f32) -> Vec3 {
 /// such care.
 pub fn edge_insets(vertices: [Vec3; 3], double_area: f64) -> [f32; 3] {
     let [a, b, c] = vertices;
-    let magnitude = a
-        .abs()
-        .max(b.abs())
-        .max(c.abs())
-        .max_element()
+    let magnitude = super::Triangle { vertices }
+        .magnitude()
         .max(f32::MIN_POSITIVE);
     // The height above edge k is twice the area over the edge's length.
     let inset = (f64::from(magnitude * RELATIVE_OFFSET) / double_area) as f32;
@@ -137,11 +134,7 @@ mod tests {
                 Vec3::new(1.0, -1.0, 1.0),
             ]
             .map(|v| v * s + Vec3::new(0.3, -2.0, 0.7) * s);
-            let magnitude = vertices[0]
-                .abs()
-                .max(vertices[1].abs())
-                .max(vertices[2].abs())
-                .max_element();
+            let magnitude = super::super::Triangle { vertices }.magnitude();
             let inset = f64::from(magnitude * RELATIVE_OFFSET);
             // On each edge, at a vertex and a little outside: at least the inset inside every edge.
             for weights in [

@@ -175,6 +175,14 @@ impl Triangle {
         (b - a).cross(c - a).as_vec3()
     }
 
+    /// The largest absolute coordinate of its vertices, which bounds the error of a point
+    /// computed from them.
+    #[inline(always)]
+    pub fn magnitude(&self) -> f32 {
+        let [a, b, c] = self.vertices;
+        a.abs().max(b.abs()).max(c.abs()).max_element()
+    }
+
     /// Twice the triangle's area, computed in f64; `None` when the triangle has no usable area:
     /// its f64 normal is zero or not finite, or rounds to zero in f32 (then
     /// [`Triangle::normal`] could not be normalized).

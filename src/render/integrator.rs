@@ -853,7 +853,6 @@ impl<K: Kernels> Integrator<'_, K> {
         };
         let sign = facing_sign(ng, view);
         let geometric_normal = sign * ng;
-        let [v0, v1, v2] = triangle.vertices;
         let weights = barycentric_weights(b1, b2);
         let inside = inset_from_edges(triangle.vertices, weights, self.geometry.edge_insets(index));
         let mut surface = Surface {
@@ -861,7 +860,7 @@ impl<K: Kernels> Integrator<'_, K> {
             normal: geometric_normal,
             geometric_normal,
             shadow_origin: inside,
-            magnitude: v0.abs().max(v1.abs()).max(v2.abs()).max_element(),
+            magnitude: triangle.magnitude(),
             material: &self.scene.materials[mesh.material as usize],
             gouraud: None,
         };
