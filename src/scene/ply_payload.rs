@@ -219,22 +219,13 @@ impl<'h> Plan<'h> {
                     }
                     Shape::List(count_type, item) => {
                         let at = input.at;
-                        let count_size = count_type.size();
-                        let count = input
-                            .integer(count_type)
-                            .ok_or_else(|| broke(at, count_size))?;
-                        let Ok(count) = usize::try_from(count) else {
-                            return Err(format!(
+                        let list = input.list(count_type, item).map_err(|e| match e {
+                            ListBreak::Ends(needed) => broke(at, needed),
+                            ListBreak::Length(count) => format!(
                                 "{} {record} of {} (property `{name}`) has a list of length {count} at byte {at}",
                                 element.name, element.count,
-                            ));
-                        };
-                        let list_bytes = count.saturating_mul(item.size());
-                        if input.left() < list_bytes {
-                            return Err(broke(at, count_size.saturating_add(list_bytes)));
-                        }
-                        let list = &bytes[input.at..input.at + list_bytes];
-                        input.at += list_bytes;
+                            ),
+                        })?;
                         if target == Target::Indices {
                             let first = out.indices.len();
                             face = input
@@ -255,32 +246,26 @@ impl<'h> Plan<'h> {
 }
 
 /// The records of a face element whose only property is its index list, of `count_type`
-/// lengths and integer `item`s, read from `input` for as long as they are whole: the number of
+/// lengths and `item`s, read from `input` for as long as they are whole: the number of
 /// records read, with `input` after the last. The general loop takes over from the first record
-/// that is not (it says what is wrong with it), and float items are left to it entirely.
+/// that is not (it says what is wrong with it), and float items, which `Input::integers`
+/// refuses, are left to it entirely.
 fn index_lists(
     input: &mut Input,
     (count_type, item): (Number, Number),
     records: usize,
     out: &mut Records,
 ) -> usize {
-    if matches!(item, Number::F32 | Number::F64) {
-        return 0;
-    }
-    let size = item.size();
     for record in 0..records {
         let start = input.at;
-        let list = input
-            .integer(count_type)
-            .and_then(|n| usize::try_from(n).ok()?.checked_mul(size))
-            .and_then(|bytes| input.bytes.get(input.at..input.at.checked_add(bytes)?));
-        let Some(list) = list else {
-            input.at = start;
+        let Ok(list) = input.list(count_type, item) else {
             return record;
         };
-        input.at += list.len();
         let first = out.indices.len();
-        input.integers(item, list, &mut out.indices);
+        if !input.integers(item, list, &mut out.indices) {
+            input.at = start;
+            return record;
+        }
         out.faces.push(Some(first..out.indices.len()));
     }
     records
@@ -349,6 +334,13 @@ enum Target {
     Nothing,
 }
 
+/// Why a list could not be read: the bytes end before its first `needed` bytes (its length
+/// included), or its length is negative.
+enum ListBreak {
+    Ends(usize),
+    Length(i64),
+}
+
 /// The payload's bytes and the position of the next value.
 struct Input<'a> {
     bytes: &'a [u8],
@@ -356,7 +348,7 @@ struct Input<'a> {
     big_endian: bool,
 }
 
-impl Input<'_> {
+impl<'a> Input<'a> {
     fn left(&self) -> usize {
         self.bytes.len().saturating_sub(self.at)
     }
@@ -374,6 +366,29 @@ impl Input<'_> {
             word.reverse();
         }
         Some(word)
+    }
+
+    /// The bytes of the next list, of a `count_type` length and that many `item` values; on a
+    /// break, the input stays where it was.
+    #[inline]
+    fn list(&mut self, count_type: Number, item: Number) -> Result<&'a [u8], ListBreak> {
+        let start = self.at;
+        let count_size = count_type.size();
+        let count = self
+            .integer(count_type)
+            .ok_or(ListBreak::Ends(count_size))?;
+        let Ok(count) = usize::try_from(count) else {
+            self.at = start;
+            return Err(ListBreak::Length(count));
+        };
+        let list_bytes = count.saturating_mul(item.size());
+        if self.left() < list_bytes {
+            self.at = start;
+            return Err(ListBreak::Ends(count_size.saturating_add(list_bytes)));
+        }
+        let list = &self.bytes[self.at..self.at + list_bytes];
+        self.at += list_bytes;
+        Ok(list)
     }
 
     /// Appends the integers of type `t` in `list` (whole values, in this input's byte order)
