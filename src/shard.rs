@@ -94,14 +94,12 @@ pub struct PartIdentity {
     pub shard: Shard,
 }
 
-/// The EXR attribute names, in the order [`PartIdentity::attributes`] lists them.
-const NAMES: [&str; 5] = [
-    "phongrt.version",
-    "phongrt.inputs",
-    "phongrt.film",
-    "phongrt.settings",
-    "phongrt.shard",
-];
+/// The EXR attribute that holds a part's identity, one `name: value` line per field in the
+/// order of [`FIELDS`]. One attribute rather than one per field: exr keeps a header's own
+/// attributes in a hash map, whose order (and so the file's bytes) changes from run to run.
+const ATTRIBUTE: &str = "phongrt.part";
+/// The identity's fields, in the order of [`ATTRIBUTE`]'s lines.
+const FIELDS: [&str; 5] = ["version", "inputs", "film", "settings", "shard"];
 
 impl PartIdentity {
     /// The identity of shard `shard` of a render of `film` with `options`, from scene inputs
@@ -119,7 +117,7 @@ impl PartIdentity {
         }
     }
 
-    /// As EXR text attributes.
+    /// As EXR text attributes: the one [`ATTRIBUTE`].
     pub fn attributes(&self) -> Vec<(String, String)> {
         let values = [
             self.version.clone(),
@@ -128,24 +126,30 @@ impl PartIdentity {
             self.settings.clone(),
             self.shard.to_string(),
         ];
-        NAMES.iter().map(|n| n.to_string()).zip(values).collect()
+        let lines: Vec<String> = FIELDS
+            .iter()
+            .zip(values)
+            .map(|(name, value)| format!("{name}: {value}"))
+            .collect();
+        vec![(ATTRIBUTE.to_string(), lines.join("\n"))]
     }
 
-    /// Back from the attributes of a part; `None` when one is missing or malformed.
+    /// Back from the attributes of a part; `None` when [`ATTRIBUTE`] is missing or malformed.
     fn from_attributes(attributes: &[(String, String)]) -> Option<Self> {
-        let get = |name: &str| {
-            attributes
-                .iter()
-                .find(|(n, _)| n == name)
-                .map(|(_, v)| v.clone())
+        let (_, text) = attributes.iter().find(|(n, _)| n == ATTRIBUTE)?;
+        let mut values = text.lines().zip(FIELDS).map(|(line, name)| {
+            let (found, value) = line.split_once(": ")?;
+            (found == name).then(|| value.to_string())
+        });
+        let mut next = || values.next().flatten();
+        let identity = Self {
+            version: next()?,
+            inputs: next()?,
+            film: next()?,
+            settings: next()?,
+            shard: next()?.parse().ok()?,
         };
-        Some(Self {
-            version: get(NAMES[0])?,
-            inputs: get(NAMES[1])?,
-            film: get(NAMES[2])?,
-            settings: get(NAMES[3])?,
-            shard: get(NAMES[4])?.parse().ok()?,
-        })
+        (text.lines().count() == FIELDS.len()).then_some(identity)
     }
 
     /// The film's width and height.
@@ -196,7 +200,7 @@ pub fn merge(paths: &[PathBuf]) -> Result<Merged, crate::Error> {
             InputError::new(
                 crate::scene::InputErrorKind::Invalid,
                 path,
-                "is not a part written by `phongrt render --shard` (it lacks the phongrt.* attributes)",
+                "is not a part written by `phongrt render --shard` (it lacks the phongrt.part attribute)",
             )
         })?;
         if let Some((other, known, _)) = &film {
@@ -348,5 +352,36 @@ mod tests {
             .rows(240)
             .is_err()
         );
+    }
+
+    #[test]
+    fn an_identity_reads_back_from_its_attribute_and_a_broken_one_does_not() {
+        let identity = PartIdentity {
+            version: "1.2.3".into(),
+            inputs: "00ff".into(),
+            film: "96x76".into(),
+            settings: "4 samples, Uniform, terminator fix true".into(),
+            shard: Shard { index: 2, count: 3 },
+        };
+        let attributes = identity.attributes();
+        let back = PartIdentity::from_attributes(&attributes).unwrap();
+        assert_eq!(back.attributes(), attributes);
+        let text = &attributes[0].1;
+        let broken = [
+            text.replace("film: ", "films: "),
+            text.replace("\nshard: 2/3", ""),
+            format!("{text}\nextra: 1"),
+            text.replace("shard: 2/3", "shard: 3/3"),
+            text.replace(": ", "="),
+        ];
+        for broken in broken {
+            let attributes = [(ATTRIBUTE.to_string(), broken.clone())];
+            assert!(
+                PartIdentity::from_attributes(&attributes).is_none(),
+                "{broken:?}"
+            );
+        }
+        let renamed = [("phongrt.other".to_string(), text.clone())];
+        assert!(PartIdentity::from_attributes(&renamed).is_none());
     }
 }

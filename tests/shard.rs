@@ -141,18 +141,36 @@ fn a_part_is_an_exr_of_its_rows_inside_the_whole_display_window() {
     assert_eq!((image.width, image.height), (96, 28));
     assert_eq!(exr.first_row, 48);
     assert_eq!(exr.display, (96, 76));
-    let value = |name: &str| {
-        exr.attributes
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| v.clone())
-            .unwrap_or_else(|| panic!("{name} missing: {:?}", exr.attributes))
+    // One attribute, a line per field.
+    assert_eq!(exr.attributes.len(), 1, "{:?}", exr.attributes);
+    let (name, identity) = &exr.attributes[0];
+    assert_eq!(name, "phongrt.part");
+    let value = |field: &str| {
+        identity
+            .lines()
+            .find_map(|line| line.strip_prefix(&format!("{field}: ")))
+            .unwrap_or_else(|| panic!("{field} missing: {identity:?}"))
+            .to_string()
     };
-    assert_eq!(value("phongrt.shard"), "2/3");
-    assert_eq!(value("phongrt.film"), "96x76");
-    assert_eq!(value("phongrt.version"), env!("CARGO_PKG_VERSION"));
-    assert!(value("phongrt.settings").contains("1 samples"));
-    assert_eq!(value("phongrt.inputs").len(), 32);
+    assert_eq!(value("shard"), "2/3");
+    assert_eq!(value("film"), "96x76");
+    assert_eq!(value("version"), env!("CARGO_PKG_VERSION"));
+    assert!(value("settings").contains("1 samples"));
+    assert_eq!(value("inputs").len(), 32);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_same_shard_rendered_twice_is_the_same_file() {
+    // Each process seeds its hash maps afresh, so attributes kept in one came out in a
+    // different order, and different bytes, from run to run.
+    let dir = temp_dir("twice");
+    let options = ["--size", SIZE, "--samples", "1"];
+    let first = std::fs::read(shard(&meshes(), &dir, 1, 3, &options)).unwrap();
+    for _ in 0..4 {
+        let again = std::fs::read(shard(&meshes(), &dir, 1, 3, &options)).unwrap();
+        assert!(first == again, "the part's bytes changed between runs");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -253,7 +271,7 @@ fn merge_refuses_parts_that_do_not_make_one_film() {
         "-o",
         text(&whole),
     ]));
-    merge_refuses(&dir, &[&p0, &whole], "phongrt.* attributes");
+    merge_refuses(&dir, &[&p0, &whole], "phongrt.part attribute");
     // A truncated part and a file that is not an EXR at all.
     let bytes = std::fs::read(&p1).unwrap();
     let truncated = dir.join("truncated.exr");
