@@ -117,6 +117,9 @@ struct Plan<'h> {
     fields: Vec<(&'h str, Shape, Target)>,
     /// Bytes of a record, when it has no lists.
     record_size: Option<usize>,
+    /// Each scalar property read into a vertex slot: its byte offset in a record without
+    /// lists, its type and the slot, in property order.
+    slots: Vec<(usize, Number, usize)>,
 }
 
 /// One element's records as read.
@@ -136,6 +139,7 @@ impl<'h> Plan<'h> {
         };
         let mut fields = Vec::with_capacity(element.properties.len());
         let mut record_size = Some(0);
+        let mut slots = Vec::new();
         for property in element.properties.values() {
             let target = match kind {
                 Kind::Vertex => vertex_slot(&property.name).map_or(Target::Nothing, Target::Slot),
@@ -144,6 +148,9 @@ impl<'h> Plan<'h> {
             };
             let shape = match &property.data_type {
                 PropertyType::Scalar(t) => {
+                    if let (Some(offset), Target::Slot(slot)) = (record_size, target) {
+                        slots.push((offset, Number::of(t), slot));
+                    }
                     record_size = record_size.map(|size| size + Number::of(t).size());
                     Shape::Scalar(Number::of(t))
                 }
@@ -165,6 +172,7 @@ impl<'h> Plan<'h> {
             kind,
             fields,
             record_size,
+            slots,
         })
     }
 
@@ -188,9 +196,12 @@ impl<'h> Plan<'h> {
             }
             Kind::Other => {}
         }
-        let first = match self.fields[..] {
-            [(_, Shape::List(count_type, item), Target::Indices)] => {
+        let first = match (self.kind, self.record_size, &self.fields[..]) {
+            (_, _, &[(_, Shape::List(count_type, item), Target::Indices)]) => {
                 index_lists(&mut input, (count_type, item), element.count, &mut out)
+            }
+            (Kind::Vertex, Some(size), _) => {
+                fixed_vertices(&mut input, &self.slots, size, element.count, &mut out)
             }
             _ => 0,
         };
@@ -269,6 +280,42 @@ fn index_lists(
         out.faces.push(Some(first..out.indices.len()));
     }
     records
+}
+
+/// The records of a vertex element without lists, `size` bytes each, whose `slots` properties
+/// phongrt reads (see [`Plan::slots`]), read from `input` for as long as they are whole: the
+/// number of records read, with `input` after the last. Each record is cut from the bytes at
+/// once rather than value by value; the general loop takes over from the first record that is
+/// not whole, and says so.
+fn fixed_vertices(
+    input: &mut Input,
+    slots: &[(usize, Number, usize)],
+    size: usize,
+    records: usize,
+    out: &mut Records,
+) -> usize {
+    if size == 0 {
+        return 0;
+    }
+    let whole = records.min(input.left() / size);
+    let end = input.at + whole * size;
+    for record in input.bytes[input.at..end].chunks_exact(size) {
+        let mut vertex = [f64::NAN; 8];
+        for &(offset, t, slot) in slots {
+            let mut value = Input {
+                bytes: record,
+                at: offset,
+                big_endian: input.big_endian,
+            };
+            // Always there: the offsets lie inside a record of `size` bytes.
+            if let Some(v) = value.scalar(t) {
+                vertex[slot] = v;
+            }
+        }
+        out.vertices.push(vertex);
+    }
+    input.at = end;
+    whole
 }
 
 /// Which of phongrt's records an element holds.
@@ -354,23 +401,20 @@ impl<'a> Input<'a> {
     }
 
     /// The next `N` bytes, in little-endian order.
-    #[inline]
+    #[inline(always)]
     fn take<const N: usize>(&mut self) -> Option<[u8; N]> {
-        let mut word: [u8; N] = self
+        let word: [u8; N] = self
             .bytes
             .get(self.at..self.at.checked_add(N)?)?
             .try_into()
             .ok()?;
         self.at += N;
-        if self.big_endian {
-            word.reverse();
-        }
-        Some(word)
+        Some(little_endian(word, self.big_endian))
     }
 
     /// The bytes of the next list, of a `count_type` length and that many `item` values; on a
     /// break, the input stays where it was.
-    #[inline]
+    #[inline(always)]
     fn list(&mut self, count_type: Number, item: Number) -> Result<&'a [u8], ListBreak> {
         let start = self.at;
         let count_size = count_type.size();
@@ -393,24 +437,33 @@ impl<'a> Input<'a> {
 
     /// Appends the integers of type `t` in `list` (whole values, in this input's byte order)
     /// to `out`; `false`, appending nothing, for a float type.
-    #[inline]
+    #[inline(always)]
     fn integers(&self, t: Number, list: &[u8], out: &mut Vec<i64>) -> bool {
-        if matches!(t, Number::F32 | Number::F64) {
-            return false;
-        }
-        let mut values = Input {
-            bytes: list,
-            at: 0,
-            big_endian: self.big_endian,
-        };
-        while let Some(value) = values.integer(t) {
-            out.push(value);
+        let big_endian = self.big_endian;
+        // Word by word over the whole list, which holds whole values only, rather than a
+        // bounds check per value.
+        match t {
+            Number::I8 => out.extend(list.iter().map(|&b| i64::from(b as i8))),
+            Number::U8 => out.extend(list.iter().map(|&b| i64::from(b))),
+            Number::I16 => {
+                out.extend(words(list, big_endian).map(|w| i64::from(i16::from_le_bytes(w))))
+            }
+            Number::U16 => {
+                out.extend(words(list, big_endian).map(|w| i64::from(u16::from_le_bytes(w))))
+            }
+            Number::I32 => {
+                out.extend(words(list, big_endian).map(|w| i64::from(i32::from_le_bytes(w))))
+            }
+            Number::U32 => {
+                out.extend(words(list, big_endian).map(|w| i64::from(u32::from_le_bytes(w))))
+            }
+            Number::F32 | Number::F64 => return false,
         }
         true
     }
 
     /// The next value of type `t`, as a number.
-    #[inline]
+    #[inline(always)]
     fn scalar(&mut self, t: Number) -> Option<f64> {
         Some(match t {
             Number::F32 => f32::from_le_bytes(self.take()?) as f64,
@@ -421,7 +474,7 @@ impl<'a> Input<'a> {
 
     /// The next value of integer type `t`; `None` at the end of the bytes or for a float
     /// type, which list lengths and the index lists read here are not.
-    #[inline]
+    #[inline(always)]
     fn integer(&mut self, t: Number) -> Option<i64> {
         Some(match t {
             Number::I8 => i8::from_le_bytes(self.take()?) as i64,
@@ -433,4 +486,20 @@ impl<'a> Input<'a> {
             Number::F32 | Number::F64 => return None,
         })
     }
+}
+
+/// A `word` of the payload in little-endian order (it is in `big_endian` order in the file).
+#[inline(always)]
+fn little_endian<const N: usize>(mut word: [u8; N], big_endian: bool) -> [u8; N] {
+    if big_endian {
+        word.reverse();
+    }
+    word
+}
+
+/// The `N`-byte words of `list` in little-endian order, as [`little_endian`] gives them.
+#[inline(always)]
+fn words<const N: usize>(list: &[u8], big_endian: bool) -> impl Iterator<Item = [u8; N]> + '_ {
+    let (words, _) = list.as_chunks::<N>();
+    words.iter().map(move |&w| little_endian(w, big_endian))
 }
