@@ -67,49 +67,24 @@ impl WideBvh {
         let tree = &bvh2.nodes;
         let mut order = Vec::with_capacity(bvh2.primitive_indices.len());
         let root = tree.first()?;
-        // Primitives under each binary node; children follow no fixed order in the list, so
-        // the counts are summed over the nodes in reverse of an order in which every node
-        // comes before its children.
-        let mut count = vec![0u32; tree.len()];
-        let mut parents_first = Vec::with_capacity(tree.len());
-        parents_first.push(0u32);
-        let mut next = 0;
-        while let Some(&n) = parents_first.get(next) {
-            next += 1;
-            let node = &tree[n as usize];
-            if node.is_leaf() {
-                if node.prim_count as usize > LEAF_CAPACITY {
-                    return None;
-                }
-                count[n as usize] = node.prim_count;
-            } else {
-                parents_first.extend([node.first_index, node.first_index + 1]);
-            }
-        }
-        for &n in parents_first.iter().rev() {
-            let node = &tree[n as usize];
-            if !node.is_leaf() {
-                let c = node.first_index as usize;
-                count[n as usize] = count[c] + count[c + 1];
-            }
-        }
         let empty = WideNode {
             min: [[f32::INFINITY; 8]; 3],
             max: [[f32::NEG_INFINITY; 8]; 3],
             child: [EMPTY; 8],
         };
+        let mut walk = Vec::new();
         // A binary leaf, or a subtree small enough, becomes one leaf slot.
-        let is_leaf = |n: u32| tree[n as usize].is_leaf() || count[n as usize] as usize <= MAX_LEAF;
+        let mut is_leaf = |n: u32| tree[n as usize].is_leaf() || holds_few(tree, n, &mut walk);
         // A wide node holds up to eight of the binary tree's nodes below it.
         let mut nodes = Vec::with_capacity(tree.len() / 7 + 1);
         nodes.push(empty);
-        let mut walk = Vec::new();
+        let mut gather = Vec::new();
         let mut pending = if is_leaf(0) {
             set_child(
                 &mut nodes[0],
                 0,
                 &root.aabb,
-                leaf(bvh2, 0, &mut order, &mut walk),
+                leaf(bvh2, 0, &mut order, &mut gather)?,
             );
             Vec::new()
         } else {
@@ -142,7 +117,7 @@ impl WideBvh {
             let inner = pending.len();
             for (slot, &c) in children[..n].iter().enumerate() {
                 let child = if is_leaf(c) {
-                    leaf(bvh2, c, &mut order, &mut walk)
+                    leaf(bvh2, c, &mut order, &mut gather)?
                 } else {
                     nodes.push(empty);
                     pending.push((c, nodes.len() as u32 - 1));
@@ -166,13 +141,47 @@ fn set_child(node: &mut WideNode, slot: usize, bounds: &obvhs::aabb::Aabb, child
     node.child[slot] = child;
 }
 
-/// The leaf slot for the primitives under binary node `n`, appended to `order`.
-fn leaf(bvh2: &obvhs::bvh2::Bvh2, n: u32, order: &mut Vec<u32>, walk: &mut Vec<u32>) -> u32 {
+/// Whether the binary subtree under node `n` holds at most [`MAX_LEAF`] primitives. Every
+/// binary leaf holds at least one, so such a subtree has at most `2 · MAX_LEAF − 1` nodes:
+/// the walk stops there instead of counting a large subtree to its leaves.
+fn holds_few(tree: &[obvhs::bvh2::node::Bvh2Node], n: u32, walk: &mut Vec<u32>) -> bool {
+    walk.clear();
+    walk.push(n);
+    let (mut nodes, mut primitives) = (0, 0);
+    while let Some(n) = walk.pop() {
+        nodes += 1;
+        if nodes > 2 * MAX_LEAF - 1 {
+            return false;
+        }
+        let node = &tree[n as usize];
+        if node.is_leaf() {
+            primitives += node.prim_count as usize;
+            if primitives > MAX_LEAF {
+                return false;
+            }
+        } else {
+            walk.extend([node.first_index, node.first_index + 1]);
+        }
+    }
+    true
+}
+
+/// The leaf slot for the primitives under binary node `n`, appended to `order`; `None` when a
+/// binary leaf there holds more than [`LEAF_CAPACITY`] primitives.
+fn leaf(
+    bvh2: &obvhs::bvh2::Bvh2,
+    n: u32,
+    order: &mut Vec<u32>,
+    walk: &mut Vec<u32>,
+) -> Option<u32> {
     let first = order.len() as u32;
     walk.push(n);
     while let Some(n) = walk.pop() {
         let node = &bvh2.nodes[n as usize];
         if node.is_leaf() {
+            if node.prim_count as usize > LEAF_CAPACITY {
+                return None;
+            }
             let prims = node.first_index as usize..(node.first_index + node.prim_count) as usize;
             order.extend_from_slice(&bvh2.primitive_indices[prims]);
         } else {
@@ -180,7 +189,7 @@ fn leaf(bvh2: &obvhs::bvh2::Bvh2, n: u32, order: &mut Vec<u32>, walk: &mut Vec<u
             walk.push(node.first_index);
         }
     }
-    LEAF | first << 4 | (order.len() as u32 - first)
+    Some(LEAF | first << 4 | (order.len() as u32 - first))
 }
 
 /// What the node test needs of a ray: where it starts, the inverse of its direction, which
@@ -574,6 +583,52 @@ mod tests {
         largest
     }
 
+    /// The primitives in the leaves under node `n`.
+    fn primitives_under(bvh: &WideBvh, n: u32) -> usize {
+        let node = &bvh.nodes[n as usize];
+        let children = node.child.iter().filter(|&&c| c != EMPTY);
+        children
+            .map(|&c| match c & LEAF {
+                0 => primitives_under(bvh, c),
+                _ => leaf_primitives(c).len(),
+            })
+            .sum()
+    }
+
+    #[test]
+    fn a_binary_leaf_too_large_for_a_leaf_slot_gives_no_tree() {
+        use obvhs::bvh2::{Bvh2, node::Bvh2Node};
+        let unit = obvhs::aabb::Aabb::new(Vec3::ZERO.into(), Vec3::ONE.into());
+        let tree = |left: u32| Bvh2 {
+            nodes: vec![
+                Bvh2Node {
+                    aabb: unit,
+                    prim_count: 0,
+                    first_index: 1,
+                    ..Default::default()
+                },
+                Bvh2Node {
+                    aabb: unit,
+                    prim_count: left,
+                    first_index: 0,
+                    ..Default::default()
+                },
+                Bvh2Node {
+                    aabb: unit,
+                    prim_count: 1,
+                    first_index: left,
+                    ..Default::default()
+                },
+            ],
+            primitive_indices: (0..=left).collect(),
+            ..Default::default()
+        };
+        let (bvh, order) = WideBvh::from_bvh2(&tree(LEAF_CAPACITY as u32)).unwrap();
+        assert_eq!(primitives_under(&bvh, 0), LEAF_CAPACITY + 1);
+        assert_eq!(order.len(), LEAF_CAPACITY + 1);
+        assert!(WideBvh::from_bvh2(&tree(LEAF_CAPACITY as u32 + 1)).is_none());
+    }
+
     #[test]
     fn collapsed_trees_hold_every_primitive_once_inside_their_boxes() {
         let mut random = super::super::test_random(0x9e37_79b9);
@@ -590,6 +645,14 @@ mod tests {
             );
             let (bvh, order) = WideBvh::from_bvh2(&ploc).unwrap();
             assert!(check_layout(&bvh, &order, &boxes) <= MAX_LEAF);
+            // A child small enough to be a leaf is one.
+            for node in &bvh.nodes {
+                for &child in &node.child {
+                    if child != EMPTY && child & LEAF == 0 {
+                        assert!(primitives_under(&bvh, child) > MAX_LEAF, "{count}");
+                    }
+                }
+            }
             // obvhs's own binary build merges leaves of up to eight primitives.
             let mut time = std::time::Duration::ZERO;
             let merged = obvhs::bvh2::builder::build_bvh2(&triangles, params, &mut time);
