@@ -115,8 +115,10 @@ impl Geometry {
         }
         let spheres = Accel::build(spheres);
         let triangles = Accel::build(&triangles);
+        // In parallel: on a large mesh the gather waits on a cache miss per triangle.
         let triangle_records = match &triangles {
             Some(t) => (0..t.len() as u32)
+                .into_par_iter()
                 .map(|i| records[t.original_index(i) as usize])
                 .collect(),
             None => Vec::new(),
