@@ -96,9 +96,27 @@ impl Geometry {
                         .map(|area| edge_insets(triangle.vertices, area))
                 })
                 .collect();
+            let degenerate = insets.par_iter().filter(|i| i.is_none()).count();
+            stats.degenerate_triangles += degenerate;
+            if degenerate == 0 {
+                // Every face is a triangle, so both lists fill in parallel, in place and in
+                // order.
+                triangles.par_extend((0..mesh.faces.len()).into_par_iter().map(|f| Triangle {
+                    vertices: mesh.face_positions(f),
+                }));
+                records.par_extend(insets.into_par_iter().enumerate().map(|(f, insets)| {
+                    TriangleRecord {
+                        info: TriangleInfo {
+                            mesh: m as u32,
+                            face: f as u32,
+                        },
+                        insets: insets.unwrap_or_default(),
+                    }
+                }));
+                continue;
+            }
             for (f, insets) in insets.into_iter().enumerate() {
                 let Some(insets) = insets else {
-                    stats.degenerate_triangles += 1;
                     continue;
                 };
                 triangles.push(Triangle {
