@@ -84,16 +84,22 @@ impl Geometry {
         let mut triangles = Vec::with_capacity(faces);
         let mut records = Vec::with_capacity(faces);
         for (m, mesh) in meshes.iter().enumerate() {
+            let triangle = |f: usize| Triangle {
+                vertices: mesh.face_positions(f),
+            };
+            let record = |f: usize, insets: [f32; 3]| TriangleRecord {
+                info: TriangleInfo {
+                    mesh: m as u32,
+                    face: f as u32,
+                },
+                insets,
+            };
             // In parallel (in order): the f64 areas are a tenth of a large build.
             let insets: Vec<Option<[f32; 3]>> = (0..mesh.faces.len())
                 .into_par_iter()
                 .map(|f| {
-                    let triangle = Triangle {
-                        vertices: mesh.face_positions(f),
-                    };
-                    triangle
-                        .double_area()
-                        .map(|area| edge_insets(triangle.vertices, area))
+                    let t = triangle(f);
+                    t.double_area().map(|area| edge_insets(t.vertices, area))
                 })
                 .collect();
             let degenerate = insets.par_iter().filter(|i| i.is_none()).count();
@@ -101,34 +107,20 @@ impl Geometry {
             if degenerate == 0 {
                 // Every face is a triangle, so both lists fill in parallel, in place and in
                 // order.
-                triangles.par_extend((0..mesh.faces.len()).into_par_iter().map(|f| Triangle {
-                    vertices: mesh.face_positions(f),
-                }));
-                records.par_extend(insets.into_par_iter().enumerate().map(|(f, insets)| {
-                    TriangleRecord {
-                        info: TriangleInfo {
-                            mesh: m as u32,
-                            face: f as u32,
-                        },
-                        insets: insets.unwrap_or_default(),
-                    }
-                }));
+                triangles.par_extend((0..mesh.faces.len()).into_par_iter().map(triangle));
+                records.par_extend(
+                    insets
+                        .into_par_iter()
+                        .enumerate()
+                        .map(|(f, insets)| record(f, insets.unwrap_or_default())),
+                );
                 continue;
             }
             for (f, insets) in insets.into_iter().enumerate() {
-                let Some(insets) = insets else {
-                    continue;
-                };
-                triangles.push(Triangle {
-                    vertices: mesh.face_positions(f),
-                });
-                records.push(TriangleRecord {
-                    info: TriangleInfo {
-                        mesh: m as u32,
-                        face: f as u32,
-                    },
-                    insets,
-                });
+                if let Some(insets) = insets {
+                    triangles.push(triangle(f));
+                    records.push(record(f, insets));
+                }
             }
         }
         let spheres = Accel::build(spheres);
