@@ -117,7 +117,7 @@ impl PartIdentity {
         }
     }
 
-    /// As EXR text attributes: the one [`ATTRIBUTE`].
+    /// As EXR text attributes: the one, `phongrt.part`, a `name: value` line per field.
     pub fn attributes(&self) -> Vec<(String, String)> {
         let values = [
             self.version.clone(),
