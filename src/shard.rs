@@ -137,19 +137,21 @@ impl PartIdentity {
     /// Back from the attributes of a part; `None` when [`ATTRIBUTE`] is missing or malformed.
     fn from_attributes(attributes: &[(String, String)]) -> Option<Self> {
         let (_, text) = attributes.iter().find(|(n, _)| n == ATTRIBUTE)?;
-        let mut values = text.lines().zip(FIELDS).map(|(line, name)| {
-            let (found, value) = line.split_once(": ")?;
-            (found == name).then(|| value.to_string())
-        });
-        let mut next = || values.next().flatten();
-        let identity = Self {
-            version: next()?,
-            inputs: next()?,
-            film: next()?,
-            settings: next()?,
-            shard: next()?.parse().ok()?,
+        let lines: Vec<&str> = text.lines().collect();
+        let [version, inputs, film, settings, shard] = lines[..] else {
+            return None;
         };
-        (text.lines().count() == FIELDS.len()).then_some(identity)
+        let value = |line: &str, field: usize| {
+            let (name, value) = line.split_once(": ")?;
+            (name == FIELDS[field]).then(|| value.to_string())
+        };
+        Some(Self {
+            version: value(version, 0)?,
+            inputs: value(inputs, 1)?,
+            film: value(film, 2)?,
+            settings: value(settings, 3)?,
+            shard: value(shard, 4)?.parse().ok()?,
+        })
     }
 
     /// The film's width and height.
