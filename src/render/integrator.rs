@@ -13,8 +13,8 @@ use crate::geometry::{
 };
 use crate::scene::Scene;
 use crate::shade::{
-    Light, LightSample, LightTerm, Material, POINT_LANES, ShadingTerms, ShadingVertex,
-    TowardsLanes, shade_gouraud_terms, shade_terms,
+    Light, LightSample, LightTerm, Material, POINT_LANES, ShadingLanes, ShadingTerms,
+    ShadingVertex, TowardsLanes, reflected_lanes, shade_gouraud_terms, shade_terms,
 };
 use crate::simd::{Kernels, Portable, SimdWork};
 
@@ -207,17 +207,12 @@ impl HitTerms for Later<'_> {
     }
 
     #[inline(always)]
-    fn light<K: Kernels>(
-        &mut self,
-        integrator: &Integrator<K>,
-        surface: &Surface,
-        term: LightTerm,
-    ) {
+    fn light<K: Kernels>(&mut self, _: &Integrator<K>, surface: &Surface, term: LightTerm) {
         let light = &mut self.lights[term.light];
         light.terms.push((self.ray as u32, term.contribution));
         light
             .shadows
-            .push(integrator.shadow_ray(surface, term.direction, term.distance));
+            .push(surface.shadow.ray(term.direction, term.distance));
     }
 
     #[inline(always)]
@@ -239,16 +234,41 @@ struct Surface<'a> {
     point: Vec3,
     /// Unit shading normal, facing the viewer.
     normal: Vec3,
-    /// Unit geometric normal, facing the viewer: shadow rays leave along it.
-    geometric_normal: Vec3,
-    /// Where shadow rays start before the offset (Hanika's lifted point on smooth meshes).
-    shadow_origin: Vec3,
-    /// The largest coordinate the hit point was computed from, which bounds its error.
-    magnitude: f32,
+    /// Where its shadow rays start.
+    shadow: ShadowStart,
     /// The material there.
     material: &'a Material,
     /// Gouraud triangles: which triangle, and its vertices' shading ([`GouraudHit`]).
     gouraud: Option<GouraudHit>,
+}
+
+/// Where a surface's shadow rays start, and how far they must be moved off it (see
+/// [`ShadowStart::ray`]).
+#[derive(Clone, Copy, Debug, Default)]
+struct ShadowStart {
+    /// Unit geometric normal, facing the viewer: shadow rays leave along it.
+    geometric_normal: Vec3,
+    /// Where shadow rays start before the offset (Hanika's lifted point on smooth meshes).
+    origin: Vec3,
+    /// The largest coordinate the hit point was computed from, which bounds its error.
+    magnitude: f32,
+}
+
+impl ShadowStart {
+    /// The shadow ray towards the light along unit `direction`, `distance` away: from the
+    /// offset origin on the light's side, ending just short of the light.
+    #[inline(always)]
+    fn ray(&self, direction: Vec3, distance: f32) -> Ray {
+        let ng = self.geometric_normal;
+        let side = if ng.dot(direction) >= 0.0 { ng } else { -ng };
+        let start = offset_ray_origin(self.origin, side, self.magnitude);
+        let tmax = if distance.is_finite() {
+            distance * (1.0 - SHADOW_RAY_SHORTENING)
+        } else {
+            f32::INFINITY
+        };
+        Ray::new(start, direction, tmax)
+    }
 }
 
 /// A hit on a Gouraud-shaded triangle: the triangle's BVH position, the sign that turns its
@@ -398,20 +418,27 @@ impl<K: Kernels> Integrator<'_, K> {
             light.terms.clear();
             light.shadows.clear();
         }
-        for k in 0..rays.len() {
-            counts.camera += 1;
-            let Some(hit) = hits[k] else {
-                colors[k] = (self.scene.background, 0);
+        counts.camera += rays.len() as u64;
+        for start in (0..rays.len()).step_by(POINT_LANES) {
+            let group = start..(start + POINT_LANES).min(rays.len());
+            let lights = &mut shading.lights;
+            if self.shade_group_in_lanes(rays, hits, group.clone(), ahead, aims, colors, lights) {
                 continue;
-            };
-            colors[k].1 = self.object(hit);
-            let mut terms = Later {
-                ray: k,
-                colors,
-                lights: &mut shading.lights,
-                aims,
-            };
-            self.shade_hit(&rays[k], hit, Some(ahead[k]), &mut terms);
+            }
+            for k in group {
+                let Some(hit) = hits[k] else {
+                    colors[k] = (self.scene.background, 0);
+                    continue;
+                };
+                colors[k].1 = self.object(hit);
+                let mut terms = Later {
+                    ray: k,
+                    colors,
+                    lights: &mut shading.lights,
+                    aims,
+                };
+                self.shade_hit(&rays[k], hit, Some(ahead[k]), &mut terms);
+            }
         }
         // Each light's shadow rays as one packet (at most one a ray), then its visible terms
         // onto their rays.
@@ -431,6 +458,110 @@ impl<K: Kernels> Integrator<'_, K> {
                 }
             }
         }
+    }
+
+    /// The terms of the hits of `group`, one group of [`POINT_LANES`] positions in the block
+    /// (of `rays`, `hits`, their [`Ahead`] vectors and the block's `aims`), shaded in lanes
+    /// into `colors` and each light's terms and shadow rays in `lights`: to the bit what
+    /// [`Integrator::shade_hit`] gives each of them into [`Later`] (see [`reflected_lanes`]),
+    /// in the same order. Only where the lanes take every hit of the group (no Gouraud
+    /// vertices, no anisotropic lobe) and every light with a position has its aims; false,
+    /// with nothing written, otherwise.
+    #[inline(always)]
+    // Lane and position indices run over several arrays at once.
+    #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+    fn shade_group_in_lanes(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<Hit>],
+        group: std::ops::Range<usize>,
+        ahead: &Ahead,
+        aims: &[Option<Aims>],
+        colors: &mut [(Vec3, u32)],
+        lights: &mut [LightTerms],
+    ) -> bool {
+        let scene = self.scene;
+        for (i, light) in scene.lights.iter().enumerate() {
+            if light.position().is_some() && !matches!(aims.get(i), Some(Some(_))) {
+                return false;
+            }
+        }
+        for k in group.clone() {
+            let material = match hits[k] {
+                None => continue,
+                Some(Hit {
+                    kind: HitKind::Sphere(index),
+                    ..
+                }) => self.geometry.sphere(index).material,
+                Some(Hit {
+                    kind: HitKind::Triangle { index, .. },
+                    ..
+                }) => {
+                    let mesh = &scene.meshes[self.geometry.triangle_info(index).mesh as usize];
+                    if mesh.shading == Shading::Gouraud {
+                        return false;
+                    }
+                    mesh.material
+                }
+            };
+            if scene.materials[material as usize].is_anisotropic() {
+                return false;
+            }
+        }
+        let mut lanes = ShadingLanes::default();
+        let mut starts = [ShadowStart::default(); POINT_LANES];
+        let mut shaded = 0u32;
+        for (l, k) in group.clone().enumerate() {
+            let Some(hit) = hits[k] else {
+                colors[k] = (scene.background, 0);
+                continue;
+            };
+            colors[k].1 = self.object(hit);
+            let ray = &rays[k];
+            let (surface, outward) = self.surface(ray, hit, Some(ahead[k]));
+            let textured;
+            let (material, normal) = if surface.material.maps.any() {
+                let (material, normal, _) = self.textured(&surface, hit, outward);
+                textured = material;
+                (&textured, normal)
+            } else {
+                (surface.material, surface.normal)
+            };
+            colors[k].0 = material.ka * scene.ambient;
+            lanes.set(l, normal, -ray.direction, material);
+            starts[l] = surface.shadow;
+            shaded |= 1 << l;
+        }
+        let group_index = group.start / POINT_LANES;
+        for (i, light) in scene.lights.iter().enumerate() {
+            let samples = match aims.get(i) {
+                Some(Some(aim)) => {
+                    let aim = &aim[group_index];
+                    light.arriving_lanes(&aim.towards, &aim.falloff)
+                }
+                // A directional light, which reads neither.
+                _ => light.arriving_lanes(&TowardsLanes::default(), &[1.0; POINT_LANES]),
+            };
+            let (contributions, terms) = reflected_lanes(&lanes, &samples);
+            let terms = terms & shaded;
+            if terms == 0 {
+                continue;
+            }
+            let list = &mut lights[i];
+            for l in 0..group.len() {
+                if (terms >> l) & 1 == 0 {
+                    continue;
+                }
+                let c = &contributions;
+                let contribution = Vec3::new(c[0][l], c[1][l], c[2][l]);
+                list.terms.push(((group.start + l) as u32, contribution));
+                let d = &samples.direction;
+                let direction = Vec3::new(d[0][l], d[1][l], d[2][l]);
+                list.shadows
+                    .push(starts[l].ray(direction, samples.distance[l]));
+            }
+        }
+        true
     }
 
     /// Each sphere hit among `hits` (of `rays`) re-projected onto its sphere, with the outward
@@ -693,8 +824,21 @@ impl<K: Kernels> Integrator<'_, K> {
         terms: &mut T,
     ) {
         let view = -ray.direction;
-        // A sphere hit's outward normal, which its texture coordinates are found from.
-        let (surface, outward) = match hit.kind {
+        let (surface, outward) = self.surface(ray, hit, ahead);
+        if surface.material.maps.any() {
+            let (material, normal, tangent) = self.textured(&surface, hit, outward);
+            let oriented = Some((normal, tangent));
+            return self.shade_surface(&surface, oriented, view, &material, terms);
+        }
+        self.shade_surface(&surface, None, view, surface.material, terms);
+    }
+
+    /// The surface where camera `ray` has its nearest `hit` (with the hit's [`Ahead`] vectors
+    /// when they are already known), and a sphere hit's outward normal, which its texture
+    /// coordinates are found from.
+    #[inline(always)]
+    fn surface(&self, ray: &Ray, hit: Hit, ahead: Option<(Vec3, Vec3)>) -> (Surface<'_>, Vec3) {
+        match hit.kind {
             HitKind::Sphere(index) => {
                 let projected = match ahead {
                     Some(projected) => projected,
@@ -703,15 +847,10 @@ impl<K: Kernels> Integrator<'_, K> {
                 (self.sphere_surface(ray, index, projected), projected.1)
             }
             HitKind::Triangle { index, b1, b2 } => (
-                self.triangle_surface(view, index, (b1, b2), ahead),
+                self.triangle_surface(-ray.direction, index, (b1, b2), ahead),
                 Vec3::ZERO,
             ),
-        };
-        if surface.material.maps.any() {
-            let (uv, tangents) = self.parameterization(hit, outward);
-            return self.shade_textured(&surface, view, uv, tangents, terms);
         }
-        self.shade_surface(&surface, None, view, surface.material, terms);
     }
 
     /// The shader's terms at `surface` with shading normal (and u `tangent`) and `material`,
@@ -790,26 +929,25 @@ impl<K: Kernels> Integrator<'_, K> {
         }
     }
 
-    /// [`Integrator::shade_hit`] on a material with textures, a bump map or anisotropy, at
-    /// texture coordinates `uv` with tangents ∂p/∂u, ∂p/∂v: its own path, so that the code for
-    /// other materials stays as it was.
+    /// The material at `hit` on `surface`, whose material has textures, a bump map or
+    /// anisotropy, with the shading normal and u tangent there (see [`TexturedAt`]; `outward`
+    /// is a sphere hit's outward normal): found apart, so that the code for other materials
+    /// stays as it was.
     #[inline(always)]
-    fn shade_textured<T: HitTerms>(
+    fn textured(
         &self,
         surface: &Surface,
-        view: Vec3,
-        uv: glam::Vec2,
-        tangents: [Vec3; 2],
-        terms: &mut T,
-    ) {
-        let (material, normal, tangent) = self.kernels.apart(TexturedAt {
+        hit: Hit,
+        outward: Vec3,
+    ) -> (Material, Vec3, Option<Vec3>) {
+        let (uv, tangents) = self.parameterization(hit, outward);
+        self.kernels.apart(TexturedAt {
             material: surface.material,
             textures: &self.scene.textures,
             uv,
             normal: surface.normal,
             tangents,
-        });
-        self.shade_surface(surface, Some((normal, tangent)), view, &material, terms);
+        })
     }
 
     /// The surface of sphere `index` where `ray` hit it, at the hit point re-projected onto
@@ -824,10 +962,12 @@ impl<K: Kernels> Integrator<'_, K> {
         Surface {
             point,
             normal,
-            geometric_normal: normal,
-            shadow_origin: point,
-            // The f64 re-projection leaves an error of about an ulp of the point itself.
-            magnitude: 0.0,
+            shadow: ShadowStart {
+                geometric_normal: normal,
+                origin: point,
+                // The f64 re-projection leaves an error of about an ulp of the point itself.
+                magnitude: 0.0,
+            },
             material: &self.scene.materials[sphere.material as usize],
             gouraud: None,
         }
@@ -858,9 +998,11 @@ impl<K: Kernels> Integrator<'_, K> {
         let mut surface = Surface {
             point,
             normal: geometric_normal,
-            geometric_normal,
-            shadow_origin: inside,
-            magnitude: triangle.magnitude(),
+            shadow: ShadowStart {
+                geometric_normal,
+                origin: inside,
+                magnitude: triangle.magnitude(),
+            },
             material: &self.scene.materials[mesh.material as usize],
             gouraud: None,
         };
@@ -869,7 +1011,7 @@ impl<K: Kernels> Integrator<'_, K> {
         }
         let normals = signed_normals(mesh, info.face, sign);
         if self.terminator_fix {
-            surface.shadow_origin =
+            surface.shadow.origin =
                 shadow_terminator_origin(inside, triangle.vertices, normals, weights);
         }
         if mesh.shading == Shading::Gouraud {
@@ -906,27 +1048,12 @@ impl<K: Kernels> Integrator<'_, K> {
             return 1.0;
         }
         counts.shadow += 1;
-        let shadow_ray = self.shadow_ray(surface, direction, distance);
+        let shadow_ray = surface.shadow.ray(direction, distance);
         if self.geometry.occluded_with(self.kernels, &shadow_ray) {
             0.0
         } else {
             1.0
         }
-    }
-
-    /// The shadow ray from `surface` towards the light along unit `direction`, `distance` away:
-    /// from its offset origin on the light's side, ending just short of the light.
-    #[inline(always)]
-    fn shadow_ray(&self, surface: &Surface, direction: Vec3, distance: f32) -> Ray {
-        let ng = surface.geometric_normal;
-        let side = if ng.dot(direction) >= 0.0 { ng } else { -ng };
-        let start = offset_ray_origin(surface.shadow_origin, side, surface.magnitude);
-        let tmax = if distance.is_finite() {
-            distance * (1.0 - SHADOW_RAY_SHORTENING)
-        } else {
-            f32::INFINITY
-        };
-        Ray::new(start, direction, tmax)
     }
 }
 

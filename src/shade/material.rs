@@ -60,6 +60,13 @@ impl Material {
         self.ks != Vec3::ZERO
     }
 
+    /// Whether the specular exponent depends on the direction: an `exponent_v` across the u
+    /// direction that differs from `exponent` along it.
+    #[inline(always)]
+    pub fn is_anisotropic(&self) -> bool {
+        self.maps.exponent_v.is_some_and(|pv| pv != self.exponent)
+    }
+
     /// Whether the diffuse lobe contributes at all.
     #[inline(always)]
     pub fn has_diffuse(&self) -> bool {

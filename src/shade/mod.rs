@@ -20,11 +20,13 @@
 //! lights: [ Point(position: (3.0, 6.0, 4.0), color: (30.0, 30.0, 28.0), falloff: InverseSquare) ],
 //! ```
 
+mod lanes;
 mod light;
 mod material;
 mod phong;
 mod texture;
 
+pub use lanes::{SampleLanes, ShadingLanes, reflected_lanes};
 pub use light::{
     Falloff, Light, LightSample, POINT_LANES, PointLanes, SpotCone, TowardsLanes,
     normalize_lanes_portable, towards_lanes_portable,

@@ -63,7 +63,7 @@ impl Anisotropic {
     #[inline(always)]
     fn of(material: &Material, normal: Vec3, tangent: Option<Vec3>) -> Option<Self> {
         match (material.maps.exponent_v, tangent) {
-            (Some(pv), Some(tangent)) if pv != material.exponent => Some(Self {
+            (Some(pv), Some(tangent)) if material.is_anisotropic() => Some(Self {
                 pu: material.exponent,
                 pv,
                 normal,
@@ -120,7 +120,7 @@ fn reflected(
 /// usual case, several times faster than `powf`), else `powf`. Both give 1 for `p` = 0. (libm's
 /// `powf` rather than the system's, whose result can depend on the CPU.)
 #[inline(always)]
-fn specular_power(x: f32, p: f32) -> f32 {
+pub(super) fn specular_power(x: f32, p: f32) -> f32 {
     // The whole-number test by conversion, which every CPU does in one instruction.
     if (0.0..=1024.0).contains(&p) && (p as i32) as f32 == p {
         whole_power(x, p as u32)
