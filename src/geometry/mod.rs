@@ -29,7 +29,9 @@ pub use beam::{Beam, LANE_SPHERES};
 pub use bundle::{BUNDLE_PRIMITIVES, Bundle};
 pub use frustum::Frustum;
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
-pub use offset::{edge_insets, inset_from_edges, offset_ray_origin, shadow_terminator_origin};
+pub use offset::{
+    edge_insets, inset_from_edges, offset_distance, offset_ray_origin, shadow_terminator_origin,
+};
 pub use packet::{
     BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, PACKET, PacketLanes,
     lanes_box_hits_portable, lanes_triangle_portable,

@@ -31,10 +31,17 @@ const RELATIVE_OFFSET: f32 = 1.0 / 131_072.0;
 /// `point` (the point's own coordinates are included here).
 #[inline(always)]
 pub fn offset_ray_origin(point: Vec3, normal: Vec3, magnitude: f32) -> Vec3 {
+    point + normal * offset_distance(point, magnitude)
+}
+
+/// How far [`offset_ray_origin`] moves `point`, whose coordinates were computed from ones up to
+/// `magnitude` in size.
+#[inline(always)]
+pub fn offset_distance(point: Vec3, magnitude: f32) -> f32 {
     let scale = magnitude
         .max(point.abs().max_element())
         .max(f32::MIN_POSITIVE);
-    point + normal * (scale * RELATIVE_OFFSET)
+    scale * RELATIVE_OFFSET
 }
 
 /// For each edge of the triangle `vertices` (edge k lies opposite vertex k), the weight of

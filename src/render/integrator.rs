@@ -9,12 +9,12 @@ use glam::Vec3;
 use super::{Camera, RenderOptions, Trace};
 use crate::geometry::{
     Bundle, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_LANES, Shading, SurfaceLanes,
-    inset_from_edges, offset_ray_origin, shadow_terminator_origin,
+    inset_from_edges, offset_distance, offset_ray_origin, shadow_terminator_origin,
 };
 use crate::scene::Scene;
 use crate::shade::{
-    Light, LightSample, LightTerm, Material, POINT_LANES, ShadingLanes, ShadingTerms,
-    ShadingVertex, TowardsLanes, reflected_lanes, shade_gouraud_terms, shade_terms,
+    Light, LightSample, LightTerm, Material, POINT_LANES, PointLanes, SampleLanes, ShadingLanes,
+    ShadingTerms, ShadingVertex, TowardsLanes, reflected_lanes, shade_gouraud_terms, shade_terms,
 };
 use crate::simd::{Kernels, Portable, SimdWork};
 
@@ -271,6 +271,52 @@ impl ShadowStart {
     }
 }
 
+/// The [`ShadowStart`]s of [`POINT_LANES`] surfaces, component by component, with how far
+/// each origin is moved off its surface.
+#[derive(Clone, Copy, Debug, Default)]
+struct ShadowStartLanes {
+    geometric_normal: PointLanes,
+    origin: PointLanes,
+    offset: [f32; POINT_LANES],
+}
+
+impl ShadowStartLanes {
+    /// Puts `start` into lane `l`.
+    #[inline(always)]
+    fn set(&mut self, l: usize, start: &ShadowStart) {
+        for axis in 0..3 {
+            self.geometric_normal[axis][l] = start.geometric_normal[axis];
+            self.origin[axis][l] = start.origin[axis];
+        }
+        self.offset[l] = offset_distance(start.origin, start.magnitude);
+    }
+
+    /// Each lane's [`ShadowStart::ray`] towards one light's `samples`: the origins and interval
+    /// ends (the directions are the samples').
+    #[inline(always)]
+    // The lane index runs over several arrays at once.
+    #[allow(clippy::needless_range_loop)]
+    fn rays(&self, samples: &SampleLanes) -> (PointLanes, [f32; POINT_LANES]) {
+        let (n, d) = (&self.geometric_normal, &samples.direction);
+        let mut origin = [[0.0; POINT_LANES]; 3];
+        let mut tmax = [0.0; POINT_LANES];
+        for l in 0..POINT_LANES {
+            let facing = n[0][l] * d[0][l] + n[1][l] * d[1][l] + n[2][l] * d[2][l] >= 0.0;
+            for axis in 0..3 {
+                let side = if facing { n[axis][l] } else { -n[axis][l] };
+                origin[axis][l] = self.origin[axis][l] + side * self.offset[l];
+            }
+            let distance = samples.distance[l];
+            tmax[l] = if distance.is_finite() {
+                distance * (1.0 - SHADOW_RAY_SHORTENING)
+            } else {
+                f32::INFINITY
+            };
+        }
+        (origin, tmax)
+    }
+}
+
 /// A hit on a Gouraud-shaded triangle: the triangle's BVH position, the sign that turns its
 /// vertex normals to the viewer's side, and the hit's barycentric weights. The vertices are
 /// set up only when the terms are asked for ([`Integrator::gouraud_vertices`]): carried in
@@ -509,7 +555,7 @@ impl<K: Kernels> Integrator<'_, K> {
             }
         }
         let mut lanes = ShadingLanes::default();
-        let mut starts = [ShadowStart::default(); POINT_LANES];
+        let mut starts = ShadowStartLanes::default();
         let mut shaded = 0u32;
         for (l, k) in group.clone().enumerate() {
             let Some(hit) = hits[k] else {
@@ -529,7 +575,7 @@ impl<K: Kernels> Integrator<'_, K> {
             };
             colors[k].0 = material.ka * scene.ambient;
             lanes.set(l, normal, -ray.direction, material);
-            starts[l] = surface.shadow;
+            starts.set(l, &surface.shadow);
             shaded |= 1 << l;
         }
         let group_index = group.start / POINT_LANES;
@@ -547,18 +593,17 @@ impl<K: Kernels> Integrator<'_, K> {
             if terms == 0 {
                 continue;
             }
+            let (origins, tmax) = starts.rays(&samples);
             let list = &mut lights[i];
+            let lane = |v: &PointLanes, l: usize| Vec3::new(v[0][l], v[1][l], v[2][l]);
             for l in 0..group.len() {
                 if (terms >> l) & 1 == 0 {
                     continue;
                 }
-                let c = &contributions;
-                let contribution = Vec3::new(c[0][l], c[1][l], c[2][l]);
-                list.terms.push(((group.start + l) as u32, contribution));
-                let d = &samples.direction;
-                let direction = Vec3::new(d[0][l], d[1][l], d[2][l]);
-                list.shadows
-                    .push(starts[l].ray(direction, samples.distance[l]));
+                list.terms
+                    .push(((group.start + l) as u32, lane(&contributions, l)));
+                let (origin, direction) = (lane(&origins, l), lane(&samples.direction, l));
+                list.shadows.push(Ray::new(origin, direction, tmax[l]));
             }
         }
         true
