@@ -955,11 +955,13 @@ impl<K: Kernels> Integrator<'_, K> {
         })
     }
 
-    /// The texture coordinates of `hit` and the tangents ∂p/∂u, ∂p/∂v there; `outward` is a
-    /// sphere hit's outward unit normal (triangle hits do not read it).
+    /// The texture coordinates of `hit` and, when `tangents` is set, the tangents ∂p/∂u, ∂p/∂v
+    /// there (zero otherwise); `outward` is a sphere hit's outward unit normal (triangle hits
+    /// do not read it).
     #[inline(always)]
-    fn parameterization(&self, hit: Hit, outward: Vec3) -> (glam::Vec2, [Vec3; 2]) {
+    fn parameterization(&self, hit: Hit, outward: Vec3, tangents: bool) -> (glam::Vec2, [Vec3; 2]) {
         match hit.kind {
+            HitKind::Sphere(_) if !tangents => (sphere_uv(outward), [Vec3::ZERO; 2]),
             HitKind::Sphere(index) => {
                 sphere_uv_and_tangents(outward, self.geometry.sphere(index).radius)
             }
@@ -969,7 +971,11 @@ impl<K: Kernels> Integrator<'_, K> {
                 let uv = mesh.face_uvs(info.face as usize);
                 let [w0, w1, w2] = barycentric_weights(b1, b2);
                 let at = w0 * uv[0] + w1 * uv[1] + w2 * uv[2];
-                (at, triangle_tangents(triangle.vertices, uv))
+                let tangents = match tangents {
+                    true => triangle_tangents(triangle.vertices, uv),
+                    false => [Vec3::ZERO; 2],
+                };
+                (at, tangents)
             }
         }
     }
@@ -985,7 +991,10 @@ impl<K: Kernels> Integrator<'_, K> {
         hit: Hit,
         outward: Vec3,
     ) -> (Material, Vec3, Option<Vec3>) {
-        let (uv, tangents) = self.parameterization(hit, outward);
+        // Only a bump map and an anisotropic lobe read the tangents.
+        let maps = &surface.material.maps;
+        let tangents = maps.bump.is_some() || maps.exponent_v.is_some();
+        let (uv, tangents) = self.parameterization(hit, outward, tangents);
         self.kernels.apart(TexturedAt {
             material: surface.material,
             textures: &self.scene.textures,
