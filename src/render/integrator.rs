@@ -450,7 +450,9 @@ impl<K: Kernels> Integrator<'_, K> {
             shading.aims.clear();
         }
         let aims = &shading.aims[..];
-        if !packets {
+        // Without shadow rays every term is added at once, which the lanes can do too.
+        let unshadowed = !self.traces_shadow_rays() && self.trace != Trace::HitsOnly;
+        if !packets && !unshadowed {
             for k in 0..rays.len() {
                 let ray = &rays[k];
                 colors[k] = self.color_ahead(ray, hits[k], Some(ahead[k]), (k, aims), counts);
@@ -464,13 +466,21 @@ impl<K: Kernels> Integrator<'_, K> {
             light.terms.clear();
             light.shadows.clear();
         }
-        counts.camera += rays.len() as u64;
         for start in (0..rays.len()).step_by(POINT_LANES) {
             let group = start..(start + POINT_LANES).min(rays.len());
-            let lights = &mut shading.lights;
+            let lights = packets.then_some(&mut shading.lights[..]);
             if self.shade_group_in_lanes(rays, hits, group.clone(), ahead, aims, colors, lights) {
+                counts.camera += group.len() as u64;
                 continue;
             }
+            if !packets {
+                for k in group {
+                    let ray = &rays[k];
+                    colors[k] = self.color_ahead(ray, hits[k], Some(ahead[k]), (k, aims), counts);
+                }
+                continue;
+            }
+            counts.camera += group.len() as u64;
             for k in group {
                 let Some(hit) = hits[k] else {
                     colors[k] = (self.scene.background, 0);
@@ -510,9 +520,10 @@ impl<K: Kernels> Integrator<'_, K> {
     /// (of `rays`, `hits`, their [`Ahead`] vectors and the block's `aims`), shaded in lanes
     /// into `colors` and each light's terms and shadow rays in `lights`: to the bit what
     /// [`Integrator::shade_hit`] gives each of them into [`Later`] (see [`reflected_lanes`]),
-    /// in the same order. Only where the lanes take every hit of the group (no Gouraud
-    /// vertices, no anisotropic lobe) and every light with a position has its aims; false,
-    /// with nothing written, otherwise.
+    /// in the same order. Without `lights`, where no shadow rays are traced, each term is
+    /// added at once, as [`Now`] adds it. Only where the lanes take every hit of the group (no
+    /// Gouraud vertices, no anisotropic lobe) and every light with a position has its aims;
+    /// false, with nothing written, otherwise.
     #[inline(always)]
     // Lane and position indices run over several arrays at once.
     #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
@@ -524,7 +535,7 @@ impl<K: Kernels> Integrator<'_, K> {
         ahead: &Ahead,
         aims: &[Option<Aims>],
         colors: &mut [(Vec3, u32)],
-        lights: &mut [LightTerms],
+        mut lights: Option<&mut [LightTerms]>,
     ) -> bool {
         let scene = self.scene;
         for (i, light) in scene.lights.iter().enumerate() {
@@ -593,9 +604,17 @@ impl<K: Kernels> Integrator<'_, K> {
             if terms == 0 {
                 continue;
             }
+            let lane = |v: &PointLanes, l: usize| Vec3::new(v[0][l], v[1][l], v[2][l]);
+            let Some(lights) = lights.as_deref_mut() else {
+                for l in 0..group.len() {
+                    if (terms >> l) & 1 != 0 {
+                        colors[group.start + l].0 += lane(&contributions, l);
+                    }
+                }
+                continue;
+            };
             let (origins, tmax) = starts.rays(&samples);
             let list = &mut lights[i];
-            let lane = |v: &PointLanes, l: usize| Vec3::new(v[0][l], v[1][l], v[2][l]);
             for l in 0..group.len() {
                 if (terms >> l) & 1 == 0 {
                     continue;
