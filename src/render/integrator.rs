@@ -543,39 +543,21 @@ impl<K: Kernels> Integrator<'_, K> {
                 return false;
             }
         }
-        for k in group.clone() {
-            let material = match hits[k] {
-                None => continue,
-                Some(Hit {
-                    kind: HitKind::Sphere(index),
-                    ..
-                }) => self.geometry.sphere(index).material,
-                Some(Hit {
-                    kind: HitKind::Triangle { index, .. },
-                    ..
-                }) => {
-                    let mesh = &scene.meshes[self.geometry.triangle_info(index).mesh as usize];
-                    if mesh.shading == Shading::Gouraud {
-                        return false;
-                    }
-                    mesh.material
-                }
-            };
-            if scene.materials[material as usize].is_anisotropic() {
-                return false;
-            }
-        }
         let mut lanes = ShadingLanes::default();
         let mut starts = ShadowStartLanes::default();
         let mut shaded = 0u32;
+        // The group's ambient terms and objects, written only once every hit is known to fit.
+        let mut first = [(scene.background, 0); POINT_LANES];
         for (l, k) in group.clone().enumerate() {
             let Some(hit) = hits[k] else {
-                colors[k] = (scene.background, 0);
                 continue;
             };
-            colors[k].1 = self.object(hit);
             let ray = &rays[k];
             let (surface, outward) = self.surface(ray, hit, Some(ahead[k]));
+            if surface.gouraud.is_some() || surface.material.is_anisotropic() {
+                return false;
+            }
+            first[l].1 = self.object(hit);
             let textured;
             let (material, normal) = if surface.material.maps.any() {
                 let (material, normal, _) = self.textured(&surface, hit, outward);
@@ -584,11 +566,12 @@ impl<K: Kernels> Integrator<'_, K> {
             } else {
                 (surface.material, surface.normal)
             };
-            colors[k].0 = material.ka * scene.ambient;
+            first[l].0 = material.ka * scene.ambient;
             lanes.set(l, normal, -ray.direction, material);
             starts.set(l, &surface.shadow);
             shaded |= 1 << l;
         }
+        colors[group.clone()].copy_from_slice(&first[..group.len()]);
         let group_index = group.start / POINT_LANES;
         for (i, light) in scene.lights.iter().enumerate() {
             let samples = match aims.get(i) {
