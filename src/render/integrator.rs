@@ -459,12 +459,14 @@ impl<K: Kernels> Integrator<'_, K> {
             }
             return;
         }
-        shading
-            .lights
-            .resize_with(self.scene.lights.len(), LightTerms::default);
-        for light in &mut shading.lights {
-            light.terms.clear();
-            light.shadows.clear();
+        if packets {
+            shading
+                .lights
+                .resize_with(self.scene.lights.len(), LightTerms::default);
+            for light in &mut shading.lights {
+                light.terms.clear();
+                light.shadows.clear();
+            }
         }
         for start in (0..rays.len()).step_by(POINT_LANES) {
             let group = start..(start + POINT_LANES).min(rays.len());
@@ -495,6 +497,9 @@ impl<K: Kernels> Integrator<'_, K> {
                 };
                 self.shade_hit(&rays[k], hit, Some(ahead[k]), &mut terms);
             }
+        }
+        if !packets {
+            return;
         }
         // Each light's shadow rays as one packet (at most one a ray), then its visible terms
         // onto their rays.
@@ -973,11 +978,11 @@ impl<K: Kernels> Integrator<'_, K> {
                 let uv = mesh.face_uvs(info.face as usize);
                 let [w0, w1, w2] = barycentric_weights(b1, b2);
                 let at = w0 * uv[0] + w1 * uv[1] + w2 * uv[2];
-                let tangents = match tangents {
-                    true => triangle_tangents(triangle.vertices, uv),
-                    false => [Vec3::ZERO; 2],
-                };
-                (at, tangents)
+                if tangents {
+                    (at, triangle_tangents(triangle.vertices, uv))
+                } else {
+                    (at, [Vec3::ZERO; 2])
+                }
             }
         }
     }
