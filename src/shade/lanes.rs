@@ -107,9 +107,14 @@ impl Light {
                     ..SampleLanes::default()
                 };
                 let d = &towards.direction;
+                let mut cosines = [0.0; POINT_LANES];
                 for l in 0..POINT_LANES {
                     let direction = Vec3::new(d[0][l], d[1][l], d[2][l]);
-                    let spot = cone.factor(axis.dot(-direction));
+                    cosines[l] = axis.dot(-direction);
+                }
+                let spots = cone.factor_lanes(&cosines);
+                for l in 0..POINT_LANES {
+                    let spot = spots[l];
                     let scale = spot * factors[l];
                     for c in 0..3 {
                         out.color[c][l] = color[c] * scale;

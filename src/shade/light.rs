@@ -142,6 +142,99 @@ impl SpotCone {
             ((self.cutoff - theta) / (self.cutoff - self.beam)).clamp(0.0, 1.0)
         }
     }
+
+    /// [`SpotCone::factor`] of each lane's cosine, to the bit: every lane computes the ramp
+    /// with [`acos_lanes`] and keeps it, 1 or 0 by select, so the lanes run as vector
+    /// instructions without a call per lane.
+    #[inline(always)]
+    // The lane index runs over several arrays at once.
+    #[allow(clippy::needless_range_loop)]
+    pub fn factor_lanes(&self, cos_theta: &[f32; POINT_LANES]) -> [f32; POINT_LANES] {
+        let mut clamped = [0.0; POINT_LANES];
+        for l in 0..POINT_LANES {
+            clamped[l] = cos_theta[l].clamp(-1.0, 1.0);
+        }
+        let theta = acos_lanes(&clamped);
+        let mut out = [0.0; POINT_LANES];
+        for l in 0..POINT_LANES {
+            let ramp = ((self.cutoff - theta[l]) / (self.cutoff - self.beam)).clamp(0.0, 1.0);
+            out[l] = if cos_theta[l] >= self.cos_beam {
+                1.0
+            } else if cos_theta[l] <= self.cos_cutoff {
+                0.0
+            } else {
+                ramp
+            };
+        }
+        out
+    }
+}
+
+/// `libm::acosf` (FreeBSD's `e_acosf.c`) of each lane, to the bit: the same operations on the
+/// same constants, each of its cases computed in every lane and the lane's own case kept by
+/// select.
+//
+// The algorithm and its constants are FreeBSD's e_acosf.c, which carries this notice:
+// Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved. Developed at SunPro, a Sun
+// Microsystems, Inc. business. Permission to use, copy, modify, and distribute this software
+// is freely granted, provided that this notice is preserved.
+#[inline(always)]
+// The lane index runs over several arrays at once.
+// `x - x` is libm's own NaN for |x| > 1, payload included.
+#[allow(
+    clippy::needless_range_loop,
+    clippy::excessive_precision,
+    clippy::eq_op
+)]
+pub fn acos_lanes(x: &[f32; POINT_LANES]) -> [f32; POINT_LANES] {
+    const PIO2_HI: f32 = 1.5707962513e+00;
+    const PIO2_LO: f32 = 7.5497894159e-08;
+    const P_S0: f32 = 1.6666586697e-01;
+    const P_S1: f32 = -4.2743422091e-02;
+    const P_S2: f32 = -8.6563630030e-03;
+    const Q_S1: f32 = -7.0662963390e-01;
+    let r = |z: f32| {
+        let p = z * (P_S0 + z * (P_S1 + z * P_S2));
+        let q = 1.0 + z * Q_S1;
+        p / q
+    };
+    let tiny = f32::from_bits(0x0380_0000);
+    let mut out = [0.0; POINT_LANES];
+    for l in 0..POINT_LANES {
+        let x = x[l];
+        let hx = x.to_bits();
+        let ix = hx & 0x7fff_ffff;
+        let negative = (hx >> 31) != 0;
+        // |x| < 0.5.
+        let small = PIO2_HI - (x - (PIO2_LO - x * r(x * x)));
+        // 0.5 ≤ |x| < 1: `(1 + x)·0.5` for negative x is `(1 − |x|)·0.5`, the same rounding.
+        let z = (1.0 - f32::from_bits(ix)) * 0.5;
+        let s = z.sqrt();
+        let rz = r(z);
+        let below = 2.0 * (PIO2_HI - (s + (rz * s - PIO2_LO)));
+        let df = f32::from_bits(s.to_bits() & 0xffff_f000);
+        let c = (z - df * df) / (s + df);
+        let above = 2.0 * (df + (rz * s + c));
+        let one = if negative { 2.0 * PIO2_HI + tiny } else { 0.0 };
+        out[l] = if ix >= 0x3f80_0000 {
+            if ix == 0x3f80_0000 {
+                one
+            } else {
+                0.0 / (x - x)
+            }
+        } else if ix < 0x3f00_0000 {
+            if ix <= 0x3280_0000 {
+                PIO2_HI + tiny
+            } else {
+                small
+            }
+        } else if negative {
+            below
+        } else {
+            above
+        };
+    }
+    out
 }
 
 /// What one light delivers at a point: the unit direction towards it, the distance to it
@@ -368,6 +461,75 @@ mod tests {
             quadratic: 0.25,
         };
         assert!((att.factor(2.0) - 1.0 / 3.0).abs() < 1e-7);
+    }
+
+    /// Cosines where `acosf` changes case, with their neighbours, then a stride through all
+    /// floats from −1 to 1, and NaN and values outside.
+    fn acos_inputs() -> Vec<f32> {
+        let mut xs = vec![f32::NAN, -f32::NAN, 1.5, -1.5, f32::INFINITY, 0.0, -0.0];
+        for bits in [
+            0x3f80_0000u32,
+            0x3f00_0000,
+            0x3280_0000,
+            0x3f7f_ffff,
+            0x0000_0001,
+        ] {
+            for b in bits.saturating_sub(3)..=bits + 3 {
+                let x = f32::from_bits(b);
+                xs.extend([x, -x]);
+            }
+        }
+        for b in (0..=0x3f80_0000u32).step_by(997) {
+            let x = f32::from_bits(b);
+            xs.extend([x, -x]);
+        }
+        xs
+    }
+
+    #[test]
+    fn arc_cosines_in_lanes_are_libm_s_to_the_bit() {
+        for chunk in acos_inputs().chunks(POINT_LANES) {
+            let mut x = [0.25; POINT_LANES];
+            x[..chunk.len()].copy_from_slice(chunk);
+            let got = acos_lanes(&x);
+            for l in 0..POINT_LANES {
+                let want = libm::acosf(x[l]);
+                assert!(
+                    got[l].to_bits() == want.to_bits() || (got[l].is_nan() && want.is_nan()),
+                    "acos({:e}) = {:e} in lanes, {:e} in libm",
+                    x[l],
+                    got[l],
+                    want
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn spot_factors_in_lanes_are_each_cosine_s_factor_to_the_bit() {
+        let cones = [
+            SpotCone::new(30f32.to_radians(), 20f32.to_radians()),
+            SpotCone::new(0.5, 0.5),
+            SpotCone::new(3.0, 0.1),
+            SpotCone::new(1e-3, 0.0),
+        ];
+        for cone in cones {
+            for chunk in acos_inputs().chunks(POINT_LANES) {
+                let mut cosines = [0.9; POINT_LANES];
+                cosines[..chunk.len()].copy_from_slice(chunk);
+                let got = cone.factor_lanes(&cosines);
+                for l in 0..POINT_LANES {
+                    let want = cone.factor(cosines[l]);
+                    assert!(
+                        got[l].to_bits() == want.to_bits() || (got[l].is_nan() && want.is_nan()),
+                        "{cone:?} at {:e}: {:e} in lanes, {:e} alone",
+                        cosines[l],
+                        got[l],
+                        want
+                    );
+                }
+            }
+        }
     }
 
     #[test]
