@@ -527,8 +527,8 @@ impl<K: Kernels> Integrator<'_, K> {
     /// [`Integrator::shade_hit`] gives each of them into [`Later`] (see [`reflected_lanes`]),
     /// in the same order. Without `lights`, where no shadow rays are traced, each term is
     /// added at once, as [`Now`] adds it. Only where the lanes take every hit of the group (no
-    /// Gouraud vertices, no anisotropic lobe) and every light with a position has its aims;
-    /// false, with nothing written, otherwise.
+    /// Gouraud vertices) and every light with a position has its aims; false, with nothing
+    /// written, otherwise.
     #[inline(always)]
     // Lane and position indices run over several arrays at once.
     #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
@@ -559,20 +559,18 @@ impl<K: Kernels> Integrator<'_, K> {
             };
             let ray = &rays[k];
             let (surface, outward) = self.surface(ray, hit, Some(ahead[k]));
-            if surface.gouraud.is_some() || surface.material.is_anisotropic() {
+            if surface.gouraud.is_some() {
                 return false;
             }
             first[l].1 = self.object(hit);
-            let textured;
-            let (material, normal) = if surface.material.maps.any() {
-                let (material, normal, _) = self.textured(&surface, hit, outward);
-                textured = material;
-                (&textured, normal)
+            if surface.material.maps.any() {
+                let (material, normal, tangent) = self.textured(&surface, hit, outward);
+                first[l].0 = material.ka * scene.ambient;
+                lanes.set_oriented(l, normal, tangent, -ray.direction, &material);
             } else {
-                (surface.material, surface.normal)
-            };
-            first[l].0 = material.ka * scene.ambient;
-            lanes.set(l, normal, -ray.direction, material);
+                first[l].0 = surface.material.ka * scene.ambient;
+                lanes.set(l, surface.normal, -ray.direction, surface.material);
+            }
             starts.set(l, &surface.shadow);
             shaded |= 1 << l;
         }

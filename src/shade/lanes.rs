@@ -1,6 +1,6 @@
 //! The Phong formula at [`POINT_LANES`] points at once: each lane is exactly what
-//! [`shade_light`](super::shade_light) gives for its point, the same operations in the same
-//! order, so that a front end can shade a group of points in vector registers without changing
+//! [`shade_light_oriented`](super::shade_light_oriented) gives for its point (anisotropic
+//! lobes included), the same operations in the same order, so that a front end can shade a group of points in vector registers without changing
 //! a bit. Plain loops over lanes, which the compiler turns into vector code at each instruction
 //! set level the caller is compiled for.
 //!
@@ -12,7 +12,7 @@ use glam::Vec3;
 
 use super::light::{Light, POINT_LANES, PointLanes, TowardsLanes};
 use super::material::Material;
-use super::phong::specular_power;
+use super::phong::{Anisotropic, lobe_exponent, specular_power};
 
 /// What the shader needs of [`POINT_LANES`] surface points, component by component: unit
 /// normals and view vectors, and the materials' diffuse and specular coefficients and exponents.
@@ -26,8 +26,17 @@ pub struct ShadingLanes {
     pub kd: PointLanes,
     /// Specular reflectance.
     pub ks: PointLanes,
-    /// Specular exponent (read only where `ks` is not black).
+    /// Specular exponent (read only where `ks` is not black); `pu` where the lobe is
+    /// anisotropic.
     pub exponent: [f32; POINT_LANES],
+    /// The lanes with an anisotropic lobe (a bit each), whose exponent depends on the light.
+    pub anisotropic: u32,
+    /// Where the lobe is anisotropic: the unit tangent (the u direction).
+    pub tangent: PointLanes,
+    /// Where the lobe is anisotropic: normal × tangent.
+    pub across: PointLanes,
+    /// Where the lobe is anisotropic: the exponent across the tangent, `pv`.
+    pub exponent_v: [f32; POINT_LANES],
 }
 
 impl ShadingLanes {
@@ -41,6 +50,32 @@ impl ShadingLanes {
             self.ks[axis][l] = material.ks[axis];
         }
         self.exponent[l] = material.exponent;
+        self.anisotropic &= !(1 << l);
+    }
+
+    /// [`ShadingLanes::set`] for a surface with unit `tangent` (its u direction), which an
+    /// anisotropic `material` reads as [`shade_light_oriented`](super::shade_light_oriented)
+    /// does.
+    #[inline(always)]
+    pub fn set_oriented(
+        &mut self,
+        l: usize,
+        normal: Vec3,
+        tangent: Option<Vec3>,
+        view: Vec3,
+        material: &Material,
+    ) {
+        self.set(l, normal, view, material);
+        if let Some(lobe) = Anisotropic::of(material, normal, tangent) {
+            let across = lobe.normal.cross(lobe.tangent);
+            for axis in 0..3 {
+                self.tangent[axis][l] = lobe.tangent[axis];
+                self.across[axis][l] = across[axis];
+            }
+            self.exponent[l] = lobe.pu;
+            self.exponent_v[l] = lobe.pv;
+            self.anisotropic |= 1 << l;
+        }
     }
 }
 
@@ -153,7 +188,20 @@ pub fn reflected_lanes(surfaces: &ShadingLanes, samples: &SampleLanes) -> (Point
         let ks = &surfaces.ks;
         specular |= u32::from(ks[0][k] != 0.0 || ks[1][k] != 0.0 || ks[2][k] != 0.0) << k;
     }
-    let power = powers(&r_dot_v, &surfaces.exponent, specular);
+    let mut exponent = surfaces.exponent;
+    if surfaces.anisotropic & specular != 0 {
+        let (t, b) = (&surfaces.tangent, &surfaces.across);
+        for k in 0..POINT_LANES {
+            if (surfaces.anisotropic >> k) & 1 == 0 {
+                continue;
+            }
+            let half = [0, 1, 2].map(|axis| l[axis][k] + v[axis][k]);
+            let x = half[0] * t[0][k] + half[1] * t[1][k] + half[2] * t[2][k];
+            let y = half[0] * b[0][k] + half[1] * b[1][k] + half[2] * b[2][k];
+            exponent[k] = lobe_exponent(surfaces.exponent[k], surfaces.exponent_v[k], x, y);
+        }
+    }
+    let power = powers(&r_dot_v, &exponent, specular);
     let mut out = [[0.0; POINT_LANES]; 3];
     let mut terms = 0u32;
     for k in 0..POINT_LANES {
@@ -222,7 +270,7 @@ fn powers(x: &[f32; POINT_LANES], p: &[f32; POINT_LANES], used: u32) -> [f32; PO
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shade::{Falloff, LightSample, SpotCone, shade_light};
+    use crate::shade::{Falloff, LightSample, SpotCone, shade_light_oriented};
 
     /// A small deterministic generator (no dependency on the order tests run in).
     struct Numbers(u64);
@@ -261,8 +309,18 @@ mod tests {
         Material::new(Vec3::ZERO, Vec3::splat(0.3), Vec3::splat(0.6), 12.25)
     }
 
-    /// Every lane of `reflected_lanes` against `shade_light` of the same point, to the bit,
-    /// with the term mask where `shade_terms` keeps a term.
+    /// Anisotropic lobes: stretched across and along the tangent, and a whole `pu` with a
+    /// fractional `pv`.
+    fn anisotropic() -> [Material; 3] {
+        [(4.0, 400.0), (400.0, 4.0), (16.0, 2.5)].map(|(pu, pv)| {
+            let mut m = Material::new(Vec3::ZERO, Vec3::splat(0.3), Vec3::splat(0.6), pu);
+            m.maps.exponent_v = Some(pv);
+            m
+        })
+    }
+
+    /// Every lane of `reflected_lanes` against `shade_light_oriented` of the same point, to the
+    /// bit, with the term mask where `shade_terms` keeps a term.
     fn check(light: &Light, seed: u64, materials: &[Material]) {
         let mut numbers = Numbers(seed);
         for round in 0..200 {
@@ -278,12 +336,17 @@ mod tests {
                     numbers.unit()
                 };
                 let material = materials[(l + round) % materials.len()];
-                surfaces.set(l, normal, view, &material);
+                // A tangent perpendicular to the normal, and none now and then.
+                let t = numbers.unit();
+                let tangent = (round % 5 != 3)
+                    .then(|| (t - normal * normal.dot(t)).try_normalize())
+                    .flatten();
+                surfaces.set_oriented(l, normal, tangent, view, &material);
                 let point = Vec3::new(numbers.next(), numbers.next(), numbers.next()) * 8.0 - 4.0;
                 for axis in 0..3 {
                     points[axis][l] = point[axis];
                 }
-                inputs.push((point, normal, view, material));
+                inputs.push((point, normal, tangent, view, material));
             }
             let position = light.position().unwrap_or(Vec3::ZERO);
             let towards = crate::shade::towards_lanes_portable(&points, position);
@@ -317,7 +380,7 @@ mod tests {
 
     /// Each lane of one level's answer against the scalar shader's.
     fn compare(
-        inputs: &[(Vec3, Vec3, Vec3, Material)],
+        inputs: &[(Vec3, Vec3, Option<Vec3>, Vec3, Material)],
         samples: &SampleLanes,
         out: &PointLanes,
         terms: u32,
@@ -325,10 +388,15 @@ mod tests {
         (round, level): (usize, impl std::fmt::Debug + Copy),
     ) {
         {
-            for (l, &(point, normal, view, material)) in inputs.iter().enumerate() {
+            for (l, &(point, normal, tangent, view, material)) in inputs.iter().enumerate() {
                 let expected: Option<LightSample> = light.illuminate(point);
                 let term = expected
-                    .map(|s| (s, shade_light(&material, normal, view, &s)))
+                    .map(|s| {
+                        (
+                            s,
+                            shade_light_oriented(&material, normal, tangent, view, &s),
+                        )
+                    })
                     .filter(|(_, c)| *c != Vec3::ZERO);
                 assert_eq!(
                     (terms >> l) & 1 != 0,
@@ -397,6 +465,19 @@ mod tests {
         mixed.push(fractional());
         check(&light, 5, &mixed);
         check(&light, 6, &[fractional()]);
+    }
+
+    #[test]
+    fn anisotropic_lobes_in_lanes_are_each_point_s_lobe_to_the_bit() {
+        let light = Light::Point {
+            position: Vec3::new(0.5, 6.0, 1.0),
+            color: Vec3::new(30.0, 28.0, 25.0),
+            falloff: Falloff::InverseSquare,
+        };
+        let mut mixed = materials().to_vec();
+        mixed.extend(anisotropic());
+        check(&light, 7, &mixed);
+        check(&light, 8, &anisotropic());
     }
 
     #[test]

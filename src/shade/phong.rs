@@ -50,18 +50,18 @@ impl Exponent for Isotropic {
 
 /// `pu` along the tangent, `pv` across it, about `normal`.
 #[derive(Clone, Copy)]
-struct Anisotropic {
-    pu: f32,
-    pv: f32,
-    normal: Vec3,
-    tangent: Vec3,
+pub(super) struct Anisotropic {
+    pub(super) pu: f32,
+    pub(super) pv: f32,
+    pub(super) normal: Vec3,
+    pub(super) tangent: Vec3,
 }
 
 impl Anisotropic {
     /// The anisotropic lobe of `material` at a surface with `tangent`; none when it is
     /// isotropic (no `exponent_v`, or one equal to `exponent`) or there is no tangent.
     #[inline(always)]
-    fn of(material: &Material, normal: Vec3, tangent: Option<Vec3>) -> Option<Self> {
+    pub(super) fn of(material: &Material, normal: Vec3, tangent: Option<Vec3>) -> Option<Self> {
         match (material.maps.exponent_v, tangent) {
             (Some(pv), Some(tangent)) if material.is_anisotropic() => Some(Self {
                 pu: material.exponent,
@@ -85,12 +85,19 @@ impl Exponent for Anisotropic {
             half.dot(self.tangent),
             half.dot(self.normal.cross(self.tangent)),
         );
-        let across = x * x + y * y;
-        if across <= 0.0 || !across.is_finite() {
-            return 0.5 * (self.pu + self.pv);
-        }
-        (self.pu * x * x + self.pv * y * y) / across
+        lobe_exponent(self.pu, self.pv, x, y)
     }
+}
+
+/// `pu cos²φ + pv sin²φ` for a half vector whose components along the tangent and across it
+/// are `x` and `y`; the mean of the two where it has neither (or they overflow).
+#[inline(always)]
+pub(super) fn lobe_exponent(pu: f32, pv: f32, x: f32, y: f32) -> f32 {
+    let across = x * x + y * y;
+    if across <= 0.0 || !across.is_finite() {
+        return 0.5 * (pu + pv);
+    }
+    (pu * x * x + pv * y * y) / across
 }
 
 /// The Phong reflection of one light sample with the exponent `lobe` gives.
