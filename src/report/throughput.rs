@@ -1,11 +1,13 @@
 //! Raw throughput against Mitsuba 3: `phongrt report --throughput`.
 //!
 //! For every scene with a Mitsuba reference, renders it at 1920×1080 with 4 and with 64 uniform
-//! samples per pixel and times the whole `phongrt render` process (median of `--repeat`); in
-//! the same run, at the same sample count, times Mitsuba 3 `llvm_ad_rgb`'s warm render of the
-//! exported scene at that size (`reference/mitsuba_render.py --time`, one light at a time, as
-//! for the speed-against-error report). Writes `throughput.csv` and `throughput.md` (phongrt's
-//! time over Mitsuba's: at most 1 is as fast).
+//! samples per pixel and times the whole `phongrt render` process; right after each, at the
+//! same sample count, it times Mitsuba 3 `llvm_ad_rgb`'s warm render of the exported scene at
+//! that size (`reference/mitsuba_render.py --time`, one light at a time, as for the
+//! speed-against-error report). `--repeat` such pairs: the verdict is the median of the pairs'
+//! ratios, which a machine whose speed drifts over the run biases less than a ratio of two
+//! medians taken minutes apart. Writes `throughput.csv` and `throughput.md` (phongrt's time
+//! over Mitsuba's: at most 1 is as fast).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -13,7 +15,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::timing::{time_mitsuba, time_phongrt};
-use super::{ReportOptions, internal};
+use super::{ReportOptions, internal, median};
 use crate::Error;
 use crate::export::export_mitsuba;
 use crate::scene::Scene;
@@ -36,6 +38,8 @@ pub struct Throughput {
     pub phongrt_seconds: f64,
     /// Mitsuba's warm render, median seconds.
     pub mitsuba_seconds: f64,
+    /// The median over the pairs of phongrt's time over Mitsuba's right after it.
+    pub ratio: f64,
 }
 
 /// Measures every referenced scene (or `options.scenes`); prints progress on stderr.
@@ -53,16 +57,25 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
         for spp in SAMPLES {
             let spp_arg = spp.to_string();
             let args = ["--size", size.as_str(), "--samples", spp_arg.as_str()];
-            let phongrt_seconds = time_phongrt(&scene_path, &args, &image, options.repeat)?;
-            let mitsuba_seconds = time_mitsuba(&xml, spp, &image, options.repeat)?;
+            let (mut phongrt, mut mitsuba, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..options.repeat.max(1) {
+                let p = time_phongrt(&scene_path, &args, &image, 1)?;
+                let m = time_mitsuba(&xml, spp, &image, 1)?;
+                phongrt.push(p);
+                mitsuba.push(m);
+                ratios.push(p / m);
+            }
+            let (phongrt_seconds, mitsuba_seconds) = (median(phongrt), median(mitsuba));
+            let ratio = median(ratios);
             eprintln!(
-                "{name} {WIDTH}x{HEIGHT} {spp} spp: phongrt {phongrt_seconds:.3} s, Mitsuba {mitsuba_seconds:.3} s"
+                "{name} {WIDTH}x{HEIGHT} {spp} spp: phongrt {phongrt_seconds:.3} s, Mitsuba {mitsuba_seconds:.3} s, pairs' ratio {ratio:.3}"
             );
             out.push(Throughput {
                 scene: name.clone(),
                 spp,
                 phongrt_seconds,
                 mitsuba_seconds,
+                ratio,
             });
         }
     }
@@ -72,17 +85,13 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
 /// The table in Markdown.
 pub fn table(points: &[Throughput]) -> String {
     let mut out = String::from(
-        "| scene | spp | phongrt, whole process (s) | Mitsuba 3 llvm_ad_rgb, warm render (s) | phongrt ÷ Mitsuba |\n|---|---|---|---|---|\n",
+        "| scene | spp | phongrt, whole process (s) | Mitsuba 3 llvm_ad_rgb, warm render (s) | phongrt ÷ Mitsuba (median of pairs) |\n|---|---|---|---|---|\n",
     );
     for p in points {
         let _ = writeln!(
             out,
             "| {} | {} | {:.3} | {:.3} | {:.2} |",
-            p.scene,
-            p.spp,
-            p.phongrt_seconds,
-            p.mitsuba_seconds,
-            p.phongrt_seconds / p.mitsuba_seconds
+            p.scene, p.spp, p.phongrt_seconds, p.mitsuba_seconds, p.ratio
         );
     }
     out
@@ -91,12 +100,12 @@ pub fn table(points: &[Throughput]) -> String {
 /// Measures and writes `throughput.csv` and `throughput.md` into `dir`; returns the table.
 pub fn run(options: &ReportOptions, dir: &Path) -> Result<String, Error> {
     let points = measure(options)?;
-    let mut csv = String::from("scene,spp,phongrt_seconds,mitsuba_seconds\n");
+    let mut csv = String::from("scene,spp,phongrt_seconds,mitsuba_seconds,pair_ratio\n");
     for p in &points {
         let _ = writeln!(
             csv,
-            "{},{},{:.6},{:.6}",
-            p.scene, p.spp, p.phongrt_seconds, p.mitsuba_seconds
+            "{},{},{:.6},{:.6},{:.4}",
+            p.scene, p.spp, p.phongrt_seconds, p.mitsuba_seconds, p.ratio
         );
     }
     let write = |name: &str, text: &str| {
@@ -117,13 +126,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_table_gives_phongrt_over_mitsuba() {
+    fn the_table_gives_the_pairs_ratio_not_the_ratio_of_medians() {
         let points = [Throughput {
             scene: "s".into(),
             spp: 4,
             phongrt_seconds: 1.5,
             mitsuba_seconds: 0.5,
+            ratio: 2.75,
         }];
-        assert!(table(&points).contains("| s | 4 | 1.500 | 0.500 | 3.00 |"));
+        assert!(table(&points).contains("| s | 4 | 1.500 | 0.500 | 2.75 |"));
     }
 }
