@@ -486,23 +486,34 @@ mod tests {
         xs
     }
 
-    #[test]
-    fn arc_cosines_in_lanes_are_libm_s_to_the_bit() {
+    /// `lanes` of the inputs (lanes past the last input at `fill`) against `alone` of each, to
+    /// the bit (any NaN for a NaN).
+    fn check_lanes(
+        fill: f32,
+        lanes: impl Fn(&[f32; POINT_LANES]) -> [f32; POINT_LANES],
+        alone: impl Fn(f32) -> f32,
+        what: &str,
+    ) {
         for chunk in acos_inputs().chunks(POINT_LANES) {
-            let mut x = [0.25; POINT_LANES];
+            let mut x = [fill; POINT_LANES];
             x[..chunk.len()].copy_from_slice(chunk);
-            let got = acos_lanes(&x);
+            let got = lanes(&x);
             for l in 0..POINT_LANES {
-                let want = libm::acosf(x[l]);
+                let want = alone(x[l]);
                 assert!(
                     got[l].to_bits() == want.to_bits() || (got[l].is_nan() && want.is_nan()),
-                    "acos({:e}) = {:e} in lanes, {:e} in libm",
+                    "{what} at {:e}: {:e} in lanes, {:e} alone",
                     x[l],
                     got[l],
                     want
                 );
             }
         }
+    }
+
+    #[test]
+    fn arc_cosines_in_lanes_are_libm_s_to_the_bit() {
+        check_lanes(0.25, acos_lanes, libm::acosf, "acos");
     }
 
     #[test]
@@ -514,21 +525,8 @@ mod tests {
             SpotCone::new(1e-3, 0.0),
         ];
         for cone in cones {
-            for chunk in acos_inputs().chunks(POINT_LANES) {
-                let mut cosines = [0.9; POINT_LANES];
-                cosines[..chunk.len()].copy_from_slice(chunk);
-                let got = cone.factor_lanes(&cosines);
-                for l in 0..POINT_LANES {
-                    let want = cone.factor(cosines[l]);
-                    assert!(
-                        got[l].to_bits() == want.to_bits() || (got[l].is_nan() && want.is_nan()),
-                        "{cone:?} at {:e}: {:e} in lanes, {:e} alone",
-                        cosines[l],
-                        got[l],
-                        want
-                    );
-                }
-            }
+            let what = format!("{cone:?}");
+            check_lanes(0.9, |c| cone.factor_lanes(c), |c| cone.factor(c), &what);
         }
     }
 

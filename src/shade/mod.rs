@@ -8,7 +8,8 @@
 //! end that answers visibility for many points at once takes the terms of the sum instead
 //! ([`shade_terms`] into a [`ShadingTerms`]) and adds each light's term times its visibility.
 //! One that shades eight points at once takes them in lanes ([`Light::arriving_lanes`] and
-//! [`reflected_lanes`], each lane to the bit what [`shade_light`] gives):
+//! [`reflected_lanes`], each lane to the bit what [`shade_light_oriented`] gives, spot cones
+//! and anisotropic lobes included):
 //!
 //! ```text
 //! L = ka ⊙ ambient + Σ_j V_j · s_j · att_j(d_j) · C_j ⊙ ( kd · max(n·l_j, 0) + ks · max(r_j·v, 0)^exponent )
