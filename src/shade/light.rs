@@ -144,7 +144,7 @@ impl SpotCone {
     }
 
     /// [`SpotCone::factor`] of each lane's cosine, to the bit: every lane computes the ramp
-    /// with [`acos_lanes`] and keeps it, 1 or 0 by select, so the lanes run as vector
+    /// with `acos_lanes` and keeps it, 1 or 0 by select, so the lanes run as vector
     /// instructions without a call per lane.
     #[inline(always)]
     // The lane index runs over several arrays at once.
