@@ -1,8 +1,9 @@
 //! The Phong formula at [`POINT_LANES`] points at once: each lane is exactly what
 //! [`shade_light_oriented`](super::shade_light_oriented) gives for its point (anisotropic
-//! lobes included), the same operations in the same order, so that a front end can shade a group of points in vector registers without changing
-//! a bit. Plain loops over lanes, which the compiler turns into vector code at each instruction
-//! set level the caller is compiled for.
+//! lobes included), the same operations in the same order, so that a front end can shade a
+//! group of points in vector registers without changing a bit. Plain loops over lanes, which
+//! the compiler turns into vector code at each instruction set level the caller is compiled
+//! for.
 //!
 //! ```text
 //! lane l:  C_l ⊙ ( kd_l · (n_l·l_l) + ks_l · max(r_l·v_l, 0)^p_l ),  a term only where n_l·l_l > 0
