@@ -137,10 +137,15 @@ impl SpotCone {
         } else if cos_theta <= self.cos_cutoff {
             0.0
         } else {
-            let theta = libm::acosf(cos_theta.clamp(-1.0, 1.0));
-            // Within an ulp of either edge the angle can round past it.
-            ((self.cutoff - theta) / (self.cutoff - self.beam)).clamp(0.0, 1.0)
+            self.ramp(libm::acosf(cos_theta.clamp(-1.0, 1.0)))
         }
+    }
+
+    /// The ramp's factor at angle `theta` from the axis.
+    #[inline(always)]
+    fn ramp(&self, theta: f32) -> f32 {
+        // Within an ulp of either edge the angle can round past it.
+        ((self.cutoff - theta) / (self.cutoff - self.beam)).clamp(0.0, 1.0)
     }
 
     /// [`SpotCone::factor`] of each lane's cosine, to the bit: every lane computes the ramp
@@ -157,7 +162,7 @@ impl SpotCone {
         let theta = acos_lanes(&clamped);
         let mut out = [0.0; POINT_LANES];
         for l in 0..POINT_LANES {
-            let ramp = ((self.cutoff - theta[l]) / (self.cutoff - self.beam)).clamp(0.0, 1.0);
+            let ramp = self.ramp(theta[l]);
             out[l] = if cos_theta[l] >= self.cos_beam {
                 1.0
             } else if cos_theta[l] <= self.cos_cutoff {
