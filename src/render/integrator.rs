@@ -617,18 +617,21 @@ impl<K: Kernels> Integrator<'_, K> {
     /// Each sphere hit among `hits` (of `rays`) re-projected onto its sphere, with the outward
     /// normal there, into `ahead`, [`SPHERE_LANES`] hits at a time: one hit's square root
     /// and division would hold up all of its shading, while the lanes' are in flight together.
+    /// All the block's lanes are written before the first is read: a vector load of lanes
+    /// stored one by one just before waits for those stores to reach the cache.
     #[inline(always)]
     fn project_sphere_hits(&self, rays: &[Ray], hits: &[Option<Hit>], ahead: &mut Ahead) {
         if self.geometry.counts().0 == 0 {
             return;
         }
-        // Lanes past the hits of the last group keep earlier points; their answers go nowhere.
-        let mut lanes = SurfaceLanes {
+        const GROUPS: usize = crate::geometry::PACKET / SPHERE_LANES;
+        // Lanes past the last hit are zero; their answers go nowhere.
+        let mut lanes = [SurfaceLanes {
             center: [[0.0; SPHERE_LANES]; 3],
             near: [[0.0; SPHERE_LANES]; 3],
             radius: [0.0; SPHERE_LANES],
-        };
-        let mut at = [0usize; SPHERE_LANES];
+        }; GROUPS];
+        let mut at = [0usize; crate::geometry::PACKET];
         let mut n = 0;
         for k in 0..hits.len() {
             let Some(Hit {
@@ -640,30 +643,20 @@ impl<K: Kernels> Integrator<'_, K> {
             };
             let sphere = self.geometry.sphere(index);
             let near = rays[k].at(t);
+            let (group, l) = (&mut lanes[n / SPHERE_LANES], n % SPHERE_LANES);
             for axis in 0..3 {
-                lanes.center[axis][n] = sphere.center[axis];
-                lanes.near[axis][n] = near[axis];
+                group.center[axis][l] = sphere.center[axis];
+                group.near[axis][l] = near[axis];
             }
-            lanes.radius[n] = sphere.radius;
+            group.radius[l] = sphere.radius;
             at[n] = k;
             n += 1;
-            if n == SPHERE_LANES {
-                self.project_lanes(&lanes, &at, ahead);
-                n = 0;
+        }
+        for (group, at) in lanes.iter().zip(at[..n].chunks(SPHERE_LANES)) {
+            let surfaces = self.kernels.surface_points(group);
+            for (l, &k) in at.iter().enumerate() {
+                ahead[k] = surfaces.lane(l);
             }
-        }
-        if n > 0 {
-            self.project_lanes(&lanes, &at[..n], ahead);
-        }
-    }
-
-    /// The points and normals of the first `at.len()` of `lanes` into `ahead`, each at its
-    /// hit's position in `at`.
-    #[inline(always)]
-    fn project_lanes(&self, lanes: &SurfaceLanes, at: &[usize], ahead: &mut Ahead) {
-        let surfaces = self.kernels.surface_points(lanes);
-        for l in 0..at.len() {
-            ahead[at[l]] = surfaces.lane(l);
         }
     }
 
