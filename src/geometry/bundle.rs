@@ -27,6 +27,9 @@ const BUNDLE_LANE_TRIANGLES: usize = 4;
 /// this has more primitives than [`BUNDLE_PRIMITIVES`] in all but contrived cases.
 const BUNDLE_NODES: usize = 32;
 
+/// A lane that has met none of a bundle's spheres.
+const NO_SPHERE: u32 = u32::MAX;
+
 /// The primitives (BVH positions) a bundle of rays may hit, by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Bundle {
@@ -168,7 +171,8 @@ impl Geometry {
 
     /// The nearest hit of each of `rays`, rays of `bundle`'s frustum, into `out`: the hit
     /// already there (its nearest triangle hit, if any) or one of the bundle's spheres before
-    /// it, [`SPHERE_LANES`] rays at a time.
+    /// it, [`SPHERE_LANES`] rays at a time. (Lanes past the rays repeat the first; their
+    /// answers go nowhere.)
     #[inline(always)]
     fn nearest_bundle_spheres(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
         let Some(spheres) = &self.spheres else {
@@ -186,16 +190,23 @@ impl Geometry {
                     lanes.tmax[l] = h.t;
                 }
             }
+            // Each lane's nearest sphere so far, chosen by select in all lanes at once: a lane
+            // stored alone would hold up the next sphere's vector load of the lanes' `tmax`.
+            let mut nearest = [NO_SPHERE; SPHERE_LANES];
             for &id in &bundle.spheres[..] {
                 let t = spheres.primitives[id as usize].intersect_lanes(&lanes);
-                for l in 0..end - start {
-                    if t[l] < lanes.tmax[l] {
-                        lanes.tmax[l] = t[l];
-                        out[start + l] = Some(Hit {
-                            t: t[l],
-                            kind: HitKind::Sphere(id),
-                        });
-                    }
+                for l in 0..SPHERE_LANES {
+                    let nearer = t[l] < lanes.tmax[l];
+                    lanes.tmax[l] = if nearer { t[l] } else { lanes.tmax[l] };
+                    nearest[l] = if nearer { id } else { nearest[l] };
+                }
+            }
+            for l in 0..end - start {
+                if nearest[l] != NO_SPHERE {
+                    out[start + l] = Some(Hit {
+                        t: lanes.tmax[l],
+                        kind: HitKind::Sphere(nearest[l]),
+                    });
                 }
             }
             start = end;
