@@ -12,7 +12,7 @@ both in the local shading frame). Written with dr.select rather than dr.maximum,
 compile on LLVM 15.
 
     python3 reference/mitsuba_render.py DIR/scene.xml OUT.exr --spp 1024 [--seed 0] [--seeds 2]
-    python3 reference/mitsuba_render.py DIR/scene.xml --time --spp 64 [--repeat 5]
+    python3 reference/mitsuba_render.py DIR/scene.xml --time --spp 64 [--repeat 5] [--min-seconds 0.5]
 
 Needs `pip install mitsuba` and a libLLVM for the llvm_ad_rgb variant (Debian: libllvm19, then
 DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so; set automatically when present).
@@ -155,6 +155,10 @@ def main():
     p.add_argument("--variant", default="llvm_ad_rgb")
     p.add_argument("--time", action="store_true", help="time renders after a warm-up; print JSON")
     p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--min-seconds", type=float, default=0.0,
+                   help="with --time: more runs while they add up to less than this")
+    p.add_argument("--max-repeat", type=int, default=50,
+                   help="with --time: at most this many runs for --min-seconds")
     args = p.parse_args()
     set_variant(args.variant)
     scenes = load_scenes(args.xml)
@@ -162,10 +166,12 @@ def main():
         render_sum(scenes, args.spp, seed=99)  # warm-up: JIT compilation is not counted
         times = []
         image = None
-        for r in range(args.repeat):
+        r = 0
+        while r < max(1, args.repeat) or (r < args.max_repeat and sum(times) < args.min_seconds):
             start = time.perf_counter()
             image = render_sum(scenes, args.spp, seed=100 + r)
             times.append(time.perf_counter() - start)
+            r += 1
         if args.output:
             mi.Bitmap(image).write(args.output)
         times.sort()

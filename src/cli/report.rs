@@ -18,7 +18,8 @@ pub struct ReportArgs {
         default_value = "1,2,4,6,8,12,16,24,32,48,64"
     )]
     pub samples: Vec<u32>,
-    /// Runs per point; the median is kept.
+    /// Runs per point, at least; renders too short for that many to take half a second run
+    /// more (up to 50). The median is kept.
     #[arg(long, default_value_t = 5)]
     pub repeat: usize,
     /// Also time Mitsuba 3 (needs `pip install mitsuba`) in the same run.

@@ -2,7 +2,8 @@
 //!
 //! For every scene with a Mitsuba reference (`renders/reference/NAME.exr`), renders it at a range
 //! of sample counts, adaptively and uniformly, timing the whole `phongrt render` process (parse,
-//! BVH build, render, EXR write; median of `--repeat` runs), and measures each image against the
+//! BVH build, render, EXR write; median of `--repeat` runs, more for renders too short for that
+//! many to add up to half a second), and measures each image against the
 //! reference. With `--mitsuba` it also times Mitsuba 3 (`reference/mitsuba_render.py --time`:
 //! `llvm_ad_rgb`, render only, after a warm-up render, synchronised) on the exported scene at the
 //! same sample counts, in the same run. It writes `speed_vs_error.csv`, `speed_vs_error.png` and
@@ -15,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use timing::{time_mitsuba, time_phongrt};
+use timing::{Runs, time_mitsuba, time_phongrt};
 
 use crate::Error;
 use crate::export::export_mitsuba;
@@ -27,6 +28,8 @@ use crate::scene::Scene;
 pub const REL_MSE_BOUND: f64 = 1e-4;
 /// The bad-pixel bound the summary's last column also asks of phongrt.
 pub const BAD_PIXEL_BOUND: f64 = 1e-3;
+/// Each timing's runs add up to at least this (within its most runs), beyond `--repeat`.
+pub const MIN_TIMED_SECONDS: f64 = 0.5;
 
 /// One measured point.
 #[derive(Clone, Debug, Serialize)]
@@ -149,11 +152,15 @@ fn measure_scene(
     };
     // Both renderers at one sample count, then the next: a burst of load on this shared
     // machine then falls on both rather than on one renderer's whole curve.
+    let runs = Runs {
+        at_least: options.repeat,
+        seconds: MIN_TIMED_SECONDS,
+    };
     let mut points = Vec::new();
     for &spp in &options.samples {
         for (mode, flag) in [("adaptive", "--max-samples"), ("uniform", "--samples")] {
             let spp_arg = spp.to_string();
-            let seconds = time_phongrt(&scene_path, &[flag, &spp_arg], &image, options.repeat)?;
+            let seconds = time_phongrt(&scene_path, &[flag, &spp_arg], &image, runs)?;
             points.push(point(
                 "phongrt",
                 mode,
@@ -163,7 +170,7 @@ fn measure_scene(
             ));
         }
         if let Some((xml, image)) = &mitsuba {
-            let seconds = time_mitsuba(xml, spp, image, options.repeat)?;
+            let seconds = time_mitsuba(xml, spp, image, runs)?;
             let m = metrics(image, &reference)?;
             points.push(point("mitsuba", "independent", spp, seconds, m));
         }

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::timing::{time_mitsuba, time_phongrt};
+use super::timing::{Runs, time_mitsuba, time_phongrt};
 use super::{ReportOptions, internal, median};
 use crate::Error;
 use crate::export::export_mitsuba;
@@ -59,8 +59,8 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
             let args = ["--size", size.as_str(), "--samples", spp_arg.as_str()];
             let (mut phongrt, mut mitsuba, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..options.repeat.max(1) {
-                let p = time_phongrt(&scene_path, &args, &image, 1)?;
-                let m = time_mitsuba(&xml, spp, &image, 1)?;
+                let p = time_phongrt(&scene_path, &args, &image, Runs::exactly(1))?;
+                let m = time_mitsuba(&xml, spp, &image, Runs::exactly(1))?;
                 phongrt.push(p);
                 mitsuba.push(m);
                 ratios.push(p / m);
