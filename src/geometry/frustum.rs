@@ -49,12 +49,15 @@ impl Frustum {
     pub fn may_touch(&self, min: Vec3, max: Vec3) -> bool {
         let center = 0.5 * (min + max) - self.origin;
         let half = 0.5 * (max - min);
+        // The box corner farthest along each normal.
+        let farthest = self.normals.map(|n| n.dot(center) + n.abs().dot(half));
+        // A box with its farthest corners inside every plane is kept without the slack, whose
+        // two square roots only a box outside a plane needs.
+        if farthest.iter().all(|&f| f >= 0.0) {
+            return true;
+        }
         let reach = center.length() + half.length();
-        self.normals.iter().all(|n| {
-            // The box corner farthest along `n`.
-            let farthest = n.dot(center) + n.abs().dot(half);
-            farthest >= -SLACK * reach
-        })
+        farthest.iter().all(|&f| f >= -SLACK * reach)
     }
 }
 
