@@ -512,14 +512,24 @@ fn any_sphere_lanes(spheres: &[Sphere], positions: &[u32], rays: &[Ray], occlude
         let end = rays.len().min(start + SPHERE_LANES);
         let group = &mut occluded[start..end];
         let lanes = SphereRays::new(&rays[start..end]);
+        // The group's occluded rays as bits in a register: the flags in memory, set one by one
+        // after each sphere, were read back before the next.
+        let all = (1u32 << group.len()) - 1;
+        let mut blocked = 0u32;
+        for l in 0..group.len() {
+            blocked |= u32::from(group[l]) << l;
+        }
         for &position in positions {
-            if !group.contains(&false) {
+            if blocked & all == all {
                 break;
             }
             let t = spheres[position as usize].intersect_lanes(&lanes);
-            for l in 0..group.len() {
-                group[l] |= t[l] < f32::INFINITY;
+            for l in 0..SPHERE_LANES {
+                blocked |= u32::from(t[l] < f32::INFINITY) << l;
             }
+        }
+        for l in 0..group.len() {
+            group[l] = (blocked >> l) & 1 != 0;
         }
         start = end;
     }
