@@ -516,20 +516,20 @@ fn any_sphere_lanes(spheres: &[Sphere], positions: &[u32], rays: &[Ray], occlude
         // after each sphere, were read back before the next.
         let all = (1u32 << group.len()) - 1;
         let mut blocked = 0u32;
-        for l in 0..group.len() {
-            blocked |= u32::from(group[l]) << l;
+        for (l, &occluded) in group.iter().enumerate() {
+            blocked |= u32::from(occluded) << l;
         }
         for &position in positions {
             if blocked & all == all {
                 break;
             }
             let t = spheres[position as usize].intersect_lanes(&lanes);
-            for l in 0..SPHERE_LANES {
-                blocked |= u32::from(t[l] < f32::INFINITY) << l;
+            for (l, &t) in t.iter().enumerate() {
+                blocked |= u32::from(t < f32::INFINITY) << l;
             }
         }
-        for l in 0..group.len() {
-            group[l] = (blocked >> l) & 1 != 0;
+        for (l, occluded) in group.iter_mut().enumerate() {
+            *occluded = (blocked >> l) & 1 != 0;
         }
         start = end;
     }
