@@ -3,10 +3,10 @@
 //! For every scene with a Mitsuba reference (`renders/reference/NAME.exr`), renders it at a range
 //! of sample counts, adaptively and uniformly, timing the whole `phongrt render` process (parse,
 //! BVH build, render, EXR write; median of `--repeat` runs, more for renders too short for that
-//! many to add up to half a second), and measures each image against the
-//! reference. With `--mitsuba` it also times Mitsuba 3 (`reference/mitsuba_render.py --time`:
-//! `llvm_ad_rgb`, render only, after a warm-up render, synchronised) on the exported scene at the
-//! same sample counts, in the same run. It writes `speed_vs_error.csv`, `speed_vs_error.png` and
+//! many to add up to half a second), and measures each image against the reference. With
+//! `--mitsuba` it also times Mitsuba 3 (`reference/mitsuba_render.py --time`: `llvm_ad_rgb`,
+//! render only, after a warm-up render, synchronised; runs counted the same way) on the exported
+//! scene at the same sample counts, in the same run. It writes `speed_vs_error.csv`, `speed_vs_error.png` and
 //! `summary.md` (the time each renderer needs to reach relMSE ≤ 1e-4, and the ratio) into the
 //! output folder. Mitsuba's independent sampler has relMSE ∝ 1/spp, so its time to the bound is
 //! read off its longest run as t·relMSE/bound.
