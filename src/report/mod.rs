@@ -6,10 +6,10 @@
 //! many to add up to half a second), and measures each image against the reference. With
 //! `--mitsuba` it also times Mitsuba 3 (`reference/mitsuba_render.py --time`: `llvm_ad_rgb`,
 //! render only, after a warm-up render, synchronised; runs counted the same way) on the exported
-//! scene at the same sample counts, in the same run. It writes `speed_vs_error.csv`, `speed_vs_error.png` and
-//! `summary.md` (the time each renderer needs to reach relMSE ≤ 1e-4, and the ratio) into the
-//! output folder. Mitsuba's independent sampler has relMSE ∝ 1/spp, so its time to the bound is
-//! read off its longest run as t·relMSE/bound.
+//! scene at the same sample counts, in the same run. It writes `speed_vs_error.csv`,
+//! `speed_vs_error.png` and `summary.md` (the time each renderer needs to reach relMSE ≤ 1e-4,
+//! and the ratio) into the output folder. Mitsuba's independent sampler has relMSE ∝ 1/spp, so
+//! its time to the bound is read off its longest run as t·relMSE/bound.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
