@@ -215,7 +215,7 @@ impl Geometry {
 
     /// The nearest hits of `rays` (at most [`super::PACKET`], rays of `bundle`'s frustum) into
     /// `out`: the distances [`Geometry::closest_hit`] finds, with the bundle's triangles tested
-    /// against eight rays at once (the packet's rule for equal distances), then its spheres
+    /// against a group of rays at once (the packet's rule for equal distances), then its spheres
     /// against [`SPHERE_LANES`] rays at once.
     pub fn bundle_hits(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
         let lanes = &mut PacketLanes::default();

@@ -33,8 +33,8 @@ pub use offset::{
     edge_insets, inset_from_edges, offset_distance, offset_ray_origin, shadow_terminator_origin,
 };
 pub use packet::{
-    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, PACKET, PacketLanes,
-    lanes_box_hits_portable, lanes_triangle_portable,
+    BoxPlanes, LANES, LaneHits, LaneRays, LaneTriangleRays, Lanes, PACKET, PORTABLE_LANES,
+    PacketLanes, lanes_box_hits_portable, lanes_triangle_portable,
 };
 pub use queries::{Geometry, Hit, HitKind};
 pub use ray::Ray;

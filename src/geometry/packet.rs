@@ -1,16 +1,18 @@
 //! Closest triangle hits of a packet of up to [`PACKET`] rays at once: the camera rays of one
-//! 8 × 8 block traverse the triangles' wide BVH together, eight rays to a SIMD register.
+//! 8 × 8 block traverse the triangles' wide BVH together, sixteen rays to an AVX-512 register or
+//! eight to an AVX2 register.
 //!
 //! The rays of a block are split by direction octant, and each octant's rays go as one packet.
 //! A packet visits each node once for all its rays. All eight child boxes are first tested
 //! against the packet's interval bounds (the ranges of its rays' origins and inverse
 //! directions, which also give the order children are entered in, nearest first); each child
-//! that passes is tested against the rays that entered the node, eight at a time, each lane with
-//! the single-ray slab test's own arithmetic, and entered with the rays that hit it. A leaf tests
-//! each of its triangles against all those rays at once, each lane with the watertight test's
-//! arithmetic. A subtree whose rays are few or scattered over the groups of eight (see
-//! [`scattered`]) is traversed by them one by one. The eight-lane tests are [`Kernels`]: AVX2
-//! in `crate::simd`, and here portable loops that compute the same bits.
+//! that passes is tested against the rays that entered the node, a group of sixteen at a time
+//! (one register or two), each lane with the single-ray slab test's own arithmetic, and entered
+//! with the rays that hit it. A leaf tests each of its triangles against all those rays at once,
+//! each lane with the watertight test's arithmetic. A subtree whose rays are few or scattered
+//! over the registers of rays (see [`scattered`]) is traversed by them one by one. The group
+//! tests are [`Kernels`]: AVX-512 and AVX2 in `crate::simd`, and here portable loops that
+//! compute the same bits.
 //!
 //! Each ray finds the single-ray traversal's nearest distance: every box above the triangle it
 //! hits contains the hit (bounds are padded), so the ray enters all of them whatever else the
@@ -19,48 +21,60 @@
 //! and whichever rays it is traced with.
 
 use super::accel::{Accel, PrimitiveTest};
+use super::triangle::ShearAxes;
 use super::wide::{self, EMPTY, LEAF, Stack, WideBvh, WideNode, WideRay};
 use super::{Hit, HitKind, PackedTriangle, Ray, RayShear};
 use crate::simd::Kernels;
 
 /// The most rays in a packet.
 pub const PACKET: usize = 64;
-/// Rays per group: one AVX2 register of f32.
-const LANES: usize = 8;
+/// Rays per group: one AVX-512 register of f32, or two AVX2 registers.
+pub const LANES: usize = 16;
 /// Groups of a packet.
 const GROUPS: usize = PACKET / LANES;
 /// Fewer rays than this are traced one by one: a packet's node tests cost about as much for
 /// one ray as for eight.
 pub(super) const FEWEST_RAYS: usize = 6;
 /// Subtrees entered by at most this many rays of a packet, or by fewer than this many rays per
-/// group they occupy, are traversed ray by ray (see [`scattered`]).
+/// register they occupy, are traversed ray by ray (see [`scattered`]).
 const SINGLE_RAYS: u32 = 2;
 /// See [`SINGLE_RAYS`].
 const RAYS_PER_GROUP: u32 = 3;
 
-/// Whether the rays in `mask` are too few, or too spread over the groups, for a packet: a node
-/// costs a packet one box test per group and child, and a single ray one test of all eight
-/// children, so a packet pays only where a group holds several of the rays.
+/// Whether the rays in `mask` are too few, or too spread over the registers of rays, for a
+/// packet: a node costs a packet one box test per register of rays ([`Kernels::RAY_LANES`]) and
+/// child, and a single ray one test of all eight children, so a packet pays only where a
+/// register holds several of the rays.
 #[inline(always)]
-fn scattered(mask: u64) -> bool {
+fn scattered<K: Kernels>(mask: u64) -> bool {
     let rays = mask.count_ones();
     if rays <= SINGLE_RAYS {
         return true;
     }
-    let mut groups = 0;
-    for g in 0..GROUPS {
-        groups += ((mask >> (g * LANES)) & 0xff != 0) as u32;
-    }
-    rays < RAYS_PER_GROUP * groups
+    // The top bit of each register's bits, and the rest: adding the rest to a register's low
+    // bits carries into its top bit exactly when one of them is set, and never further.
+    let top = (u64::MAX / ((1u64 << K::RAY_LANES) - 1)) << (K::RAY_LANES - 1);
+    let low = !top;
+    let occupied = (((mask & low) + low) | mask) & top;
+    rays < RAYS_PER_GROUP * occupied.count_ones()
+}
+
+/// The rays of `mask` in register `r` of a packet's rays, registers of [`Kernels::RAY_LANES`]:
+/// their bits (from bit 0), their group and the group's lane of the first.
+#[inline(always)]
+fn register<K: Kernels>(mask: u64, r: usize) -> (u32, usize, usize) {
+    let width = K::RAY_LANES;
+    let active = ((mask >> (r * width)) & ((1u64 << width) - 1)) as u32;
+    (active, r * width / LANES, r * width % LANES)
 }
 
 /// One f32 per ray of a group.
 pub type Lanes = [f32; LANES];
 
-/// Eight rays of one direction octant, component by component, and the nearest hit each has
+/// A group of [`LANES`] rays of one direction octant, component by component, and the nearest hit each has
 /// found so far.
 #[derive(Clone, Copy)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 struct Group {
     origin: [Lanes; 3],
     inverse: [Lanes; 3],
@@ -89,7 +103,6 @@ impl Group {
     /// Lane `l` holds `ray`, with its node-test form `wide` when it traverses a BVH.
     #[inline(always)]
     fn set(&mut self, l: usize, ray: &Ray, wide: Option<&WideRay>) {
-        let shear = ray.shear();
         for (axis, o) in ray.origin.to_array().into_iter().enumerate() {
             self.origin[axis][l] = o;
         }
@@ -98,11 +111,23 @@ impl Group {
                 self.inverse[axis][l] = wide.inverse[axis];
             }
         }
-        for (row, r) in [shear.row_x, shear.row_y, shear.row_z].iter().enumerate() {
-            self.rows[row][0][l] = r.x;
-            self.rows[row][1][l] = r.y;
-            self.rows[row][2][l] = r.z;
+        // The shear's rows, stored in the lanes as `RayShear::new` stores them in its arrays.
+        let ShearAxes {
+            kx,
+            ky,
+            kz,
+            sx,
+            sy,
+            sz,
+        } = ShearAxes::new(ray.direction);
+        for row in &mut self.rows {
+            for axis in row.iter_mut() {
+                axis[l] = 0.0;
+            }
         }
+        (self.rows[0][kx][l], self.rows[0][kz][l]) = (1.0, -sx);
+        (self.rows[1][ky][l], self.rows[1][kz][l]) = (1.0, -sy);
+        self.rows[2][kz][l] = sz;
         self.tmin[l] = ray.tmin;
         self.best.t[l] = ray.tmax;
         self.best.found[l] = 0;
@@ -133,9 +158,9 @@ impl Group {
         }
     }
 
-    /// Which lanes meet child `c`'s box before their nearest hit (a bit per lane, inactive
-    /// lanes included), for rays of the octant `negative`: the single-ray node test, lane by
-    /// lane.
+    /// Which of the [`Kernels::RAY_LANES`] lanes from `from` meet child `c`'s box before their
+    /// nearest hit (a bit each from bit 0), for rays of the octant `negative`: the single-ray
+    /// node test, lane by lane.
     #[inline(always)]
     fn child_hits<K: Kernels>(
         &self,
@@ -143,6 +168,7 @@ impl Group {
         node: &WideNode,
         c: usize,
         negative: [bool; 3],
+        from: usize,
     ) -> u32 {
         let mut planes = BoxPlanes {
             first: [0.0; 3],
@@ -155,10 +181,10 @@ impl Group {
                 (node.min[axis][c], node.max[axis][c])
             };
         }
-        kernels.lanes_box_hits(&self.rays(), &planes)
+        kernels.lanes_box_hits(&self.rays(), &planes, from)
     }
 
-    /// The node-test view of the eight rays.
+    /// The node-test view of the group's rays.
     #[inline(always)]
     fn rays(&self) -> LaneRays<'_> {
         LaneRays {
@@ -169,16 +195,18 @@ impl Group {
         }
     }
 
-    /// Tests the triangle at BVH position `index` against the lanes in `active` and keeps it
-    /// where it is nearer than the hit so far (or as near, with a lower position). Returns the
-    /// lanes whose edge functions came out exactly zero: those need the scalar test's f64
-    /// recomputation.
+    /// Tests the triangle at BVH position `index` against the lanes in `active` (a bit each
+    /// from lane `from`, of the [`Kernels::RAY_LANES`] from there) and keeps it where it is
+    /// nearer than the hit so far (or as near, with a lower position). Returns the lanes, as
+    /// `active` gives them, whose edge functions came out exactly zero: those need the scalar
+    /// test's f64 recomputation.
     #[inline(always)]
     fn test_triangle<K: Kernels>(
         &mut self,
         kernels: K,
         triangle: &PackedTriangle,
         index: u32,
+        from: usize,
         active: u32,
     ) -> u32 {
         let vertices = [
@@ -191,7 +219,7 @@ impl Group {
             rows: &self.rows,
             tmin: &self.tmin,
         };
-        kernels.lanes_triangle(&rays, &vertices, index, active, &mut self.best)
+        kernels.lanes_triangle(&rays, &vertices, index, from, active, &mut self.best)
     }
 
     /// The scalar test of the triangle at `index` for lane `l`, with the same rule for equal
@@ -225,7 +253,7 @@ impl Group {
     }
 }
 
-/// Eight rays as the box test sees them, component by component.
+/// A group's rays as the box test sees them, component by component.
 #[derive(Clone, Copy)]
 pub struct LaneRays<'a> {
     /// Origins.
@@ -247,7 +275,7 @@ pub struct BoxPlanes {
     pub second: [f32; 3],
 }
 
-/// Eight rays as the triangle test sees them: origins, the rows of their watertight shears
+/// A group's rays as the triangle test sees them: origins, the rows of their watertight shears
 /// (`rows[row][axis][lane]`) and the starts of their intervals.
 #[derive(Clone, Copy)]
 pub struct LaneTriangleRays<'a> {
@@ -259,9 +287,9 @@ pub struct LaneTriangleRays<'a> {
     pub tmin: &'a Lanes,
 }
 
-/// The nearest triangle hits of eight rays so far.
+/// The nearest triangle hits of a group's rays so far.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub struct LaneHits {
     /// Distances (the rays' `tmax` where nothing is found yet).
     pub t: Lanes,
@@ -275,14 +303,18 @@ pub struct LaneHits {
     pub found: [u32; LANES],
 }
 
-/// The portable box test of eight rays: [`crate::geometry::wide_node_hits_portable`]'s
-/// arithmetic with the rays in the lanes instead of the boxes.
+/// Rays of a group the portable kernels test at once.
+pub const PORTABLE_LANES: usize = 8;
+
+/// The portable box test of the [`PORTABLE_LANES`] rays of a group from lane `from`, a bit each
+/// from bit 0: [`crate::geometry::wide_node_hits_portable`]'s arithmetic with the rays in the
+/// lanes instead of the boxes.
 #[inline(always)]
-pub fn lanes_box_hits_portable(rays: &LaneRays, planes: &BoxPlanes) -> u32 {
+pub fn lanes_box_hits_portable(rays: &LaneRays, planes: &BoxPlanes, from: usize) -> u32 {
     let max = |a: f32, b: f32| if a > b { a } else { b };
     let min = |a: f32, b: f32| if a < b { a } else { b };
     let mut mask = 0;
-    for l in 0..LANES {
+    for l in from..from + PORTABLE_LANES {
         let mut entry = [0.0f32; 3];
         let mut exit = [0.0f32; 3];
         for axis in 0..3 {
@@ -291,13 +323,14 @@ pub fn lanes_box_hits_portable(rays: &LaneRays, planes: &BoxPlanes) -> u32 {
         }
         let enter = max(max(max(entry[0], entry[1]), entry[2]), rays.tmin[l]);
         let leave = min(min(min(exit[0], exit[1]), exit[2]), rays.tmax[l]);
-        mask |= ((enter <= leave) as u32) << l;
+        mask |= ((enter <= leave) as u32) << (l - from);
     }
     mask
 }
 
 /// The portable watertight test of one triangle (`vertices[axis][vertex]`, at BVH position
-/// `index`) for the lanes in `active` of eight rays: [`PackedTriangle::intersect`]'s arithmetic
+/// `index`) for the lanes in `active` (a bit each from bit 0) of the [`PORTABLE_LANES`] rays of a
+/// group from lane `from`: [`PackedTriangle::intersect`]'s arithmetic
 /// in its order, lane by lane. A hit replaces the lane's in `best` when it lies in the ray's
 /// interval and is nearer, or as near with a lower position. Returns the active lanes with an
 /// edge function exactly zero, which need the scalar test's f64 recomputation.
@@ -306,11 +339,12 @@ pub fn lanes_triangle_portable(
     rays: &LaneTriangleRays,
     vertices: &[[f32; 3]; 3],
     index: u32,
+    from: usize,
     active: u32,
     best: &mut LaneHits,
 ) -> u32 {
     let mut zeros = 0;
-    for l in 0..LANES {
+    for l in from..from + PORTABLE_LANES {
         let mut p = [[0.0f32; 3]; 3];
         for axis in 0..3 {
             for v in 0..3 {
@@ -333,7 +367,7 @@ pub fn lanes_triangle_portable(
         let t_scaled = u * zs[0] + v * zs[1] + w * zs[2];
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
-        let lane = (active >> l) & 1 != 0;
+        let lane = (active >> (l - from)) & 1 != 0;
         let nearer =
             (t < best.t[l]) | ((t == best.t[l]) & (best.found[l] != 0) & (index < best.index[l]));
         let take = lane & !zero & !outside & (det != 0.0) & (t > rays.tmin[l]) & nearer;
@@ -344,7 +378,7 @@ pub fn lanes_triangle_portable(
             best.index[l] = index;
             best.found[l] = u32::MAX;
         }
-        zeros |= ((lane & zero) as u32) << l;
+        zeros |= ((lane & zero) as u32) << (l - from);
     }
     zeros
 }
@@ -534,16 +568,25 @@ impl<'a, A: Answer> Packet<'a, A> {
         }
     }
 
-    /// Any-hit rays of group `g` among `lanes` that found a hit retire: their interval ends
-    /// below every box and triangle, and they leave the live rays.
+    /// Any-hit rays of group `g` among `lanes` (a bit each from lane `from`, of the
+    /// [`Kernels::RAY_LANES`] from there) that found a hit retire: their interval ends below
+    /// every box and triangle, and they leave the live rays.
     #[inline(always)]
-    fn retire(&mut self, g: usize, lanes: u32) {
+    fn retire<K: Kernels>(&mut self, g: usize, from: usize, lanes: u32) {
         let group = &mut self.groups[g];
-        for l in 0..LANES {
-            if (lanes >> l) & 1 != 0 && group.best.found[l] != 0 {
-                group.best.t[l] = f32::NEG_INFINITY;
-                self.live &= !(1u64 << (g * LANES + l));
-            }
+        let mut found = 0u32;
+        for (k, &f) in group.best.found[from..from + K::RAY_LANES]
+            .iter()
+            .enumerate()
+        {
+            found |= ((f != 0) as u32) << k;
+        }
+        let mut retiring = lanes & found;
+        self.live &= !((retiring as u64) << (g * LANES + from));
+        while retiring != 0 {
+            let l = from + retiring.trailing_zeros() as usize;
+            retiring &= retiring - 1;
+            group.best.t[l] = f32::NEG_INFINITY;
         }
     }
 
@@ -573,7 +616,8 @@ impl<'a, A: Answer> Packet<'a, A> {
             };
             if A::ANY {
                 wide::any_below(kernels, bvh, start, &query, offset, &mut test);
-                self.retire(g, 1 << l);
+                let from = l - l % K::RAY_LANES;
+                self.retire::<K>(g, from, 1 << (l - from));
             } else {
                 wide::closest_below(kernels, bvh, start, &query, offset, &mut test);
             }
@@ -596,39 +640,43 @@ impl<'a, A: Answer> Packet<'a, A> {
     #[inline(always)]
     fn triangle<K: Kernels>(&mut self, kernels: K, position: usize, mask: u64) {
         let triangle = &self.packed[position];
-        for g in 0..GROUPS {
-            let active = (mask >> (g * LANES)) as u32 & 0xff;
+        for r in 0..PACKET / K::RAY_LANES {
+            let (active, g, from) = register::<K>(mask, r);
             if active == 0 {
                 continue;
             }
-            let mut zero = self.groups[g].test_triangle(kernels, triangle, position as u32, active);
+            let group = &mut self.groups[g];
+            let mut zero = group.test_triangle(kernels, triangle, position as u32, from, active);
             while zero != 0 {
-                let l = zero.trailing_zeros() as usize;
+                let l = from + zero.trailing_zeros() as usize;
                 zero &= zero - 1;
                 let ray = &self.rays[g * LANES + l];
-                let shear = self.groups[g].shear(l);
-                self.groups[g].offer(l, ray, &shear, triangle, position as u32);
+                let shear = group.shear(l);
+                group.offer(l, ray, &shear, triangle, position as u32);
             }
             if A::ANY {
-                self.retire(g, active);
+                self.retire::<K>(g, from, active);
             }
         }
     }
 
     /// The largest nearest-hit distance among the rays in `mask`.
     #[inline(always)]
-    fn farthest(&self, mask: u64) -> f32 {
+    fn farthest<K: Kernels>(&self, mask: u64) -> f32 {
+        let width = K::RAY_LANES;
         let mut far = [f32::NEG_INFINITY; LANES];
-        for g in 0..GROUPS {
-            if (mask >> (g * LANES)) as u32 & 0xff == 0 {
+        for r in 0..PACKET / width {
+            let (active, g, from) = register::<K>(mask, r);
+            if active == 0 {
                 continue;
             }
-            for (f, &t) in far.iter_mut().zip(&self.groups[g].best.t) {
+            let lanes = &self.groups[g].best.t[from..from + width];
+            for (f, &t) in far[..width].iter_mut().zip(lanes) {
                 *f = if t > *f { t } else { *f };
             }
         }
         let mut out = f32::NEG_INFINITY;
-        for f in far {
+        for &f in &far[..width] {
             out = if f > out { f } else { out };
         }
         out
@@ -643,7 +691,7 @@ impl<'a, A: Answer> Packet<'a, A> {
             if mask == 0 {
                 continue;
             }
-            if scattered(mask) {
+            if scattered::<K>(mask) {
                 self.single_rays(kernels, bvh, child, mask, offset);
                 continue;
             }
@@ -653,7 +701,7 @@ impl<'a, A: Answer> Packet<'a, A> {
             }
             let node = &bvh.nodes[child as usize];
             let (candidates, keys) = match &self.bounds {
-                Some(bounds) => bounds.children(node, self.negative, self.farthest(mask)),
+                Some(bounds) => bounds.children(node, self.negative, self.farthest::<K>(mask)),
                 None => (0xff, [0.0; 8]),
             };
             let mut masks = [0u64; 8];
@@ -664,13 +712,13 @@ impl<'a, A: Answer> Packet<'a, A> {
                 if node.child[c] == EMPTY {
                     continue;
                 }
-                for g in 0..GROUPS {
-                    let active = (mask >> (g * LANES)) as u32 & 0xff;
+                for r in 0..PACKET / K::RAY_LANES {
+                    let (active, g, from) = register::<K>(mask, r);
                     if active == 0 {
                         continue;
                     }
-                    let hit = self.groups[g].child_hits(kernels, node, c, self.negative) & active;
-                    masks[c] |= (hit as u64) << (g * LANES);
+                    let hit = self.groups[g].child_hits(kernels, node, c, self.negative, from);
+                    masks[c] |= ((hit & active) as u64) << (r * K::RAY_LANES);
                 }
             }
             // The children entered, farthest first, so that the nearest is on top.
@@ -736,7 +784,7 @@ fn trace_octant<K: Kernels, A: Answer>(
 
 /// The nearest hit of each of `rays` (at most [`PACKET`]) among the triangles at BVH positions
 /// `positions` (a bundle's, which holds every triangle the rays can hit), into `out`: each
-/// triangle tested against eight rays at once, with the packet's rule for equal distances.
+/// triangle tested against a group of rays at once, with the packet's rule for equal distances.
 #[inline(always)]
 pub(super) fn bundle_triangles<K: Kernels>(
     kernels: K,
@@ -893,6 +941,57 @@ mod tests {
             }
         }
         hits
+    }
+
+    /// [`scattered`]'s rule counted the long way: the registers of `width` rays holding a ray.
+    fn scattered_by_loop(mask: u64, width: usize) -> bool {
+        let registers = (0..PACKET / width)
+            .filter(|r| (mask >> (r * width)) & ((1u64 << width) - 1) != 0)
+            .count() as u32;
+        let rays = mask.count_ones();
+        rays <= SINGLE_RAYS || rays < RAYS_PER_GROUP * registers
+    }
+
+    #[test]
+    fn scattered_counts_the_registers_the_rays_occupy() {
+        let mut random = super::super::test_random(0x5ca7_7e2d);
+        let mut masks = vec![
+            0,
+            1,
+            0b111,
+            0x8000_0000_0000_0001,
+            u64::MAX,
+            0xff << 8,
+            0x0101,
+        ];
+        for _ in 0..2000 {
+            // Few rays or many, as packets lose rays down the tree.
+            let mut mask = 0u64;
+            let mut unit = || (random() + 1.0) / 2.0;
+            let density = unit() * unit();
+            for bit in 0..64 {
+                if unit() < density {
+                    mask |= 1 << bit;
+                }
+            }
+            masks.push(mask);
+        }
+        // Three rays in one register of eight pay as a packet; spread over two they do not.
+        assert!(!scattered::<crate::simd::Portable>(0b111));
+        assert!(scattered::<crate::simd::Portable>(0b11 | 1 << 8));
+        for mask in masks {
+            assert_eq!(
+                scattered::<crate::simd::Portable>(mask),
+                scattered_by_loop(mask, 8),
+                "{mask:#x}"
+            );
+            #[cfg(target_arch = "x86_64")]
+            assert_eq!(
+                scattered::<crate::simd::Avx512>(mask),
+                scattered_by_loop(mask, 16),
+                "{mask:#x}"
+            );
+        }
     }
 
     #[test]

@@ -27,6 +27,52 @@ impl RayShear {
     /// The shear for a ray with the given (nonzero) direction.
     #[inline(always)]
     pub fn new(direction: Vec3) -> Self {
+        let ShearAxes {
+            kx,
+            ky,
+            kz,
+            sx,
+            sy,
+            sz,
+        } = ShearAxes::new(direction);
+        // Two stores by index a row: glam's `select` over masks built per axis is a branch or
+        // blend per component, and every ray that meets a triangle's box pays for the shear.
+        let (mut row_x, mut row_y, mut row_z) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
+        (row_x[kx], row_x[kz]) = (1.0, -sx);
+        (row_y[ky], row_y[kz]) = (1.0, -sy);
+        row_z[kz] = sz;
+        Self {
+            row_x: Vec3::from_array(row_x),
+            row_y: Vec3::from_array(row_y),
+            row_z: Vec3::from_array(row_z),
+        }
+    }
+}
+
+/// What a ray's [`RayShear`] is made of: its rows are zero but for `row_x[kx] = 1`,
+/// `row_x[kz] = −sx`, `row_y[ky] = 1`, `row_y[kz] = −sy` and `row_z[kz] = sz`. Code that lays
+/// the rows out elsewhere (in a packet's lanes) stores these directly, so that it never loads
+/// an array just written one component at a time.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ShearAxes {
+    /// The axes the triangle's vertices are sheared along, and the ray's dominant axis.
+    pub kx: usize,
+    /// See `kx`.
+    pub ky: usize,
+    /// See `kx`.
+    pub kz: usize,
+    /// The shear factors along `kx` and `ky`, and the scale along `kz`.
+    pub sx: f32,
+    /// See `sx`.
+    pub sy: f32,
+    /// See `sx`.
+    pub sz: f32,
+}
+
+impl ShearAxes {
+    /// The axes and factors for a ray with the given (nonzero) direction.
+    #[inline(always)]
+    pub fn new(direction: Vec3) -> Self {
         let d = direction;
         let abs = d.abs();
         let kz = if abs.x > abs.y {
@@ -47,16 +93,13 @@ impl RayShear {
             (kx, ky, dx, dy) = (ky, kx, dy, dx);
         }
         let (sx, sy, sz) = (dx / dz, dy / dz, 1.0 / dz);
-        // Two stores by index a row: glam's `select` over masks built per axis is a branch or
-        // blend per component, and every ray that meets a triangle's box pays for the shear.
-        let (mut row_x, mut row_y, mut row_z) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
-        (row_x[kx], row_x[kz]) = (1.0, -sx);
-        (row_y[ky], row_y[kz]) = (1.0, -sy);
-        row_z[kz] = sz;
         Self {
-            row_x: Vec3::from_array(row_x),
-            row_y: Vec3::from_array(row_y),
-            row_z: Vec3::from_array(row_z),
+            kx,
+            ky,
+            kz,
+            sx,
+            sy,
+            sz,
         }
     }
 }

@@ -1,6 +1,6 @@
 //! The AVX2 kernels: the node test of one ray against eight boxes, and the box and triangle
-//! tests of eight rays at once, each computing exactly the bits of its portable version in
-//! `crate::geometry`.
+//! tests of a group of rays eight at a time, each computing exactly the bits of its portable
+//! version in `crate::geometry`.
 //!
 //! They are `#[inline(always)]` functions without `#[target_feature]` (which would forbid
 //! forced inlining): each is inlined into a function compiled for AVX2 (`run_avx2` or
@@ -18,8 +18,8 @@ use glam::Vec3;
 
 use super::{from_lanes, to_lanes};
 use crate::geometry::{
-    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, Lanes, SurfaceLanes, SurfacePoints, WideNode,
-    WideRay,
+    BoxPlanes, LANES, LaneHits, LaneRays, LaneTriangleRays, Lanes, SurfaceLanes, SurfacePoints,
+    WideNode, WideRay,
 };
 use crate::shade::{PointLanes, TowardsLanes};
 
@@ -56,12 +56,14 @@ pub(super) unsafe fn wide_node_hits_avx2(node: &WideNode, ray: &WideRay) -> (u32
     }
 }
 
-/// [`crate::geometry::lanes_box_hits_portable`] in AVX2 registers.
+/// [`crate::geometry::lanes_box_hits_portable`] in an AVX2 register: the eight lanes from
+/// `from`, a bit each from bit 0.
 #[inline(always)]
-pub(super) unsafe fn lanes_box_hits_avx2(rays: &LaneRays, planes: &BoxPlanes) -> u32 {
+pub(super) unsafe fn lanes_box_hits_avx2(rays: &LaneRays, planes: &BoxPlanes, from: usize) -> u32 {
+    assert!(from <= LANES - 8);
     // SAFETY: the caller proves the CPU has AVX2 (see the module).
     unsafe {
-        let load = |lanes: &Lanes| from_lanes(*lanes);
+        let load = |lanes: &Lanes| _mm256_loadu_ps(lanes[from..from + 8].as_ptr());
         let mut entry = [_mm256_setzero_ps(); 3];
         let mut exit = [_mm256_setzero_ps(); 3];
         for axis in 0..3 {
@@ -85,20 +87,29 @@ pub(super) unsafe fn lanes_box_hits_avx2(rays: &LaneRays, planes: &BoxPlanes) ->
     }
 }
 
-/// [`crate::geometry::lanes_triangle_portable`] in AVX2 registers.
+/// [`crate::geometry::lanes_triangle_portable`] in AVX2 registers: the eight lanes from
+/// `from`, `active` and the lanes returned a bit each from bit 0.
 #[inline(always)]
 pub(super) unsafe fn lanes_triangle_avx2(
     rays: &LaneTriangleRays,
     vertices: &[[f32; 3]; 3],
     index: u32,
+    from: usize,
     active: u32,
     best: &mut LaneHits,
 ) -> u32 {
+    assert!(from <= LANES - 8);
     // SAFETY: the caller proves the CPU has AVX2 (see the module).
     unsafe {
-        let load = |lanes: &Lanes| from_lanes(*lanes);
-        let load_u32 =
-            |lanes: &[u32; 8]| _mm256_castps_si256(from_lanes(lanes.map(f32::from_bits)));
+        let load = |lanes: &Lanes| _mm256_loadu_ps(lanes[from..from + 8].as_ptr());
+        let load_u32 = |lanes: &[u32; LANES]| {
+            _mm256_loadu_si256(lanes[from..from + 8].as_ptr().cast::<__m256i>())
+        };
+        let store =
+            |lanes: &mut Lanes, v: __m256| _mm256_storeu_ps(lanes[from..from + 8].as_mut_ptr(), v);
+        let store_u32 = |lanes: &mut [u32; LANES], v: __m256| {
+            _mm256_storeu_ps(lanes[from..from + 8].as_mut_ptr().cast::<f32>(), v)
+        };
         let zero = _mm256_setzero_ps();
         // Vertices relative to the origins: p[axis][vertex].
         let mut p = [[zero; 3]; 3];
@@ -177,12 +188,16 @@ pub(super) unsafe fn lanes_triangle_avx2(
         );
         if _mm256_movemask_ps(take) != 0 {
             let blend = |new: __m256, old: __m256| _mm256_blendv_ps(old, new, take);
-            best.t = to_lanes(blend(t, best_t));
-            best.b1 = to_lanes(blend(_mm256_mul_ps(v, inv_det), load(&best.b1)));
-            best.b2 = to_lanes(blend(_mm256_mul_ps(w, inv_det), load(&best.b2)));
+            store(&mut best.t, blend(t, best_t));
+            let (b1, b2) = (load(&best.b1), load(&best.b2));
+            store(&mut best.b1, blend(_mm256_mul_ps(v, inv_det), b1));
+            store(&mut best.b2, blend(_mm256_mul_ps(w, inv_det), b2));
             let index = _mm256_castsi256_ps(_mm256_set1_epi32(index as i32));
-            best.index = to_lanes(blend(index, _mm256_castsi256_ps(best_index))).map(f32::to_bits);
-            best.found = to_lanes(_mm256_or_ps(found, take)).map(f32::to_bits);
+            store_u32(
+                &mut best.index,
+                blend(index, _mm256_castsi256_ps(best_index)),
+            );
+            store_u32(&mut best.found, _mm256_or_ps(found, take));
         }
         _mm256_movemask_ps(_mm256_and_ps(any_zero, lane)) as u32
     }

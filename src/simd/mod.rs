@@ -10,6 +10,11 @@
 //! compiled for it too. Every kernel has a portable version, compiled on every platform, and each
 //! level's kernels compute exactly the same bits, so images never depend on the CPU.
 //!
+//! The AVX-512 level is the AVX2 level's code, compiled for x86-64-v3, with other kernels for
+//! the packets' group tests: sixteen rays in one register, in functions of their own compiled
+//! for AVX-512 (`avx512.rs`). The traversals compiled for AVX-512 around them were slower, since
+//! LLVM left the sphere tests' lane loops scalar there (docs/performance.md).
+//!
 //! Code reaches a level's function only by being inlined into it; anything compiled apart (a
 //! closure the optimizer keeps out of line, an iterator adaptor such as `Iterator::any` or
 //! `Iterator::sum`, a function without `#[inline(always)]`) is compiled for the portable level
@@ -35,6 +40,8 @@
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 
 use glam::Vec3;
 
@@ -118,10 +125,12 @@ impl Simd {
         })
     }
 
-    /// The fastest level this CPU supports. AVX-512 is left out: the 8-wide node test gains
-    /// nothing from it (docs/performance.md).
+    /// The fastest level this CPU supports.
     pub fn fastest() -> Simd {
-        Simd::new(Level::Avx2).unwrap_or(Simd::PORTABLE)
+        [Level::Avx512, Level::Avx2]
+            .into_iter()
+            .find_map(Simd::new)
+            .unwrap_or(Simd::PORTABLE)
     }
 
     /// Every level this CPU supports, slowest first.
@@ -168,21 +177,28 @@ pub trait SimdWork {
 
 /// The operations that have a faster version at some level.
 pub trait Kernels: Copy {
+    /// How many rays of a group ([`crate::geometry::LANES`]) one register holds: what one box
+    /// or triangle test of a group's rays costs, in tests of a full register.
+    const RAY_LANES: usize;
+
     /// The children of a [`WideNode`] that `ray` enters (a bit each) and where it enters them,
     /// as [`crate::geometry::wide_node_hits_portable`] computes them, bit for bit.
     fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]);
 
-    /// Which of eight rays (a bit each) meet one box within their intervals
+    /// Which of the [`Kernels::RAY_LANES`] rays of a group from lane `from` (a multiple of
+    /// `RAY_LANES`) meet one box within their intervals, a bit each from bit 0
     /// ([`crate::geometry::lanes_box_hits_portable`]).
-    fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes) -> u32;
+    fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes, from: usize) -> u32;
 
-    /// The watertight test of one triangle for eight rays, keeping the nearer hits
+    /// The watertight test of one triangle for the rays in `active` (a bit each from bit 0) of
+    /// the [`Kernels::RAY_LANES`] from lane `from`, keeping the nearer hits
     /// ([`crate::geometry::lanes_triangle_portable`]).
     fn lanes_triangle(
         self,
         rays: &LaneTriangleRays,
         vertices: &[[f32; 3]; 3],
         index: u32,
+        from: usize,
         active: u32,
         best: &mut LaneHits,
     ) -> u32;
@@ -214,14 +230,16 @@ pub trait Kernels: Copy {
 pub struct Portable;
 
 impl Kernels for Portable {
+    const RAY_LANES: usize = crate::geometry::PORTABLE_LANES;
+
     #[inline(always)]
     fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
         crate::geometry::wide_node_hits_portable(node, ray)
     }
 
     #[inline(always)]
-    fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes) -> u32 {
-        crate::geometry::lanes_box_hits_portable(rays, planes)
+    fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes, from: usize) -> u32 {
+        crate::geometry::lanes_box_hits_portable(rays, planes, from)
     }
 
     #[inline(always)]
@@ -230,10 +248,11 @@ impl Kernels for Portable {
         rays: &LaneTriangleRays,
         vertices: &[[f32; 3]; 3],
         index: u32,
+        from: usize,
         active: u32,
         best: &mut LaneHits,
     ) -> u32 {
-        crate::geometry::lanes_triangle_portable(rays, vertices, index, active, best)
+        crate::geometry::lanes_triangle_portable(rays, vertices, index, from, active, best)
     }
 
     #[inline(always)]
@@ -281,11 +300,14 @@ pub struct Avx512 {
     _proof: (),
 }
 
-/// Both x86 levels use the AVX2 node test: AVX-512 has nothing to add to an 8-wide test.
-macro_rules! avx2_kernels {
-    ($($level:ty: $run:ident),*) => {$(
+/// Both x86 levels use the AVX2 node test (AVX-512 has nothing to add to an 8-wide test of one
+/// ray) and the AVX2 shading kernels; AVX-512 tests a group of rays in one register.
+macro_rules! x86_kernels {
+    ($($level:ty: $run:ident, $ray_lanes:literal, $box_hits:path, $triangle:path;)*) => {$(
         #[cfg(target_arch = "x86_64")]
         impl Kernels for $level {
+            const RAY_LANES: usize = $ray_lanes;
+
             #[inline(always)]
             fn wide_node_hits(self, node: &WideNode, ray: &WideRay) -> (u32, [f32; 8]) {
                 // SAFETY: a value of this type exists only on a CPU with AVX2 (see the type).
@@ -293,9 +315,10 @@ macro_rules! avx2_kernels {
             }
 
             #[inline(always)]
-            fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes) -> u32 {
-                // SAFETY: as for `wide_node_hits`.
-                unsafe { avx2::lanes_box_hits_avx2(rays, planes) }
+            fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes, from: usize) -> u32 {
+                // SAFETY: as for `wide_node_hits`; the AVX-512 kernels are called only from
+                // `Avx512`, whose values exist only on a CPU with AVX-512.
+                unsafe { $box_hits(rays, planes, from) }
             }
 
             #[inline(always)]
@@ -304,11 +327,12 @@ macro_rules! avx2_kernels {
                 rays: &LaneTriangleRays,
                 vertices: &[[f32; 3]; 3],
                 index: u32,
+                from: usize,
                 active: u32,
                 best: &mut LaneHits,
             ) -> u32 {
-                // SAFETY: as for `wide_node_hits`.
-                unsafe { avx2::lanes_triangle_avx2(rays, vertices, index, active, best) }
+                // SAFETY: as for `lanes_box_hits`.
+                unsafe { $triangle(rays, vertices, index, from, active, best) }
             }
 
             #[inline(always)]
@@ -342,7 +366,10 @@ macro_rules! avx2_kernels {
         }
     )*};
 }
-avx2_kernels!(Avx2: run_avx2, Avx512: run_avx512);
+x86_kernels!(
+    Avx2: run_avx2, 8, avx2::lanes_box_hits_avx2, avx2::lanes_triangle_avx2;
+    Avx512: run_avx512, 16, avx512::lanes_box_hits_avx512, avx512::lanes_triangle_avx512;
+);
 
 /// The eight lanes of an AVX register as an array.
 #[cfg(target_arch = "x86_64")]
@@ -387,12 +414,12 @@ mod x86 {
         work.run(Avx2 { _proof: () })
     }
 
-    /// `work` compiled for x86-64-v4. Caller: the CPU has what [`has_avx2`] and [`has_avx512`]
-    /// check. Never inlined, as [`run_avx2`].
+    /// `work` compiled for x86-64-v3 with the AVX-512 kernels, which are functions of their
+    /// own compiled for AVX-512: the traversals around them compiled for AVX-512 ran slower
+    /// (docs/performance.md). Caller: the CPU has what [`has_avx2`] and [`has_avx512`] check.
+    /// Never inlined, as [`run_avx2`].
     #[inline(never)]
-    #[target_feature(
-        enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2,avx512f,avx512vl,avx512bw,avx512dq,avx512cd"
-    )]
+    #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2")]
     pub unsafe fn run_avx512<W: SimdWork>(work: W) -> W::Output {
         work.run(Avx512 { _proof: () })
     }
