@@ -24,7 +24,7 @@ use super::accel::{Accel, PrimitiveTest};
 use super::triangle::ShearAxes;
 use super::wide::{self, EMPTY, LEAF, Stack, WideBvh, WideNode, WideRay};
 use super::{Hit, HitKind, PackedTriangle, Ray, RayShear};
-use crate::simd::Kernels;
+use crate::simd::{Kernels, SimdWork};
 
 /// The most rays in a packet.
 pub const PACKET: usize = 64;
@@ -794,6 +794,36 @@ pub(super) fn bundle_triangles<K: Kernels>(
     out: &mut [Option<Hit>],
     lanes: &mut PacketLanes,
 ) {
+    kernels.groups(BundleTriangles(packed, positions, rays, out, lanes))
+}
+
+/// [`bundle_triangles`]' work, for [`Kernels::groups`].
+struct BundleTriangles<'a>(
+    &'a [PackedTriangle],
+    &'a [u32],
+    &'a [Ray],
+    &'a mut [Option<Hit>],
+    &'a mut PacketLanes,
+);
+
+impl SimdWork for BundleTriangles<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<K: Kernels>(self, kernels: K) {
+        bundle_triangles_here(kernels, self.0, self.1, self.2, self.3, self.4)
+    }
+}
+
+/// [`bundle_triangles`] with `kernels`' group tests inlined.
+#[inline(always)]
+fn bundle_triangles_here<K: Kernels>(
+    kernels: K,
+    packed: &[PackedTriangle],
+    positions: &[u32],
+    rays: &[Ray],
+    out: &mut [Option<Hit>],
+    lanes: &mut PacketLanes,
+) {
     assert!(rays.len() <= PACKET && out.len() == rays.len());
     if rays.is_empty() {
         return;
@@ -811,6 +841,34 @@ pub(super) fn bundle_triangles<K: Kernels>(
 /// octant are traced as one packet through `accel`'s BVHs.
 #[inline(always)]
 pub(super) fn trace_triangles<K: Kernels, A: Answer>(
+    kernels: K,
+    accel: &Accel<PackedTriangle>,
+    rays: &[Ray],
+    out: &mut [A],
+    lanes: &mut PacketLanes,
+) {
+    kernels.groups(TraceTriangles(accel, rays, out, lanes))
+}
+
+/// [`trace_triangles`]' work, for [`Kernels::groups`].
+struct TraceTriangles<'a, A>(
+    &'a Accel<PackedTriangle>,
+    &'a [Ray],
+    &'a mut [A],
+    &'a mut PacketLanes,
+);
+
+impl<A: Answer> SimdWork for TraceTriangles<'_, A> {
+    type Output = ();
+    #[inline(always)]
+    fn run<K: Kernels>(self, kernels: K) {
+        trace_triangles_here(kernels, self.0, self.1, self.2, self.3)
+    }
+}
+
+/// [`trace_triangles`] with `kernels`' group tests inlined.
+#[inline(always)]
+fn trace_triangles_here<K: Kernels, A: Answer>(
     kernels: K,
     accel: &Accel<PackedTriangle>,
     rays: &[Ray],

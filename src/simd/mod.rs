@@ -219,6 +219,11 @@ pub trait Kernels: Copy {
     /// portable level).
     fn prefetch<T: ?Sized>(self, item: &T);
 
+    /// Runs `work`, the packet traversals that use the group tests, with kernels whose group
+    /// tests are inlined into it: at the AVX-512 level in a function of its own compiled for
+    /// AVX-512 (with [`Avx512Groups`]), elsewhere in place.
+    fn groups<W: SimdWork>(self, work: W) -> W::Output;
+
     /// Runs `work` with these kernels in a function of its own, compiled for this level: for
     /// traversal bodies that several callers share, which inlined into each of them would make
     /// functions that LLVM takes minutes to compile.
@@ -274,6 +279,11 @@ impl Kernels for Portable {
     fn prefetch<T: ?Sized>(self, _: &T) {}
 
     #[inline(always)]
+    fn groups<W: SimdWork>(self, work: W) -> W::Output {
+        work.run(self)
+    }
+
+    #[inline(always)]
     fn apart<W: SimdWork>(self, work: W) -> W::Output {
         run_portable(work)
     }
@@ -300,10 +310,18 @@ pub struct Avx512 {
     _proof: (),
 }
 
+/// The AVX-512 kernels inside [`Kernels::groups`]: [`Avx512`]'s, with the group tests inlined
+/// into code compiled for AVX-512. A value exists only on a CPU with [`Level::Avx512`].
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx512Groups {
+    _proof: (),
+}
+
 /// Both x86 levels use the AVX2 node test (AVX-512 has nothing to add to an 8-wide test of one
 /// ray) and the AVX2 shading kernels; AVX-512 tests a group of rays in one register.
 macro_rules! x86_kernels {
-    ($($level:ty: $run:ident, $ray_lanes:literal, $box_hits:path, $triangle:path;)*) => {$(
+    ($($level:ty: $run:ident, $groups:path, $ray_lanes:literal, $box_hits:path, $triangle:path;)*) => {$(
         #[cfg(target_arch = "x86_64")]
         impl Kernels for $level {
             const RAY_LANES: usize = $ray_lanes;
@@ -359,6 +377,11 @@ macro_rules! x86_kernels {
             }
 
             #[inline(always)]
+            fn groups<W: SimdWork>(self, work: W) -> W::Output {
+                $groups(self, work)
+            }
+
+            #[inline(always)]
             fn apart<W: SimdWork>(self, work: W) -> W::Output {
                 // SAFETY: as for `wide_node_hits`; the function enables this level's features.
                 unsafe { x86::$run(work) }
@@ -367,8 +390,11 @@ macro_rules! x86_kernels {
     )*};
 }
 x86_kernels!(
-    Avx2: run_avx2, 8, avx2::lanes_box_hits_avx2, avx2::lanes_triangle_avx2;
-    Avx512: run_avx512, 16, avx512::lanes_box_hits_avx512, avx512::lanes_triangle_avx512;
+    Avx2: run_avx2, x86::in_place, 8, avx2::lanes_box_hits_avx2, avx2::lanes_triangle_avx2;
+    Avx512: run_avx512, x86::groups_avx512, 16,
+        avx512::lanes_box_hits_apart, avx512::lanes_triangle_apart;
+    Avx512Groups: run_avx512, x86::in_place, 16,
+        avx512::lanes_box_hits_avx512, avx512::lanes_triangle_avx512;
 );
 
 /// The eight lanes of an AVX register as an array.
@@ -389,7 +415,7 @@ pub(crate) fn from_lanes(lanes: [f32; 8]) -> std::arch::x86_64::__m256 {
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Avx2, Avx512, SimdWork};
+    use super::{Avx2, Avx512, Avx512Groups, Kernels, SimdWork};
 
     /// Whether the CPU reports every one of the features.
     macro_rules! detected {
@@ -414,10 +440,34 @@ mod x86 {
         work.run(Avx2 { _proof: () })
     }
 
-    /// `work` compiled for x86-64-v3 with the AVX-512 kernels, which are functions of their
-    /// own compiled for AVX-512: the traversals around them compiled for AVX-512 ran slower
-    /// (docs/performance.md). Caller: the CPU has what [`has_avx2`] and [`has_avx512`] check.
-    /// Never inlined, as [`run_avx2`].
+    /// `work` with `kernels`, where it is: [`Kernels::groups`] of the levels whose group tests
+    /// inline anywhere.
+    #[inline(always)]
+    pub fn in_place<K: Kernels, W: SimdWork>(kernels: K, work: W) -> W::Output {
+        work.run(kernels)
+    }
+
+    /// [`Kernels::groups`] at the AVX-512 level.
+    #[inline(always)]
+    pub fn groups_avx512<W: SimdWork>(_: Avx512, work: W) -> W::Output {
+        // SAFETY: an Avx512 exists only on a CPU with what run_avx512_groups enables.
+        unsafe { run_avx512_groups(work) }
+    }
+
+    /// `work` compiled for x86-64-v4, with the AVX-512 group tests inlined: the packet
+    /// traversals. Caller: the CPU has what [`has_avx2`] and [`has_avx512`] check.
+    #[inline(never)]
+    #[target_feature(
+        enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2,avx512f,avx512vl,avx512bw,avx512dq,avx512cd"
+    )]
+    pub unsafe fn run_avx512_groups<W: SimdWork>(work: W) -> W::Output {
+        work.run(Avx512Groups { _proof: () })
+    }
+
+    /// `work` compiled for x86-64-v3 with the AVX-512 kernels: the tile loop, whose sphere
+    /// tests' lane loops compiled for AVX-512 ran slower (docs/performance.md); the packet
+    /// traversals in it run compiled for AVX-512 ([`run_avx512_groups`]). Caller: the CPU has
+    /// what [`has_avx2`] and [`has_avx512`] check. Never inlined, as [`run_avx2`].
     #[inline(never)]
     #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2")]
     pub unsafe fn run_avx512<W: SimdWork>(work: W) -> W::Output {
