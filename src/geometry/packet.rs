@@ -112,6 +112,11 @@ impl Group {
             }
         }
         // The shear's rows, stored in the lanes as `RayShear::new` stores them in its arrays.
+        for row in &mut self.rows {
+            for axis in row.iter_mut() {
+                axis[l] = 0.0;
+            }
+        }
         let ShearAxes {
             kx,
             ky,
@@ -120,11 +125,6 @@ impl Group {
             sy,
             sz,
         } = ShearAxes::new(ray.direction);
-        for row in &mut self.rows {
-            for axis in row.iter_mut() {
-                axis[l] = 0.0;
-            }
-        }
         (self.rows[0][kx][l], self.rows[0][kz][l]) = (1.0, -sx);
         (self.rows[1][ky][l], self.rows[1][kz][l]) = (1.0, -sy);
         self.rows[2][kz][l] = sz;
@@ -810,30 +810,18 @@ impl SimdWork for BundleTriangles<'_> {
     type Output = ();
     #[inline(always)]
     fn run<K: Kernels>(self, kernels: K) {
-        bundle_triangles_here(kernels, self.0, self.1, self.2, self.3, self.4)
+        let BundleTriangles(packed, positions, rays, out, lanes) = self;
+        assert!(rays.len() <= PACKET && out.len() == rays.len());
+        if rays.is_empty() {
+            return;
+        }
+        let mut packet = Packet::new(rays, None, packed, [false; 3], lanes);
+        let all = packet.all();
+        for &position in positions {
+            packet.triangle(kernels, position as usize, all);
+        }
+        packet.write(out);
     }
-}
-
-/// [`bundle_triangles`] with `kernels`' group tests inlined.
-#[inline(always)]
-fn bundle_triangles_here<K: Kernels>(
-    kernels: K,
-    packed: &[PackedTriangle],
-    positions: &[u32],
-    rays: &[Ray],
-    out: &mut [Option<Hit>],
-    lanes: &mut PacketLanes,
-) {
-    assert!(rays.len() <= PACKET && out.len() == rays.len());
-    if rays.is_empty() {
-        return;
-    }
-    let mut packet = Packet::new(rays, None, packed, [false; 3], lanes);
-    let all = packet.all();
-    for &position in positions {
-        packet.triangle(kernels, position as usize, all);
-    }
-    packet.write(out);
 }
 
 /// Each of `rays`' (at most [`PACKET`]) answer among the triangles into `out`: its nearest
@@ -862,60 +850,49 @@ impl<A: Answer> SimdWork for TraceTriangles<'_, A> {
     type Output = ();
     #[inline(always)]
     fn run<K: Kernels>(self, kernels: K) {
-        trace_triangles_here(kernels, self.0, self.1, self.2, self.3)
-    }
-}
-
-/// [`trace_triangles`] with `kernels`' group tests inlined.
-#[inline(always)]
-fn trace_triangles_here<K: Kernels, A: Answer>(
-    kernels: K,
-    accel: &Accel<PackedTriangle>,
-    rays: &[Ray],
-    out: &mut [A],
-    lanes: &mut PacketLanes,
-) {
-    assert!(rays.len() <= PACKET && out.len() == rays.len());
-    if rays.is_empty() {
-        return;
-    }
-    let mut wide = [WideRay::new(&rays[0]); PACKET];
-    let mut octants = [0u8; PACKET];
-    let mut seen = 0u32;
-    for i in 0..rays.len() {
-        wide[i] = WideRay::new(&rays[i]);
-        let [x, y, z] = wide[i].negative;
-        octants[i] = x as u8 | (y as u8) << 1 | (z as u8) << 2;
-        seen |= 1 << octants[i];
-    }
-    if seen.count_ones() == 1 {
-        return trace_octant(kernels, accel, rays, &wide[..rays.len()], out, lanes);
-    }
-    // Rays of several octants (a block straddling an axis direction): a packet for each.
-    let mut subset = [rays[0]; PACKET];
-    let mut subset_wide = [wide[0]; PACKET];
-    let mut subset_answers = [out[0]; PACKET];
-    let mut at = [0usize; PACKET];
-    while seen != 0 {
-        let octant = seen.trailing_zeros() as u8;
-        seen &= seen - 1;
-        let mut n = 0;
-        for i in 0..rays.len() {
-            if octants[i] == octant {
-                (subset[n], subset_wide[n], at[n]) = (rays[i], wide[i], i);
-                n += 1;
-            }
+        let TraceTriangles(accel, rays, out, lanes) = self;
+        assert!(rays.len() <= PACKET && out.len() == rays.len());
+        if rays.is_empty() {
+            return;
         }
-        trace_octant(
-            kernels,
-            accel,
-            &subset[..n],
-            &subset_wide[..n],
-            &mut subset_answers[..n],
-            lanes,
-        );
-        for k in 0..n {
-            out[at[k]] = subset_answers[k];
+        let mut wide = [WideRay::new(&rays[0]); PACKET];
+        let mut octants = [0u8; PACKET];
+        let mut seen = 0u32;
+        for i in 0..rays.len() {
+            wide[i] = WideRay::new(&rays[i]);
+            let [x, y, z] = wide[i].negative;
+            octants[i] = x as u8 | (y as u8) << 1 | (z as u8) << 2;
+            seen |= 1 << octants[i];
+        }
+        if seen.count_ones() == 1 {
+            return trace_octant(kernels, accel, rays, &wide[..rays.len()], out, lanes);
+        }
+        // Rays of several octants (a block straddling an axis direction): a packet for each.
+        let mut subset = [rays[0]; PACKET];
+        let mut subset_wide = [wide[0]; PACKET];
+        let mut subset_answers = [out[0]; PACKET];
+        let mut at = [0usize; PACKET];
+        while seen != 0 {
+            let octant = seen.trailing_zeros() as u8;
+            seen &= seen - 1;
+            let mut n = 0;
+            for i in 0..rays.len() {
+                if octants[i] == octant {
+                    (subset[n], subset_wide[n], at[n]) = (rays[i], wide[i], i);
+                    n += 1;
+                }
+            }
+            trace_octant(
+                kernels,
+                accel,
+                &subset[..n],
+                &subset_wide[..n],
+                &mut subset_answers[..n],
+                lanes,
+            );
+            for k in 0..n {
+                out[at[k]] = subset_answers[k];
+            }
         }
     }
 }
