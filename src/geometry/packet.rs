@@ -71,8 +71,8 @@ fn register<K: Kernels>(mask: u64, r: usize) -> (u32, usize, usize) {
 /// One f32 per ray of a group.
 pub type Lanes = [f32; LANES];
 
-/// A group of [`LANES`] rays of one direction octant, component by component, and the nearest hit each has
-/// found so far.
+/// A group of [`LANES`] rays of one direction octant, component by component, and the nearest
+/// hit each has found so far.
 #[derive(Clone, Copy)]
 #[repr(C, align(64))]
 struct Group {

@@ -10,10 +10,11 @@
 //! compiled for it too. Every kernel has a portable version, compiled on every platform, and each
 //! level's kernels compute exactly the same bits, so images never depend on the CPU.
 //!
-//! The AVX-512 level is the AVX2 level's code, compiled for x86-64-v3, with other kernels for
-//! the packets' group tests: sixteen rays in one register, in functions of their own compiled
-//! for AVX-512 (`avx512.rs`). The traversals compiled for AVX-512 around them were slower, since
-//! LLVM left the sphere tests' lane loops scalar there (docs/performance.md).
+//! The AVX-512 level runs the AVX2 level's code, compiled for x86-64-v3, except the packet
+//! traversals that test a group of rays against a box or triangle: [`Kernels::groups`] runs
+//! those in functions compiled for x86-64-v4 whose group tests take sixteen rays in one register
+//! (`avx512.rs`). The rest stays compiled for AVX2 because LLVM left the sphere tests' lane
+//! loops scalar under AVX-512, which made the sphere scenes slower (docs/performance.md).
 //!
 //! Code reaches a level's function only by being inlined into it; anything compiled apart (a
 //! closure the optimizer keeps out of line, an iterator adaptor such as `Iterator::any` or
@@ -33,8 +34,9 @@
 //! those features, so Rust makes such calls `unsafe` from code compiled without them. A [`Simd`]
 //! holds a level only after [`Level::is_supported`] asked the CPU for every feature that level's
 //! functions enable, and its field is private, so no other code can make one that claims more. The
-//! kernel tokens ([`Avx2`], [`Avx512`]) have private fields too and are only made by `dispatch`
-//! after that check: holding one proves the CPU has the features its kernels use.
+//! kernel tokens ([`Avx2`], [`Avx512`], [`Avx512Groups`]) have private fields too and are only
+//! made by `dispatch` after that check, or from a token of the same level: holding one proves
+//! the CPU has the features its kernels use.
 
 #![allow(unsafe_code)]
 
@@ -311,7 +313,8 @@ pub struct Avx512 {
 }
 
 /// The AVX-512 kernels inside [`Kernels::groups`]: [`Avx512`]'s, with the group tests inlined
-/// into code compiled for AVX-512. A value exists only on a CPU with [`Level::Avx512`].
+/// into code compiled for AVX-512 (their [`Kernels::apart`] runs with [`Avx512`]'s). A value
+/// exists only on a CPU with [`Level::Avx512`].
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512Groups {
@@ -335,7 +338,7 @@ macro_rules! x86_kernels {
             #[inline(always)]
             fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes, from: usize) -> u32 {
                 // SAFETY: as for `wide_node_hits`; the AVX-512 kernels are called only from
-                // `Avx512`, whose values exist only on a CPU with AVX-512.
+                // `Avx512` and `Avx512Groups`, whose values exist only on a CPU with AVX-512.
                 unsafe { $box_hits(rays, planes, from) }
             }
 
