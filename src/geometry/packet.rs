@@ -1022,7 +1022,7 @@ mod tests {
             );
             #[cfg(target_arch = "x86_64")]
             assert_eq!(
-                scattered::<crate::simd::Avx512>(mask),
+                scattered::<crate::simd::Avx512Groups>(mask),
                 scattered_by_loop(mask, 16),
                 "{mask:#x}"
             );

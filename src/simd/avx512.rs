@@ -6,12 +6,12 @@
 //! inlined into the packet traversals that `run_avx512_groups` compiles for AVX-512 (the
 //! [`super::Avx512Groups`] kernels). The rest of a tile at the AVX-512 level is compiled for
 //! AVX2, since LLVM left the sphere tests' lane loops scalar under AVX-512
-//! (docs/performance.md); a group test called from there goes through the `_apart` versions.
+//! (docs/performance.md); there, outside [`super::Kernels::groups`], the AVX2 group tests serve.
 //!
 //! # Safety
 //!
-//! Each may be called only on a CPU with AVX-512 F: their callers are the kernels of
-//! [`super::Avx512`] and [`super::Avx512Groups`], whose values exist only on such CPUs.
+//! Each may be called only on a CPU with AVX-512 F: their caller is the kernels of
+//! [`super::Avx512Groups`], whose values exist only on such CPUs.
 
 use std::arch::x86_64::*;
 
@@ -145,29 +145,4 @@ pub(super) unsafe fn lanes_triangle_avx512(
         }
         (any_zero & lane) as u32
     }
-}
-
-/// [`lanes_box_hits_avx512`] in a function of its own compiled for AVX-512, for callers compiled
-/// without it (group tests outside [`super::Kernels::groups`]).
-#[inline(never)]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx512cd,avx2,avx,fma")]
-pub(super) unsafe fn lanes_box_hits_apart(rays: &LaneRays, planes: &BoxPlanes, from: usize) -> u32 {
-    // SAFETY: as for `lanes_box_hits_avx512`.
-    unsafe { lanes_box_hits_avx512(rays, planes, from) }
-}
-
-/// [`lanes_triangle_avx512`] in a function of its own compiled for AVX-512, as
-/// [`lanes_box_hits_apart`].
-#[inline(never)]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx512cd,avx2,avx,fma")]
-pub(super) unsafe fn lanes_triangle_apart(
-    rays: &LaneTriangleRays,
-    vertices: &[[f32; 3]; 3],
-    index: u32,
-    from: usize,
-    active: u32,
-    best: &mut LaneHits,
-) -> u32 {
-    // SAFETY: as for `lanes_box_hits_avx512`.
-    unsafe { lanes_triangle_avx512(rays, vertices, index, from, active, best) }
 }

@@ -304,17 +304,18 @@ pub struct Avx2 {
     _proof: (),
 }
 
-/// The AVX-512 kernels; a value exists only on a CPU with [`Level::Avx512`], which includes
-/// everything [`Level::Avx2`] has.
+/// The AVX-512 level's kernels outside [`Kernels::groups`]: the AVX2 ones (the group tests
+/// run sixteen to a register only inside it, with [`Avx512Groups`]). A value exists only on a
+/// CPU with [`Level::Avx512`], which includes everything [`Level::Avx2`] has.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512 {
     _proof: (),
 }
 
-/// The AVX-512 kernels inside [`Kernels::groups`]: [`Avx512`]'s, with the group tests inlined
-/// into code compiled for AVX-512 (their [`Kernels::apart`] runs with [`Avx512`]'s). A value
-/// exists only on a CPU with [`Level::Avx512`].
+/// The AVX-512 kernels inside [`Kernels::groups`]: [`Avx512`]'s, with group tests of sixteen
+/// rays inlined into code compiled for AVX-512 (their [`Kernels::apart`] runs with
+/// [`Avx512`]'s). A value exists only on a CPU with [`Level::Avx512`].
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512Groups {
@@ -338,7 +339,7 @@ macro_rules! x86_kernels {
             #[inline(always)]
             fn lanes_box_hits(self, rays: &LaneRays, planes: &BoxPlanes, from: usize) -> u32 {
                 // SAFETY: as for `wide_node_hits`; the AVX-512 kernels are called only from
-                // `Avx512` and `Avx512Groups`, whose values exist only on a CPU with AVX-512.
+                // `Avx512Groups`, whose values exist only on a CPU with AVX-512.
                 unsafe { $box_hits(rays, planes, from) }
             }
 
@@ -394,8 +395,7 @@ macro_rules! x86_kernels {
 }
 x86_kernels!(
     Avx2: run_avx2, x86::in_place, 8, avx2::lanes_box_hits_avx2, avx2::lanes_triangle_avx2;
-    Avx512: run_avx512, x86::groups_avx512, 16,
-        avx512::lanes_box_hits_apart, avx512::lanes_triangle_apart;
+    Avx512: run_avx512, x86::groups_avx512, 8, avx2::lanes_box_hits_avx2, avx2::lanes_triangle_avx2;
     Avx512Groups: run_avx512, x86::in_place, 16,
         avx512::lanes_box_hits_avx512, avx512::lanes_triangle_avx512;
 );
