@@ -100,7 +100,7 @@ impl Beam {
     }
 }
 
-/// The most spheres a packet's shadow rays test, [`SPHERE_LANES`](super::SPHERE_LANES) rays at
+/// The most spheres a packet's shadow rays test, [`SPHERE_RAYS`](super::SPHERE_RAYS) rays at
 /// a time, rather than traverse their BVH ray by ray (on 48 spheres, keeping up to 8 left more
 /// packets to single rays, and up to 32 saved nothing more); scenes with at most this many
 /// spheres test each against the capsule without walking their BVH.

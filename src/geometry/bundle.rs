@@ -12,7 +12,7 @@
 use obvhs::Boundable;
 
 use super::accel::{Positions, Region};
-use super::{Frustum, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_LANES, SphereRays};
+use super::{Frustum, Geometry, Hit, HitKind, PacketLanes, Ray, SPHERE_RAYS, SphereRays};
 use crate::simd::{Kernels, SimdWork};
 
 /// The most primitives a bundle's rays test directly: a rejected triangle or sphere costs a
@@ -171,7 +171,7 @@ impl Geometry {
 
     /// The nearest hit of each of `rays`, rays of `bundle`'s frustum, into `out`: the hit
     /// already there (its nearest triangle hit, if any) or one of the bundle's spheres before
-    /// it, [`SPHERE_LANES`] rays at a time. (Lanes past the rays repeat the first; their
+    /// it, [`SPHERE_RAYS`] rays at a time. (Lanes past the rays repeat the first; their
     /// answers go nowhere.)
     #[inline(always)]
     fn nearest_bundle_spheres(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
@@ -183,7 +183,7 @@ impl Geometry {
         }
         let mut start = 0;
         while start < rays.len() {
-            let end = rays.len().min(start + SPHERE_LANES);
+            let end = rays.len().min(start + SPHERE_RAYS);
             let mut lanes = SphereRays::new(&rays[start..end]);
             for l in 0..end - start {
                 if let Some(h) = out[start + l] {
@@ -192,10 +192,10 @@ impl Geometry {
             }
             // Each lane's nearest sphere so far, chosen by select in all lanes at once: a lane
             // stored alone would hold up the next sphere's vector load of the lanes' `tmax`.
-            let mut nearest = [NO_SPHERE; SPHERE_LANES];
+            let mut nearest = [NO_SPHERE; SPHERE_RAYS];
             for &id in &bundle.spheres[..] {
                 let t = spheres.primitives[id as usize].intersect_lanes(&lanes);
-                for l in 0..SPHERE_LANES {
+                for l in 0..SPHERE_RAYS {
                     let nearer = t[l] < lanes.tmax[l];
                     lanes.tmax[l] = if nearer { t[l] } else { lanes.tmax[l] };
                     nearest[l] = if nearer { id } else { nearest[l] };
@@ -216,7 +216,7 @@ impl Geometry {
     /// The nearest hits of `rays` (at most [`super::PACKET`], rays of `bundle`'s frustum) into
     /// `out`: the distances [`Geometry::closest_hit`] finds, with the bundle's triangles tested
     /// against a group of rays at once (the packet's rule for equal distances), then its spheres
-    /// against [`SPHERE_LANES`] rays at once.
+    /// against [`SPHERE_RAYS`] rays at once.
     pub fn bundle_hits(&self, rays: &[Ray], bundle: &Bundle, out: &mut [Option<Hit>]) {
         let lanes = &mut PacketLanes::default();
         self.simd()

@@ -39,7 +39,8 @@ pub use packet::{
 pub use queries::{Geometry, Hit, HitKind};
 pub use ray::Ray;
 pub use sphere::{
-    SPHERE_LANES, Sphere, SphereRays, SurfaceLanes, SurfacePoints, surface_points_portable,
+    SPHERE_LANES, SPHERE_RAYS, Sphere, SphereRays, SurfaceLanes, SurfacePoints,
+    surface_points_portable,
 };
 pub use triangle::{PackedTriangle, RayShear, Triangle};
 pub use wide::{WideBvh, WideNode, WideRay, wide_node_hits_portable};

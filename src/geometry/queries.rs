@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use super::accel::PrimitiveTest;
 use super::beam::spheres_in_beam;
 use super::{
-    Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_LANES, Sphere,
+    Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_RAYS, Sphere,
     SphereRays, Triangle, TriangleInfo, edge_insets,
 };
 use crate::simd::{Kernels, Simd, SimdWork};
@@ -332,7 +332,7 @@ impl Geometry {
     /// triangles traced as one packet whose rays retire at their first hit (a few rays, and
     /// rays through a BVH of one node, are traced one by one) and the spheres inside the
     /// rays' [`Beam`](super::Beam), when there are at most
-    /// [`LANE_SPHERES`](super::LANE_SPHERES) of them, tested against [`SPHERE_LANES`] rays at
+    /// [`LANE_SPHERES`](super::LANE_SPHERES) of them, tested against [`SPHERE_RAYS`] rays at
     /// once.
     pub fn packet_occluded(&self, rays: &[Ray], out: &mut [bool]) {
         let lanes = &mut PacketLanes::default();
@@ -387,7 +387,7 @@ impl Geometry {
 
     /// Whether shadow rays gain from going through [`Geometry::packet_occluded`] together: where
     /// the triangles go as packets ([`Geometry::packets_pay`]), or where there are spheres, of
-    /// which a packet tests only those inside its [`Beam`](super::Beam), [`SPHERE_LANES`] rays
+    /// which a packet tests only those inside its [`Beam`](super::Beam), [`SPHERE_RAYS`] rays
     /// at a time. (Triangles whose BVH is only its root, a floor or a gem, gain nothing from a
     /// packet, whose bookkeeping costs about what such a ray costs alone.)
     #[inline(always)]
@@ -504,12 +504,12 @@ pub(super) fn nearer_triangle(t: f32, index: u32, best: Option<Hit>) -> bool {
 }
 
 /// Sets `occluded[i]` where one of the spheres at `positions` lies along `rays[i]`, testing
-/// each against [`SPHERE_LANES`] rays at once; a group stops once all its rays are occluded.
+/// each against [`SPHERE_RAYS`] rays at once; a group stops once all its rays are occluded.
 #[inline(always)]
 fn any_sphere_lanes(spheres: &[Sphere], positions: &[u32], rays: &[Ray], occluded: &mut [bool]) {
     let mut start = 0;
     while start < rays.len() {
-        let end = rays.len().min(start + SPHERE_LANES);
+        let end = rays.len().min(start + SPHERE_RAYS);
         let group = &mut occluded[start..end];
         let lanes = SphereRays::new(&rays[start..end]);
         // The group's occluded rays as bits in a register: the flags in memory, set one by one

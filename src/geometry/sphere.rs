@@ -75,16 +75,20 @@ impl Sphere {
 
     /// [`Sphere::intersect`] of each of `rays`' lanes: the same operations lane by lane, with
     /// selects for the early returns, so each answer is the same to the bit and the lanes run
-    /// as vector instructions.
+    /// as vector instructions. Where every lane starts outside moving away or passes the
+    /// sphere by, the square roots and divisions are skipped: most rays tested against a
+    /// sphere near them miss it.
     #[inline(always)]
     // The lane index runs over several arrays at once.
     #[allow(clippy::needless_range_loop)]
-    pub fn intersect_lanes(&self, rays: &SphereRays) -> [f32; SPHERE_LANES] {
+    pub fn intersect_lanes(&self, rays: &SphereRays) -> [f32; SPHERE_RAYS] {
         let center = self.center.as_dvec3();
         let r = f64::from(self.radius);
         let r2 = r * r;
-        let mut out = [f32::INFINITY; SPHERE_LANES];
-        for l in 0..SPHERE_LANES {
+        let (mut b, mut c) = ([0.0f64; SPHERE_RAYS], [0.0f64; SPHERE_RAYS]);
+        let mut discriminant = [0.0f64; SPHERE_RAYS];
+        let mut all_miss = true;
+        for l in 0..SPHERE_RAYS {
             let (dx, dy, dz) = (
                 rays.direction[0][l],
                 rays.direction[1][l],
@@ -93,10 +97,21 @@ impl Sphere {
             let fx = rays.origin[0][l] - center.x;
             let fy = rays.origin[1][l] - center.y;
             let fz = rays.origin[2][l] - center.z;
-            let b = -((fx * dx + fy * dy) + fz * dz);
-            let c = (fx * fx + fy * fy + fz * fz) - r2;
-            let (cx, cy, cz) = (fx + b * dx, fy + b * dy, fz + b * dz);
-            let discriminant = r2 - (cx * cx + cy * cy + cz * cz);
+            b[l] = -((fx * dx + fy * dy) + fz * dz);
+            c[l] = (fx * fx + fy * fy + fz * fz) - r2;
+            let (cx, cy, cz) = (fx + b[l] * dx, fy + b[l] * dy, fz + b[l] * dz);
+            discriminant[l] = r2 - (cx * cx + cy * cy + cz * cz);
+            // As the scalar test's early returns, NaN included.
+            let away = c[l] > 0.0 && b[l] < 0.0;
+            let outside = discriminant[l] < 0.0;
+            all_miss &= away || outside;
+        }
+        let mut out = [f32::INFINITY; SPHERE_RAYS];
+        if all_miss {
+            return out;
+        }
+        for l in 0..SPHERE_RAYS {
+            let (b, c, discriminant) = (b[l], c[l], discriminant[l]);
             let q = b + discriminant.sqrt().copysign(b);
             let a = c / q;
             let (t0, t1) = if a < q { (a, q) } else { (q, a) };
@@ -109,7 +124,6 @@ impl Sphere {
                 f64::INFINITY
             };
             let t32 = t as f32;
-            // As the scalar test's early returns, NaN included.
             let away = c > 0.0 && b < 0.0;
             let outside = discriminant < 0.0;
             let hit = !away && !outside && q != 0.0 && t32 > rays.tmin[l] && t32 < rays.tmax[l];
@@ -192,32 +206,35 @@ pub fn surface_points_portable(lanes: &SurfaceLanes) -> SurfacePoints {
     out
 }
 
-/// How many rays [`Sphere::intersect_lanes`] tests at once: four f64 lanes fill an AVX2
-/// register.
+/// How many points [`SurfaceLanes`] holds: four f64 lanes fill an AVX2 register.
 pub const SPHERE_LANES: usize = 4;
 
-/// Up to [`SPHERE_LANES`] rays in f64 lanes, converted once for tests against many spheres.
+/// How many rays [`Sphere::intersect_lanes`] tests at once: eight f64 lanes (two AVX2
+/// registers), enough rays that a sphere missed by all of them is common.
+pub const SPHERE_RAYS: usize = 8;
+
+/// Up to [`SPHERE_RAYS`] rays in f64 lanes, converted once for tests against many spheres.
 /// Lanes past the rays given repeat the first ray; their answers mean nothing.
 #[derive(Clone, Copy, Debug)]
 pub struct SphereRays {
-    origin: [[f64; SPHERE_LANES]; 3],
-    direction: [[f64; SPHERE_LANES]; 3],
-    tmin: [f32; SPHERE_LANES],
+    origin: [[f64; SPHERE_RAYS]; 3],
+    direction: [[f64; SPHERE_RAYS]; 3],
+    tmin: [f32; SPHERE_RAYS],
     /// Each lane's interval end, which a closest-hit search lowers as it finds hits.
-    pub tmax: [f32; SPHERE_LANES],
+    pub tmax: [f32; SPHERE_RAYS],
 }
 
 impl SphereRays {
-    /// The lanes of `rays` (one to [`SPHERE_LANES`] of them).
+    /// The lanes of `rays` (one to [`SPHERE_RAYS`] of them).
     #[inline(always)]
     pub fn new(rays: &[Ray]) -> Self {
         let mut lanes = Self {
-            origin: [[0.0; SPHERE_LANES]; 3],
-            direction: [[0.0; SPHERE_LANES]; 3],
-            tmin: [0.0; SPHERE_LANES],
-            tmax: [0.0; SPHERE_LANES],
+            origin: [[0.0; SPHERE_RAYS]; 3],
+            direction: [[0.0; SPHERE_RAYS]; 3],
+            tmin: [0.0; SPHERE_RAYS],
+            tmax: [0.0; SPHERE_RAYS],
         };
-        for l in 0..SPHERE_LANES {
+        for l in 0..SPHERE_RAYS {
             let ray = &rays[if l < rays.len() { l } else { 0 }];
             for axis in 0..3 {
                 lanes.origin[axis][l] = f64::from(ray.origin[axis]);
@@ -355,11 +372,20 @@ mod tests {
                 rays.push(ray);
             }
         }
-        let (mut hits, mut misses) = (0, 0);
+        let (mut hits, mut misses, mut missed_groups) = (0, 0, 0);
         for sphere in &spheres {
-            for group in rays.chunks(SPHERE_LANES) {
+            // Whole groups that miss (which skip the roots) and groups with hits, both.
+            let mut groups: Vec<&[Ray]> = rays.chunks(SPHERE_RAYS).collect();
+            let far: Vec<Ray> = rays
+                .iter()
+                .map(|r| Ray::new(r.origin, -r.direction, r.tmax))
+                .filter(|r| sphere.intersect(r).is_infinite())
+                .collect();
+            groups.extend(far.chunks(SPHERE_RAYS));
+            for group in groups {
                 let lanes = SphereRays::new(group);
                 let got = sphere.intersect_lanes(&lanes);
+                missed_groups += usize::from(got.iter().all(|t| t.is_infinite()));
                 for (ray, t) in group.iter().zip(got) {
                     let want = sphere.intersect(ray);
                     assert_eq!(t.to_bits(), want.to_bits(), "{ray:?} {sphere:?}");
@@ -372,6 +398,7 @@ mod tests {
             }
         }
         assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
+        assert!(missed_groups > 20, "{missed_groups} groups missed whole");
     }
 
     #[test]
