@@ -210,7 +210,8 @@ pub fn surface_points_portable(lanes: &SurfaceLanes) -> SurfacePoints {
 pub const SPHERE_LANES: usize = 4;
 
 /// How many rays [`Sphere::intersect_lanes`] tests at once: eight f64 lanes (two AVX2
-/// registers), enough rays that a sphere missed by all of them is common.
+/// registers), which with the early return for a sphere all of them miss measured faster than
+/// four (docs/performance.md).
 pub const SPHERE_RAYS: usize = 8;
 
 /// Up to [`SPHERE_RAYS`] rays in f64 lanes, converted once for tests against many spheres.
