@@ -14,6 +14,7 @@ use glam::Vec3;
 use super::light::{Light, POINT_LANES, PointLanes, TowardsLanes};
 use super::material::Material;
 use super::phong::{Anisotropic, lobe_exponent, specular_power};
+use super::power::powf_lanes;
 
 /// What the shader needs of [`POINT_LANES`] surface points, component by component: unit
 /// normals and view vectors, and the materials' diffuse and specular coefficients and exponents.
@@ -222,23 +223,29 @@ pub fn reflected_lanes(surfaces: &ShadingLanes, samples: &SampleLanes) -> (Point
 
 /// `x^p` lane by lane as [`specular_power`] gives it, for the lanes in `used` (the others are
 /// left at 1): by repeated squaring in lanes when every used exponent is a whole number it
-/// squares for, else lane by lane.
+/// squares for, else libm's `powf` in lanes for the fractional ones and the others lane by
+/// lane.
 #[inline(always)]
 // The lane index runs over several arrays at once.
 #[allow(clippy::needless_range_loop)]
 fn powers(x: &[f32; POINT_LANES], p: &[f32; POINT_LANES], used: u32) -> [f32; POINT_LANES] {
-    let mut whole = true;
+    let mut fractional = 0u32;
     let mut n = [0u32; POINT_LANES];
     for l in 0..POINT_LANES {
         if (used >> l) & 1 != 0 {
-            whole &= (0.0..=1024.0).contains(&p[l]) && (p[l] as i32) as f32 == p[l];
+            let whole = (0.0..=1024.0).contains(&p[l]) && (p[l] as i32) as f32 == p[l];
+            fractional |= u32::from(!whole) << l;
             n[l] = p[l] as u32;
         }
     }
     let mut power = [1.0; POINT_LANES];
-    if !whole {
+    if fractional != 0 {
+        // libm's powf in lanes for the fractional exponents, as `specular_power` takes it.
+        let powf = powf_lanes(x, p, fractional);
         for l in 0..POINT_LANES {
-            if (used >> l) & 1 != 0 {
+            if (fractional >> l) & 1 != 0 {
+                power[l] = powf[l];
+            } else if (used >> l) & 1 != 0 {
                 power[l] = specular_power(x[l], p[l]);
             }
         }

@@ -27,6 +27,7 @@ mod lanes;
 mod light;
 mod material;
 mod phong;
+mod power;
 mod texture;
 
 pub use lanes::{SampleLanes, ShadingLanes, reflected_lanes};
