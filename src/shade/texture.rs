@@ -29,8 +29,8 @@ impl Texture {
         let y = (1.0 - uv.y) * h - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
-        let (c0, c1) = (wrapped(x0, self.width), wrapped(x0 + 1.0, self.width));
-        let (r0, r1) = (wrapped(y0, self.height), wrapped(y0 + 1.0, self.height));
+        let (c0, c1) = wrapped_pair(x0, self.width);
+        let (r0, r1) = wrapped_pair(y0, self.height);
         let at = |c: u32, r: u32| self.texels[(r * self.width + c) as usize];
         let top = at(c0, r0) * (1.0 - fx) + at(c1, r0) * fx;
         let bottom = at(c0, r1) * (1.0 - fx) + at(c1, r1) * fx;
@@ -55,6 +55,18 @@ fn wrapped(i: f32, n: u32) -> u32 {
         i.rem_euclid(n as f32) as u32
     };
     index.min(n - 1)
+}
+
+/// `(wrapped(i, n), wrapped(i + 1, n))` for a whole number `i`: where both are exact below
+/// 2²⁴, the second is the first plus one, wrapped, without a second remainder.
+#[inline(always)]
+fn wrapped_pair(i: f32, n: u32) -> (u32, u32) {
+    let first = wrapped(i, n);
+    if i.abs() < 16_777_215.0 {
+        (first, if first + 1 == n { 0 } else { first + 1 })
+    } else {
+        (first, wrapped(i + 1.0, n))
+    }
 }
 
 /// What of a material depends on the surface's parameterization: colors from textures (indices
@@ -154,8 +166,11 @@ mod tests {
             0.0,
             -0.0,
             -1.0,
+            16_777_214.0,
+            -16_777_214.0,
             16_777_215.0,
             -16_777_215.0,
+            -16_777_216.0,
             16_777_216.0,
             -3e9,
             4e12,
@@ -169,6 +184,8 @@ mod tests {
             for i in whole.chain(specials) {
                 let f32_remainder = (i.rem_euclid(n as f32) as u32).min(n - 1);
                 assert_eq!(wrapped(i, n), f32_remainder, "{i} mod {n}");
+                let pair = (wrapped(i, n), wrapped(i + 1.0, n));
+                assert_eq!(wrapped_pair(i, n), pair, "{i} and the next mod {n}");
             }
         }
     }
