@@ -1,5 +1,5 @@
 //! libm's `powf` for [`POINT_LANES`] lanes at once, to the bit: the specular power of a
-//! fractional exponent (an anisotropic lobe's is always one).
+//! fractional exponent (an anisotropic lobe's, `pu cos²φ + pv sin²φ`, nearly always is one).
 //!
 //! The lanes run the main path of libm's `powf` (FreeBSD's `e_powf.c`): the logarithm of `x` as
 //! a rational approximation split into high and low halves, its product with `y`, and 2 to that
