@@ -47,8 +47,10 @@ pub struct WideBvh {
     pub(super) nodes: Vec<WideNode>,
 }
 
-/// Most primitives a binary subtree may hold to become one leaf.
-pub(super) const MAX_LEAF: usize = 3;
+/// Most primitives a binary subtree may hold to become one leaf. Six rather than fewer: a
+/// scattered ray then meets a small subtree's triangles without a node test above them, while
+/// a coherent packet's extra triangle tests about cancel what it saves on nodes.
+pub(super) const MAX_LEAF: usize = 6;
 /// Most primitives a leaf slot can name (`count` has four bits); binary leaves of up to this
 /// many are taken whole.
 pub(super) const LEAF_CAPACITY: usize = 15;
@@ -60,9 +62,9 @@ impl WideBvh {
     ///
     /// Each node takes the children of its binary subtree: the largest by surface area is
     /// opened until there are eight or only binary leaves are left, the way Embree and tinybvh
-    /// collapse a binary tree. A child then left with at most three primitives becomes a
-    /// leaf, any other child a node. Empty slots cost nothing in an eight-wide node test,
-    /// so opening small children pays: their leaves get smaller boxes.
+    /// collapse a binary tree. A child then left with at most [`MAX_LEAF`] primitives
+    /// becomes a leaf, any other child a node. Empty slots cost nothing in an eight-wide node
+    /// test, so opening small children pays: their leaves get smaller boxes.
     pub fn from_bvh2(bvh2: &obvhs::bvh2::Bvh2) -> Option<(Self, Vec<u32>)> {
         let tree = &bvh2.nodes;
         let mut order = Vec::with_capacity(bvh2.primitive_indices.len());
