@@ -62,7 +62,7 @@ impl WideBvh {
     ///
     /// Each node takes the children of its binary subtree: the largest by surface area is
     /// opened until there are eight or only binary leaves are left, the way Embree and tinybvh
-    /// collapse a binary tree. A child then left with at most [`MAX_LEAF`] primitives
+    /// collapse a binary tree. A child then left with at most six primitives (`MAX_LEAF`)
     /// becomes a leaf, any other child a node. Empty slots cost nothing in an eight-wide node
     /// test, so opening small children pays: their leaves get smaller boxes.
     pub fn from_bvh2(bvh2: &obvhs::bvh2::Bvh2) -> Option<(Self, Vec<u32>)> {
