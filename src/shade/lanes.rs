@@ -13,7 +13,7 @@ use glam::Vec3;
 
 use super::light::{Light, POINT_LANES, PointLanes, TowardsLanes};
 use super::material::Material;
-use super::phong::{Anisotropic, lobe_exponent, specular_power};
+use super::phong::{Anisotropic, lobe_exponent, squares_for, whole_power};
 use super::power::powf_lanes;
 
 /// What the shader needs of [`POINT_LANES`] surface points, component by component: unit
@@ -221,7 +221,7 @@ pub fn reflected_lanes(surfaces: &ShadingLanes, samples: &SampleLanes) -> (Point
     (out, terms & lit & samples.arriving)
 }
 
-/// `x^p` lane by lane as [`specular_power`] gives it, for the lanes in `used` (the others are
+/// `x^p` lane by lane as [`specular_power`](super::phong::specular_power) gives it, for the lanes in `used` (the others are
 /// left at 1): by repeated squaring in lanes when every used exponent is a whole number it
 /// squares for, else libm's `powf` in lanes for the fractional ones and the others lane by
 /// lane.
@@ -233,8 +233,7 @@ fn powers(x: &[f32; POINT_LANES], p: &[f32; POINT_LANES], used: u32) -> [f32; PO
     let mut n = [0u32; POINT_LANES];
     for l in 0..POINT_LANES {
         if (used >> l) & 1 != 0 {
-            let whole = (0.0..=1024.0).contains(&p[l]) && (p[l] as i32) as f32 == p[l];
-            fractional |= u32::from(!whole) << l;
+            fractional |= u32::from(!squares_for(p[l])) << l;
             n[l] = p[l] as u32;
         }
     }
@@ -246,7 +245,7 @@ fn powers(x: &[f32; POINT_LANES], p: &[f32; POINT_LANES], used: u32) -> [f32; PO
             if (fractional >> l) & 1 != 0 {
                 power[l] = powf[l];
             } else if (used >> l) & 1 != 0 {
-                power[l] = specular_power(x[l], p[l]);
+                power[l] = whole_power(x[l], n[l]);
             }
         }
         return power;

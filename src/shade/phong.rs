@@ -128,19 +128,25 @@ fn reflected(
 /// `powf` rather than the system's, whose result can depend on the CPU.)
 #[inline(always)]
 pub(super) fn specular_power(x: f32, p: f32) -> f32 {
-    // The whole-number test by conversion, which every CPU does in one instruction.
-    if (0.0..=1024.0).contains(&p) && (p as i32) as f32 == p {
+    if squares_for(p) {
         whole_power(x, p as u32)
     } else {
         libm::powf(x, p)
     }
 }
 
+/// Whether [`specular_power`] takes `x^p` by repeated squaring: `p` a whole number up to 1024.
+#[inline(always)]
+pub(super) fn squares_for(p: f32) -> bool {
+    // The whole-number test by conversion, which every CPU does in one instruction.
+    (0.0..=1024.0).contains(&p) && (p as i32) as f32 == p
+}
+
 /// `x^n` by repeated squaring, multiplying in the order of `f32::powi` (compiler-builtins'
 /// `__powisf2`, which it calls for an exponent known only at run time), so the bits are the
 /// same, but inlined: the call and its loop sat in the middle of every specular term.
 #[inline(always)]
-fn whole_power(x: f32, n: u32) -> f32 {
+pub(super) fn whole_power(x: f32, n: u32) -> f32 {
     let mut power = if n & 1 != 0 { x } else { 1.0 };
     let mut square = x;
     let mut rest = n >> 1;

@@ -45,7 +45,7 @@ pub(super) fn powf_lanes(
     let mut off_path = 0u32;
     for l in 0..POINT_LANES {
         let (z, on_path) = main_path(x[l], y[l]);
-        out[l] = z;
+        out[l] = if (used >> l) & 1 != 0 { z } else { 1.0 };
         off_path |= u32::from(!on_path) << l;
     }
     let mut rest = used & off_path;
@@ -53,11 +53,6 @@ pub(super) fn powf_lanes(
         let l = rest.trailing_zeros() as usize;
         rest &= rest - 1;
         out[l] = libm::powf(x[l], y[l]);
-    }
-    for l in 0..POINT_LANES {
-        if (used >> l) & 1 == 0 {
-            out[l] = 1.0;
-        }
     }
     out
 }
