@@ -6,8 +6,6 @@
 //! ([`SPLIT_BUILD_MIN`] primitives or more) get two BVHs over the halves either side of the
 //! median centroid, built on two cores; a closest hit visits the nearer half first.
 
-use std::ops::Range;
-
 use glam::Vec3;
 use obvhs::{
     Boundable, BvhBuildParams, bvh2::reinsertion::ReinsertionOptimizer, ploc::PlocBuilder,
@@ -342,38 +340,4 @@ pub(super) trait PrimitiveTest {
     /// The distance to the primitive at `position` below `tmax` (the nearest hit so far), or
     /// infinity.
     fn distance(&mut self, tmax: f32, position: usize) -> f32;
-
-    /// The nearest distance below `tmax` among the primitives at `positions` (a leaf's), each
-    /// tested in turn with the nearest so far as `distance`'s `tmax`; `tmax` if none is nearer.
-    #[inline(always)]
-    fn nearest<K: Kernels>(&mut self, _: K, tmax: f32, positions: Range<usize>) -> f32 {
-        one_by_one::<_, false>(self, tmax, positions)
-    }
-
-    /// Whether `distance` is below `tmax` for one of the primitives at `positions` (a leaf's);
-    /// stops at the first.
-    #[inline(always)]
-    fn any<K: Kernels>(&mut self, _: K, tmax: f32, positions: Range<usize>) -> bool {
-        one_by_one::<_, true>(self, tmax, positions) < tmax
-    }
-}
-
-/// [`PrimitiveTest::nearest`] by [`PrimitiveTest::distance`] for each primitive in turn, or
-/// with `FIRST` only up to the first distance below `tmax`.
-#[inline(always)]
-pub(super) fn one_by_one<T: PrimitiveTest + ?Sized, const FIRST: bool>(
-    test: &mut T,
-    mut tmax: f32,
-    positions: Range<usize>,
-) -> f32 {
-    for position in positions {
-        let t = test.distance(tmax, position);
-        if t < tmax {
-            tmax = t;
-            if FIRST {
-                break;
-            }
-        }
-    }
-    tmax
 }

@@ -15,7 +15,6 @@ mod accel;
 mod beam;
 mod bundle;
 mod frustum;
-mod leaf;
 mod mesh;
 mod offset;
 mod packet;
@@ -29,7 +28,6 @@ pub use accel::{Accel, SPLIT_BUILD_MIN};
 pub use beam::{Beam, LANE_SPHERES};
 pub use bundle::{BUNDLE_PRIMITIVES, Bundle};
 pub use frustum::Frustum;
-pub use leaf::{LEAF_LANES, LeafHits, LeafRay, leaf_triangles_portable};
 pub use mesh::{Mesh, MeshStats, Shading, TriangleInfo};
 pub use offset::{
     edge_insets, inset_from_edges, offset_distance, offset_ray_origin, shadow_terminator_origin,

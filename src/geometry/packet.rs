@@ -20,12 +20,8 @@
 //! wins, as in the single-ray traversal, so a ray's hit is the same whichever way it is traced
 //! and whichever rays it is traced with.
 
-use std::ops::Range;
-
 use super::accel::{Accel, PrimitiveTest};
-use super::leaf::{self, LeafRay, LeafTest};
 use super::triangle::ShearAxes;
-use super::triangle::TriangleHit;
 use super::wide::{self, EMPTY, LEAF, Stack, WideBvh, WideNode, WideRay};
 use super::{Hit, HitKind, PackedTriangle, Ray, RayShear};
 use crate::simd::{Kernels, SimdWork};
@@ -237,38 +233,23 @@ impl Group {
         triangle: &PackedTriangle,
         index: u32,
     ) -> f32 {
+        // `intersect` keeps only distances below `tmax`; one step up admits an equal one.
         let query = Ray {
-            tmax: self.query_tmax(l),
+            tmax: self.best.t[l].next_up(),
             ..*ray
         };
-        match triangle.intersect(&query, shear) {
-            Some(h) => self.keep(l, h, index),
-            None => f32::INFINITY,
-        }
-    }
-
-    /// The end of the interval lane `l`'s scalar test asks about: `intersect` keeps only
-    /// distances below it, and one step above the nearest so far admits an equal one.
-    #[inline(always)]
-    fn query_tmax(&self, l: usize) -> f32 {
-        self.best.t[l].next_up()
-    }
-
-    /// Keeps `hit` on the triangle at `index` for lane `l` where it is nearer than the hit so
-    /// far, or as near with a lower position; its distance.
-    #[inline(always)]
-    fn keep(&mut self, l: usize, hit: TriangleHit, index: u32) -> f32 {
+        let Some(h) = triangle.intersect(&query, shear) else {
+            return f32::INFINITY;
+        };
         let found = self.best.found[l] != 0;
-        if hit.t < self.best.t[l]
-            || (hit.t == self.best.t[l] && found && index < self.best.index[l])
-        {
-            self.best.t[l] = hit.t;
-            self.best.b1[l] = hit.b1;
-            self.best.b2[l] = hit.b2;
+        if h.t < self.best.t[l] || (h.t == self.best.t[l] && found && index < self.best.index[l]) {
+            self.best.t[l] = h.t;
+            self.best.b1[l] = h.b1;
+            self.best.b2[l] = h.b2;
             self.best.index[l] = index;
             self.best.found[l] = u32::MAX;
         }
-        hit.t
+        h.t
     }
 }
 
@@ -538,37 +519,6 @@ impl PrimitiveTest for SingleRay<'_, '_> {
         let triangle = &self.packed[position];
         self.group
             .offer(self.lane, self.ray, &self.shear, triangle, position as u32)
-    }
-
-    #[inline(always)]
-    fn nearest<K: Kernels>(&mut self, kernels: K, tmax: f32, positions: Range<usize>) -> f32 {
-        leaf::nearest::<_, _, false>(self, kernels, tmax, positions)
-    }
-
-    #[inline(always)]
-    fn any<K: Kernels>(&mut self, kernels: K, tmax: f32, positions: Range<usize>) -> bool {
-        leaf::nearest::<_, _, true>(self, kernels, tmax, positions) < tmax
-    }
-}
-
-impl LeafTest for SingleRay<'_, '_> {
-    #[inline(always)]
-    fn triangles(&self) -> &[PackedTriangle] {
-        self.packed
-    }
-
-    #[inline(always)]
-    fn leaf_ray(&mut self, _: f32) -> LeafRay {
-        LeafRay::new(self.ray, &self.shear, self.group.query_tmax(self.lane))
-    }
-
-    #[inline(always)]
-    fn take(&mut self, _: f32, position: usize, hit: TriangleHit) -> f32 {
-        if hit.t < self.group.query_tmax(self.lane) {
-            self.group.keep(self.lane, hit, position as u32)
-        } else {
-            f32::INFINITY
-        }
     }
 }
 

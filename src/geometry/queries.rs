@@ -5,15 +5,12 @@
 //! the triangle path and one without spheres never the sphere path. The queries run through
 //! [`Simd::dispatch`] at the level chosen when the geometry was built.
 
-use std::ops::Range;
 use std::time::Instant;
 
 use rayon::prelude::*;
 
 use super::accel::PrimitiveTest;
 use super::beam::spheres_in_beam;
-use super::leaf::{self, LeafRay, LeafTest};
-use super::triangle::TriangleHit;
 use super::{
     Accel, Mesh, MeshStats, PackedTriangle, PacketLanes, Ray, RayShear, SPHERE_RAYS, Sphere,
     SphereRays, Triangle, TriangleInfo, edge_insets,
@@ -566,72 +563,34 @@ struct NearestTriangle<'a> {
     best: Option<Hit>,
 }
 
-impl NearestTriangle<'_> {
-    /// The end of the interval the scalar test asks about when the nearest so far is `tmax`:
-    /// once a hit is found, one step above it, so that a triangle at the same distance is seen
-    /// too.
-    #[inline(always)]
-    fn query_tmax(&self, tmax: f32) -> f32 {
-        if self.best.is_some() {
-            tmax.next_up()
-        } else {
-            tmax
-        }
-    }
-
-    /// Keeps `hit` on the triangle at `position` if it is the nearest; its distance.
-    #[inline(always)]
-    fn keep(&mut self, position: usize, hit: TriangleHit) -> f32 {
-        if nearer_triangle(hit.t, position as u32, self.best) {
-            self.best = Some(Hit {
-                t: hit.t,
-                kind: HitKind::Triangle {
-                    index: position as u32,
-                    b1: hit.b1,
-                    b2: hit.b2,
-                },
-            });
-        }
-        hit.t
-    }
-}
-
 impl PrimitiveTest for NearestTriangle<'_> {
     #[inline(always)]
     fn distance(&mut self, tmax: f32, position: usize) -> f32 {
+        // Once a hit is found, one step above it, so that a triangle at the same distance is
+        // seen too.
         let query = Ray {
-            tmax: self.query_tmax(tmax),
+            tmax: if self.best.is_some() {
+                tmax.next_up()
+            } else {
+                tmax
+            },
             ..*self.ray
         };
         match self.packed[position].intersect(&query, &self.shear.of(self.ray)) {
-            Some(h) => self.keep(position, h),
+            Some(h) => {
+                if nearer_triangle(h.t, position as u32, self.best) {
+                    self.best = Some(Hit {
+                        t: h.t,
+                        kind: HitKind::Triangle {
+                            index: position as u32,
+                            b1: h.b1,
+                            b2: h.b2,
+                        },
+                    });
+                }
+                h.t
+            }
             None => f32::INFINITY,
-        }
-    }
-
-    #[inline(always)]
-    fn nearest<K: Kernels>(&mut self, kernels: K, tmax: f32, positions: Range<usize>) -> f32 {
-        leaf::nearest::<_, _, false>(self, kernels, tmax, positions)
-    }
-}
-
-impl LeafTest for NearestTriangle<'_> {
-    #[inline(always)]
-    fn triangles(&self) -> &[PackedTriangle] {
-        self.packed
-    }
-
-    #[inline(always)]
-    fn leaf_ray(&mut self, tmax: f32) -> LeafRay {
-        LeafRay::new(self.ray, &self.shear.of(self.ray), self.query_tmax(tmax))
-    }
-
-    #[inline(always)]
-    fn take(&mut self, tmax: f32, position: usize, hit: TriangleHit) -> f32 {
-        if hit.t < self.query_tmax(tmax) {
-            self.keep(position, hit)
-        } else {
-            f32::INFINITY
         }
     }
 }
@@ -670,28 +629,6 @@ impl PrimitiveTest for AnyTriangle<'_> {
         self.packed[position]
             .intersect(self.ray, &self.shear.of(self.ray))
             .map_or(f32::INFINITY, |h| h.t)
-    }
-
-    #[inline(always)]
-    fn any<K: Kernels>(&mut self, kernels: K, tmax: f32, positions: Range<usize>) -> bool {
-        leaf::nearest::<_, _, true>(self, kernels, tmax, positions) < tmax
-    }
-}
-
-impl LeafTest for AnyTriangle<'_> {
-    #[inline(always)]
-    fn triangles(&self) -> &[PackedTriangle] {
-        self.packed
-    }
-
-    #[inline(always)]
-    fn leaf_ray(&mut self, _: f32) -> LeafRay {
-        LeafRay::new(self.ray, &self.shear.of(self.ray), self.ray.tmax)
-    }
-
-    #[inline(always)]
-    fn take(&mut self, _: f32, _: usize, hit: TriangleHit) -> f32 {
-        hit.t
     }
 }
 

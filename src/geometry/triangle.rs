@@ -159,12 +159,6 @@ impl From<&PackedTriangle> for Triangle {
 }
 
 impl PackedTriangle {
-    /// Its rows: the three vertices' x, y and z (the fourth lane is padding).
-    #[inline(always)]
-    pub fn rows(&self) -> [Vec3A; 3] {
-        [self.x, self.y, self.z]
-    }
-
     /// The watertight test of [`Triangle::intersect`]. Every lane computes what the scalar
     /// formulation computes, in the same order and without fused operations, so the edge
     /// functions are bit for bit those of the paper and a shared edge is judged identically by

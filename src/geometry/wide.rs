@@ -358,10 +358,12 @@ pub(super) fn closest_below<K: Kernels>(
             continue;
         }
         if child & LEAF != 0 {
-            let t = test.nearest(kernels, query.tmax, positions(child, offset));
-            if t < query.tmax {
-                query.tmax = t;
-                found = true;
+            for k in leaf_primitives(child) {
+                let t = test.distance(query.tmax, offset + k);
+                if t < query.tmax {
+                    query.tmax = t;
+                    found = true;
+                }
             }
             next = stack.pop();
             continue;
@@ -457,7 +459,7 @@ pub(super) fn any_below<K: Kernels>(
     let mut next = stack.pop();
     while let Some(child) = next {
         if child & LEAF != 0 {
-            if test.any(kernels, query.tmax, positions(child, offset)) {
+            if any_in_leaf(child, &query, offset, test) {
                 return true;
             }
             next = stack.pop();
@@ -475,7 +477,7 @@ pub(super) fn any_below<K: Kernels>(
             let child = node.child[c];
             if child & LEAF == 0 {
                 inner |= 1 << c;
-            } else if test.any(kernels, query.tmax, positions(child, offset)) {
+            } else if any_in_leaf(child, &query, offset, test) {
                 return true;
             }
         }
@@ -484,12 +486,16 @@ pub(super) fn any_below<K: Kernels>(
     false
 }
 
-/// The positions among the accel's primitives of the leaf child slot `leaf`, whose BVH's
-/// positions start at `offset`.
+/// Whether `test` reports a distance below `ray.tmax` for a primitive of the leaf child slot
+/// `leaf` (whose positions start at `offset`).
 #[inline(always)]
-fn positions(leaf: u32, offset: usize) -> std::ops::Range<usize> {
-    let local = leaf_primitives(leaf);
-    offset + local.start..offset + local.end
+fn any_in_leaf(leaf: u32, ray: &WideRay, offset: usize, test: &mut impl PrimitiveTest) -> bool {
+    for k in leaf_primitives(leaf) {
+        if test.distance(ray.tmax, offset + k) < ray.tmax {
+            return true;
+        }
+    }
+    false
 }
 
 #[cfg(test)]

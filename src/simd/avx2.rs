@@ -18,8 +18,8 @@ use glam::Vec3;
 
 use super::{from_lanes, to_lanes};
 use crate::geometry::{
-    BoxPlanes, LANES, LaneHits, LaneRays, LaneTriangleRays, Lanes, LeafHits, LeafRay,
-    PackedTriangle, SurfaceLanes, SurfacePoints, WideNode, WideRay,
+    BoxPlanes, LANES, LaneHits, LaneRays, LaneTriangleRays, Lanes, SurfaceLanes, SurfacePoints,
+    WideNode, WideRay,
 };
 use crate::shade::{PointLanes, TowardsLanes};
 
@@ -200,83 +200,6 @@ pub(super) unsafe fn lanes_triangle_avx2(
             store_u32(&mut best.found, _mm256_or_ps(found, take));
         }
         _mm256_movemask_ps(_mm256_and_ps(any_zero, lane)) as u32
-    }
-}
-
-/// [`crate::geometry::leaf_triangles_portable`] in AVX2 registers: the triangles' rows
-/// transposed into lanes, the missing ones (past `triangles.len()`) copies of the last.
-#[inline(always)]
-pub(super) unsafe fn leaf_triangles_avx2(ray: &LeafRay, triangles: &[PackedTriangle]) -> LeafHits {
-    let count = triangles.len().min(8);
-    assert!(count > 0);
-    let lanes = (1u32 << count) - 1;
-    // SAFETY: the caller proves the CPU has AVX2 (see the module).
-    unsafe {
-        let row = |k: usize, axis: usize| __m128::from(triangles[k.min(count - 1)].rows()[axis]);
-        let zero = _mm256_setzero_ps();
-        // Vertices by axis and vertex, triangle k in lane k: each 128-bit half is a 4 × 4
-        // transposition of four triangles' rows (a, b, c, padding).
-        let mut vertices = [[zero; 3]; 3];
-        for (axis, planes) in vertices.iter_mut().enumerate() {
-            let pair = |k: usize| _mm256_set_m128(row(k + 4, axis), row(k, axis));
-            let low = _mm256_unpacklo_ps(pair(0), pair(1));
-            let high = _mm256_unpackhi_ps(pair(0), pair(1));
-            let low2 = _mm256_unpacklo_ps(pair(2), pair(3));
-            let high2 = _mm256_unpackhi_ps(pair(2), pair(3));
-            planes[0] = _mm256_shuffle_ps::<0x44>(low, low2);
-            planes[1] = _mm256_shuffle_ps::<0xee>(low, low2);
-            planes[2] = _mm256_shuffle_ps::<0x44>(high, high2);
-        }
-        let mut p = [[zero; 3]; 3];
-        for axis in 0..3 {
-            let o = _mm256_set1_ps(ray.origin[axis]);
-            for v in 0..3 {
-                p[axis][v] = _mm256_sub_ps(vertices[axis][v], o);
-            }
-        }
-        let sheared = |r: usize, v: usize| {
-            let c = |axis: usize| _mm256_set1_ps(ray.rows[r][axis]);
-            _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(c(0), p[0][v]), _mm256_mul_ps(c(1), p[1][v])),
-                _mm256_mul_ps(c(2), p[2][v]),
-            )
-        };
-        let xs = [sheared(0, 0), sheared(0, 1), sheared(0, 2)];
-        let ys = [sheared(1, 0), sheared(1, 1), sheared(1, 2)];
-        let edge = |a: usize, b: usize| {
-            _mm256_sub_ps(_mm256_mul_ps(xs[a], ys[b]), _mm256_mul_ps(ys[a], xs[b]))
-        };
-        let (u, v, w) = (edge(2, 1), edge(0, 2), edge(1, 0));
-        let eq = |a| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, zero);
-        let lt = |a| _mm256_cmp_ps::<_CMP_LT_OQ>(a, zero);
-        let gt = |a| _mm256_cmp_ps::<_CMP_GT_OQ>(a, zero);
-        let any_zero = _mm256_or_ps(_mm256_or_ps(eq(u), eq(v)), eq(w));
-        let any_negative = _mm256_or_ps(_mm256_or_ps(lt(u), lt(v)), lt(w));
-        let any_positive = _mm256_or_ps(_mm256_or_ps(gt(u), gt(v)), gt(w));
-        let det = _mm256_add_ps(_mm256_add_ps(u, v), w);
-        let zs = [sheared(2, 0), sheared(2, 1), sheared(2, 2)];
-        let t_scaled = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(u, zs[0]), _mm256_mul_ps(v, zs[1])),
-            _mm256_mul_ps(w, zs[2]),
-        );
-        let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), det);
-        let t = _mm256_mul_ps(t_scaled, inv_det);
-        let rejected = _mm256_or_ps(
-            _mm256_or_ps(any_zero, _mm256_and_ps(any_negative, any_positive)),
-            eq(det),
-        );
-        let within = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_set1_ps(ray.tmin)),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(ray.tmax)),
-        );
-        let hits = _mm256_movemask_ps(_mm256_andnot_ps(rejected, within)) as u32;
-        LeafHits {
-            t: to_lanes(t),
-            b1: to_lanes(_mm256_mul_ps(v, inv_det)),
-            b2: to_lanes(_mm256_mul_ps(w, inv_det)),
-            hits: hits & lanes,
-            zeros: _mm256_movemask_ps(any_zero) as u32 & lanes,
-        }
     }
 }
 

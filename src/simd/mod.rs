@@ -48,8 +48,7 @@ mod avx512;
 use glam::Vec3;
 
 use crate::geometry::{
-    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, LeafHits, LeafRay, PackedTriangle,
-    SurfaceLanes, SurfacePoints, WideNode, WideRay,
+    BoxPlanes, LaneHits, LaneRays, LaneTriangleRays, SurfaceLanes, SurfacePoints, WideNode, WideRay,
 };
 use crate::shade::{PointLanes, TowardsLanes};
 
@@ -206,10 +205,6 @@ pub trait Kernels: Copy {
         best: &mut LaneHits,
     ) -> u32;
 
-    /// The watertight test of one ray against one to eight triangles of a leaf, one to a lane
-    /// ([`crate::geometry::leaf_triangles_portable`]).
-    fn leaf_triangles(self, ray: &LeafRay, triangles: &[PackedTriangle]) -> LeafHits;
-
     /// Points near spheres re-projected onto them, with the outward normals there
     /// ([`crate::geometry::surface_points_portable`]).
     fn surface_points(self, lanes: &SurfaceLanes) -> SurfacePoints;
@@ -265,11 +260,6 @@ impl Kernels for Portable {
         best: &mut LaneHits,
     ) -> u32 {
         crate::geometry::lanes_triangle_portable(rays, vertices, index, from, active, best)
-    }
-
-    #[inline(always)]
-    fn leaf_triangles(self, ray: &LeafRay, triangles: &[PackedTriangle]) -> LeafHits {
-        crate::geometry::leaf_triangles_portable(ray, triangles)
     }
 
     #[inline(always)]
@@ -365,12 +355,6 @@ macro_rules! x86_kernels {
             ) -> u32 {
                 // SAFETY: as for `lanes_box_hits`.
                 unsafe { $triangle(rays, vertices, index, from, active, best) }
-            }
-
-            #[inline(always)]
-            fn leaf_triangles(self, ray: &LeafRay, triangles: &[PackedTriangle]) -> LeafHits {
-                // SAFETY: as for `wide_node_hits`.
-                unsafe { avx2::leaf_triangles_avx2(ray, triangles) }
             }
 
             #[inline(always)]
