@@ -101,7 +101,8 @@ impl<P> Accel<P> {
 
 /// The wide BVH over `primitives` from obvhs's `very_fast_build` binary tree (PLOC and
 /// reinsertion), its bounds, and the primitives' order in its leaves. obvhs's slower presets
-/// built longer and gave no faster frames (measured through its CWBVH).
+/// build longer and give no faster frames, through its CWBVH and through this wide BVH alike
+/// (docs/performance.md).
 fn build_wide<P: Boundable>(primitives: &[P]) -> (WideBvh, obvhs::aabb::Aabb, Vec<u32>) {
     let params = BvhBuildParams::very_fast_build();
     let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(

@@ -6,8 +6,9 @@
 //! that size (`reference/mitsuba_render.py --time`, one light at a time, as for the
 //! speed-against-error report). `--repeat` such pairs: the verdict is the median of the pairs'
 //! ratios, which a machine whose speed drifts over the run biases less than a ratio of two
-//! medians taken minutes apart. Writes `throughput.csv` and `throughput.md` (phongrt's time
-//! over Mitsuba's: at most 1 is as fast).
+//! medians taken minutes apart. Beside the median it gives the lowest and highest of the pairs'
+//! ratios, so that a run on a noisy machine shows itself. Writes `throughput.csv` and
+//! `throughput.md` (phongrt's time over Mitsuba's: at most 1 is as fast).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -40,6 +41,10 @@ pub struct Throughput {
     pub mitsuba_seconds: f64,
     /// The median over the pairs of phongrt's time over Mitsuba's right after it.
     pub ratio: f64,
+    /// The lowest of the pairs' ratios.
+    pub ratio_low: f64,
+    /// The highest of the pairs' ratios.
+    pub ratio_high: f64,
 }
 
 /// Measures every referenced scene (or `options.scenes`); prints progress on stderr.
@@ -66,9 +71,14 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
                 ratios.push(p / m);
             }
             let (phongrt_seconds, mitsuba_seconds) = (median(phongrt), median(mitsuba));
+            let (ratio_low, ratio_high) = ratios
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &r| {
+                    (low.min(r), high.max(r))
+                });
             let ratio = median(ratios);
             eprintln!(
-                "{name} {WIDTH}x{HEIGHT} {spp} spp: phongrt {phongrt_seconds:.3} s, Mitsuba {mitsuba_seconds:.3} s, pairs' ratio {ratio:.3}"
+                "{name} {WIDTH}x{HEIGHT} {spp} spp: phongrt {phongrt_seconds:.3} s, Mitsuba {mitsuba_seconds:.3} s, pairs' ratio {ratio:.3} ({ratio_low:.3}-{ratio_high:.3})"
             );
             out.push(Throughput {
                 scene: name.clone(),
@@ -76,6 +86,8 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
                 phongrt_seconds,
                 mitsuba_seconds,
                 ratio,
+                ratio_low,
+                ratio_high,
             });
         }
     }
@@ -85,13 +97,19 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
 /// The table in Markdown.
 pub fn table(points: &[Throughput]) -> String {
     let mut out = String::from(
-        "| scene | spp | phongrt, whole process (s) | Mitsuba 3 llvm_ad_rgb, warm render (s) | phongrt ÷ Mitsuba (median of pairs) |\n|---|---|---|---|---|\n",
+        "| scene | spp | phongrt, whole process (s) | Mitsuba 3 llvm_ad_rgb, warm render (s) | phongrt ÷ Mitsuba (median of pairs) | lowest–highest pair |\n|---|---|---|---|---|---|\n",
     );
     for p in points {
         let _ = writeln!(
             out,
-            "| {} | {} | {:.3} | {:.3} | {:.2} |",
-            p.scene, p.spp, p.phongrt_seconds, p.mitsuba_seconds, p.ratio
+            "| {} | {} | {:.3} | {:.3} | {:.2} | {:.2}–{:.2} |",
+            p.scene,
+            p.spp,
+            p.phongrt_seconds,
+            p.mitsuba_seconds,
+            p.ratio,
+            p.ratio_low,
+            p.ratio_high
         );
     }
     out
@@ -100,12 +118,20 @@ pub fn table(points: &[Throughput]) -> String {
 /// Measures and writes `throughput.csv` and `throughput.md` into `dir`; returns the table.
 pub fn run(options: &ReportOptions, dir: &Path) -> Result<String, Error> {
     let points = measure(options)?;
-    let mut csv = String::from("scene,spp,phongrt_seconds,mitsuba_seconds,pair_ratio\n");
+    let mut csv = String::from(
+        "scene,spp,phongrt_seconds,mitsuba_seconds,pair_ratio,pair_ratio_low,pair_ratio_high\n",
+    );
     for p in &points {
         let _ = writeln!(
             csv,
-            "{},{},{:.6},{:.6},{:.4}",
-            p.scene, p.spp, p.phongrt_seconds, p.mitsuba_seconds, p.ratio
+            "{},{},{:.6},{:.6},{:.4},{:.4},{:.4}",
+            p.scene,
+            p.spp,
+            p.phongrt_seconds,
+            p.mitsuba_seconds,
+            p.ratio,
+            p.ratio_low,
+            p.ratio_high
         );
     }
     let write = |name: &str, text: &str| {
@@ -133,7 +159,9 @@ mod tests {
             phongrt_seconds: 1.5,
             mitsuba_seconds: 0.5,
             ratio: 2.75,
+            ratio_low: 2.5,
+            ratio_high: 3.1,
         }];
-        assert!(table(&points).contains("| s | 4 | 1.500 | 0.500 | 2.75 |"));
+        assert!(table(&points).contains("| s | 4 | 1.500 | 0.500 | 2.75 | 2.50–3.10 |"));
     }
 }
