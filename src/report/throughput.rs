@@ -47,6 +47,21 @@ pub struct Throughput {
     pub ratio_high: f64,
 }
 
+impl Throughput {
+    /// Its fields in order, seconds with `seconds` decimals and ratios with `ratios`.
+    fn cells(&self, seconds: usize, ratios: usize) -> [String; 7] {
+        [
+            self.scene.clone(),
+            self.spp.to_string(),
+            format!("{:.seconds$}", self.phongrt_seconds),
+            format!("{:.seconds$}", self.mitsuba_seconds),
+            format!("{:.ratios$}", self.ratio),
+            format!("{:.ratios$}", self.ratio_low),
+            format!("{:.ratios$}", self.ratio_high),
+        ]
+    }
+}
+
 /// Measures every referenced scene (or `options.scenes`); prints progress on stderr.
 pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
     let (root, scenes, work) = super::setting(options)?;
@@ -100,16 +115,10 @@ pub fn table(points: &[Throughput]) -> String {
         "| scene | spp | phongrt, whole process (s) | Mitsuba 3 llvm_ad_rgb, warm render (s) | phongrt ÷ Mitsuba (median of pairs) | lowest–highest pair |\n|---|---|---|---|---|---|\n",
     );
     for p in points {
+        let [scene, spp, phongrt, mitsuba, ratio, low, high] = p.cells(3, 2);
         let _ = writeln!(
             out,
-            "| {} | {} | {:.3} | {:.3} | {:.2} | {:.2}–{:.2} |",
-            p.scene,
-            p.spp,
-            p.phongrt_seconds,
-            p.mitsuba_seconds,
-            p.ratio,
-            p.ratio_low,
-            p.ratio_high
+            "| {scene} | {spp} | {phongrt} | {mitsuba} | {ratio} | {low}–{high} |"
         );
     }
     out
@@ -122,17 +131,7 @@ pub fn run(options: &ReportOptions, dir: &Path) -> Result<String, Error> {
         "scene,spp,phongrt_seconds,mitsuba_seconds,pair_ratio,pair_ratio_low,pair_ratio_high\n",
     );
     for p in &points {
-        let _ = writeln!(
-            csv,
-            "{},{},{:.6},{:.6},{:.4},{:.4},{:.4}",
-            p.scene,
-            p.spp,
-            p.phongrt_seconds,
-            p.mitsuba_seconds,
-            p.ratio,
-            p.ratio_low,
-            p.ratio_high
-        );
+        let _ = writeln!(csv, "{}", p.cells(6, 4).join(","));
     }
     let write = |name: &str, text: &str| {
         let path = dir.join(name);
@@ -163,5 +162,9 @@ mod tests {
             ratio_high: 3.1,
         }];
         assert!(table(&points).contains("| s | 4 | 1.500 | 0.500 | 2.75 | 2.50–3.10 |"));
+        assert_eq!(
+            points[0].cells(6, 4).join(","),
+            "s,4,1.500000,0.500000,2.7500,2.5000,3.1000"
+        );
     }
 }
