@@ -16,7 +16,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::timing::{Runs, time_mitsuba, time_phongrt};
-use super::{ReportOptions, internal, median};
+use super::{ReportOptions, internal, median, range};
 use crate::Error;
 use crate::export::export_mitsuba;
 use crate::scene::Scene;
@@ -86,11 +86,7 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
                 ratios.push(p / m);
             }
             let (phongrt_seconds, mitsuba_seconds) = (median(phongrt), median(mitsuba));
-            let (ratio_low, ratio_high) = ratios
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &r| {
-                    (low.min(r), high.max(r))
-                });
+            let (ratio_low, ratio_high) = range(ratios.iter().copied());
             let ratio = median(ratios);
             eprintln!(
                 "{name} {WIDTH}x{HEIGHT} {spp} spp: phongrt {phongrt_seconds:.3} s, Mitsuba {mitsuba_seconds:.3} s, pairs' ratio {ratio:.3} ({ratio_low:.3}-{ratio_high:.3})"

@@ -221,10 +221,10 @@ pub fn reflected_lanes(surfaces: &ShadingLanes, samples: &SampleLanes) -> (Point
     (out, terms & lit & samples.arriving)
 }
 
-/// `x^p` lane by lane as [`specular_power`](super::phong::specular_power) gives it, for the lanes in `used` (the others are
-/// left at 1): by repeated squaring in lanes when every used exponent is a whole number it
-/// squares for, else libm's `powf` in lanes for the fractional ones and the others lane by
-/// lane.
+/// `x^p` lane by lane as [`specular_power`](super::phong::specular_power) gives it, for the
+/// lanes in `used` (the others are left at 1): by repeated squaring in lanes when every used
+/// exponent is a whole number it squares for, else libm's `powf` in lanes for the fractional
+/// ones and the others lane by lane.
 #[inline(always)]
 // The lane index runs over several arrays at once.
 #[allow(clippy::needless_range_loop)]
