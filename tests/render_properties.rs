@@ -19,8 +19,10 @@ fn bit_identical_across_thread_counts_and_tile_sizes() {
             .flat_map(|p| p.to_array().map(f32::to_bits))
             .collect()
     };
-    // One thread with 8-pixel tiles is the baseline; all threads (None), 32-pixel tiles, and an
-    // odd thread count with 16-pixel tiles must give the same bits, adaptive and uniform.
+    // One thread with 8-pixel tiles is the baseline; all threads (None), 32-pixel tiles, an odd
+    // thread count with 16-pixel tiles, and 5-pixel tiles that cut the 8x8 blocks (so that a
+    // block's refined pixels are traced in other groups) must give the same bits, adaptive and
+    // uniform.
     for sampling in [RenderOptions::default().sampling, Sampling::Uniform] {
         let render = |threads: Option<usize>, tile: u32| {
             render_scene_with(
@@ -43,6 +45,11 @@ fn bit_identical_across_thread_counts_and_tile_sizes() {
             baseline,
             bits(&render(Some(3), 16)),
             "{sampling:?}: 3 threads, tile 16"
+        );
+        assert_eq!(
+            baseline,
+            bits(&render(Some(2), 5)),
+            "{sampling:?}: 2 threads, tile 5"
         );
     }
 }

@@ -17,7 +17,7 @@ use crate::geometry::PACKET;
 use crate::image::Image;
 use crate::simd::Kernels;
 
-use super::blocks::TileBundles;
+use super::blocks::{BLOCK, TileBundles};
 
 /// Relative spread of a refined pixel's first half of samples above which it gets the second
 /// half: `max − min > 0.5 · (max + 0.1)` in some channel, as where an edge meets a dark
@@ -288,8 +288,8 @@ pub(super) fn center_tile<K: Kernels>(
     }
 }
 
-/// Pass 2: refined pixels get stratified samples (see [`refined_pixel`]); the others keep their
-/// center sample.
+/// Pass 2: refined pixels get stratified samples (see [`refine_block`]), block by block; the
+/// others keep their center sample.
 #[inline(always)]
 pub(super) fn refine_tile<K: Kernels>(
     integrator: &Integrator<K>,
@@ -304,7 +304,12 @@ pub(super) fn refine_tile<K: Kernels>(
     let mut pixels = Vec::with_capacity(tile.pixel_count());
     let mut need = Vec::with_capacity(tile.width as usize);
     let xs = tile.x as usize..(tile.x + tile.width) as usize;
-    for y in tile.y..tile.y + tile.height {
+    let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
+    // The refined pixels of each block of the current row of blocks.
+    let first_column = tile.x / BLOCK;
+    let mut columns = vec![Vec::new(); (x_end.div_ceil(BLOCK) - first_column) as usize];
+    let mut block = RefinedBlock::default();
+    for y in tile.y..y_end {
         let local = y - pass.first_traced;
         // Rows outside those asked for were traced only for their centers.
         if pass.rows.contains(&y) {
@@ -316,49 +321,188 @@ pub(super) fn refine_tile<K: Kernels>(
         for (x, &refine) in (tile.x..).zip(&need) {
             if refine {
                 refined += 1;
-                let bundle = bundles.and_then(|b| b.at(x, y));
-                let pixel = (x, y);
-                pixels.push(refined_pixel(integrator, pixel, bundle, &mut rays, scratch));
-            } else {
-                pixels.push(centers.image.get(x, local));
+                columns[(x / BLOCK - first_column) as usize].push((x, y));
             }
+            pixels.push(centers.image.get(x, local));
+        }
+        if (y + 1) % BLOCK != 0 && y + 1 != y_end {
+            continue;
+        }
+        for column in &mut columns {
+            let Some(&(x, y)) = column.first() else {
+                continue;
+            };
+            std::mem::swap(&mut block.pixels, column);
+            let bundle = bundles.and_then(|b| b.at(x, y));
+            refine_block(integrator, &mut block, bundle, &mut rays, scratch);
+            for (&(x, y), &color) in block.pixels.iter().zip(&block.colors) {
+                pixels[((y - tile.y) * tile.width + (x - tile.x)) as usize] = color;
+            }
+            block.pixels.clear();
+            std::mem::swap(&mut block.pixels, column);
         }
     }
     TileResult::pixels(pixels, rays, refined)
 }
 
+/// The refined pixels of one block and what their samples add up to.
+#[derive(Default)]
+struct RefinedBlock {
+    /// The pixels, row by row.
+    pixels: Vec<(u32, u32)>,
+    /// Each pixel's sum of colors and their lowest and highest value, per channel.
+    sums: Vec<(Vec3, Vec3, Vec3)>,
+    /// The pixels whose first samples show a high contrast (positions in `pixels`), and their
+    /// coordinates.
+    contrast: Vec<usize>,
+    contrast_pixels: Vec<(u32, u32)>,
+    /// Each pixel's final color.
+    colors: Vec<Vec3>,
+}
+
+/// The refined pixels of a block: each the first half of its `film.samples` stratified samples
+/// (at least 2), and when they show a high contrast (some channel's spread above
+/// [`HIGH_CONTRAST`]` · (max + 0.1)`) the other half too. The samples are a prefix of each
+/// pixel's Sobol sequence either way, so both counts stay stratified. All the block's samples
+/// of one half are traced together, up to [`PACKET`] rays at a time, against the block's
+/// `bundle` where it has one: a ray's color does not depend on the rays traced with it, and a
+/// packet of one pixel's few samples costs nearly what a full one does.
+#[inline(always)]
+fn refine_block<K: Kernels>(
+    integrator: &Integrator<K>,
+    block: &mut RefinedBlock,
+    bundle: Option<&crate::geometry::Bundle>,
+    counts: &mut RayCounts,
+    scratch: &mut TileScratch,
+) {
+    let samples = integrator.scene.film.samples;
+    let first = (samples / 2).max(2).min(samples);
+    let lowest = Vec3::splat(f32::INFINITY);
+    let highest = Vec3::splat(f32::NEG_INFINITY);
+    block.sums.clear();
+    block
+        .sums
+        .resize(block.pixels.len(), (Vec3::ZERO, lowest, highest));
+    let sums = &mut block.sums;
+    scratch.sample_pixels(
+        integrator,
+        &block.pixels,
+        0..first,
+        bundle,
+        counts,
+        |k, color| {
+            let (sum, lo, hi) = &mut sums[k];
+            (*lo, *hi) = (lo.min(color), hi.max(color));
+            *sum += color;
+        },
+    );
+    block.contrast.clear();
+    block.contrast_pixels.clear();
+    for (k, &(_, lo, hi)) in block.sums.iter().enumerate() {
+        if colors_differ(lo, hi, HIGH_CONTRAST) {
+            block.contrast.push(k);
+            block.contrast_pixels.push(block.pixels[k]);
+        }
+    }
+    let (sums, contrast) = (&mut block.sums, &block.contrast);
+    let pixels = &block.contrast_pixels;
+    scratch.sample_pixels(
+        integrator,
+        pixels,
+        first..samples,
+        bundle,
+        counts,
+        |j, color| {
+            sums[contrast[j]].0 += color;
+        },
+    );
+    block.colors.clear();
+    block.colors.extend(
+        block
+            .sums
+            .iter()
+            .map(|&(sum, ..)| sum * (1.0 / first as f32)),
+    );
+    for &k in &block.contrast {
+        block.colors[k] = block.sums[k].0 * (1.0 / samples as f32);
+    }
+}
+
 impl TileScratch {
-    /// The colors of samples `indices` (at most [`PACKET`]) of `film.samples` in `pixel`: the
-    /// camera rays together (against the block's `bundle` where it has one, else as a packet),
-    /// then shaded together with their shadow rays towards each light as one packet.
+    /// The colors of samples `indices` of `film.samples` in each of `pixels` (of one block),
+    /// passed to `add` with the pixel's position in `pixels`, each pixel's in sample order:
+    /// [`PACKET`] rays at a time, their camera rays together (against the block's `bundle`
+    /// where it has one, else as a packet), then shaded together with their shadow rays
+    /// towards each light as one packet.
     #[inline(always)]
-    fn colors<K: Kernels>(
+    fn sample_pixels<K: Kernels>(
         &mut self,
         integrator: &Integrator<K>,
-        (x, y): (u32, u32),
+        pixels: &[(u32, u32)],
         indices: std::ops::Range<u32>,
         bundle: Option<&crate::geometry::Bundle>,
         counts: &mut RayCounts,
-    ) -> &[(Vec3, u32)] {
+        mut add: impl FnMut(usize, Vec3),
+    ) {
         let samples = integrator.scene.film.samples;
-        let n = indices.len();
-        let mut k = 0;
-        while k < n {
-            let mut index = [indices.start + k as u32; SAMPLE_LANES];
-            for (l, i) in index.iter_mut().enumerate() {
-                *i += l as u32;
+        let mut owners = [0usize; PACKET];
+        let mut n = 0;
+        for (k, &(x, y)) in pixels.iter().enumerate() {
+            for s in indices.clone().step_by(SAMPLE_LANES) {
+                let mut index = [s; SAMPLE_LANES];
+                for (l, i) in index.iter_mut().enumerate() {
+                    *i += l as u32;
+                }
+                let lane_rays = super::sample_rays(
+                    &integrator.camera,
+                    ([x; SAMPLE_LANES], [y; SAMPLE_LANES]),
+                    index,
+                    samples,
+                );
+                let valid = SAMPLE_LANES.min((indices.end - s) as usize);
+                let mut from = 0;
+                while from < valid {
+                    if n == PACKET {
+                        self.flush(integrator, (n, &owners), bundle, counts, &mut add);
+                        n = 0;
+                    }
+                    let take = (valid - from).min(PACKET - n);
+                    self.rays[n..n + take].copy_from_slice(&lane_rays[from..from + take]);
+                    owners[n..n + take].fill(k);
+                    (n, from) = (n + take, from + take);
+                }
             }
-            let lane_rays = super::sample_rays(
-                &integrator.camera,
-                ([x; SAMPLE_LANES], [y; SAMPLE_LANES]),
-                index,
-                samples,
-            );
-            let lanes = SAMPLE_LANES.min(n - k);
-            self.rays[k..k + lanes].copy_from_slice(&lane_rays[..lanes]);
-            k += SAMPLE_LANES;
         }
-        // A pixel's rays are as coherent as rays get: traced together.
+        if n > 0 {
+            self.flush(integrator, (n, &owners), bundle, counts, &mut add);
+        }
+    }
+
+    /// Traces the first `n` of the scratch's camera rays (rays of one block) and passes each
+    /// ray's color to `add` with its owner.
+    #[inline(always)]
+    fn flush<K: Kernels>(
+        &mut self,
+        integrator: &Integrator<K>,
+        (n, owners): (usize, &[usize; PACKET]),
+        bundle: Option<&crate::geometry::Bundle>,
+        counts: &mut RayCounts,
+        add: &mut impl FnMut(usize, Vec3),
+    ) {
+        for (i, &(color, _)) in self.trace(integrator, n, bundle, counts).iter().enumerate() {
+            add(owners[i], color);
+        }
+    }
+
+    /// The colors along the first `n` of the scratch's camera rays, rays of one block.
+    #[inline(always)]
+    fn trace<K: Kernels>(
+        &mut self,
+        integrator: &Integrator<K>,
+        n: usize,
+        bundle: Option<&crate::geometry::Bundle>,
+        counts: &mut RayCounts,
+    ) -> &[(Vec3, u32)] {
         integrator.geometry.camera_hits_with(
             integrator.kernels(),
             &self.rays[..n],
@@ -376,44 +520,6 @@ impl TileScratch {
         );
         &self.colors[..n]
     }
-}
-
-/// A refined pixel: the first half of its `film.samples` stratified samples (at least 2), and
-/// when they show a high contrast (some channel's spread above [`HIGH_CONTRAST`]` · (max +
-/// 0.1)`) the other half too. The samples are a prefix of the pixel's Sobol sequence either way,
-/// so both counts stay stratified.
-#[inline(always)]
-fn refined_pixel<K: Kernels>(
-    integrator: &Integrator<K>,
-    pixel: (u32, u32),
-    bundle: Option<&crate::geometry::Bundle>,
-    rays: &mut RayCounts,
-    scratch: &mut TileScratch,
-) -> Vec3 {
-    let samples = integrator.scene.film.samples;
-    let first = (samples / 2).max(2).min(samples);
-    let mut sum = Vec3::ZERO;
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    let mut s = 0;
-    while s < first {
-        let end = first.min(s + PACKET as u32);
-        for &(color, _) in scratch.colors(integrator, pixel, s..end, bundle, rays) {
-            (lo, hi) = (lo.min(color), hi.max(color));
-            sum += color;
-        }
-        s = end;
-    }
-    if !colors_differ(lo, hi, HIGH_CONTRAST) {
-        return sum * (1.0 / first as f32);
-    }
-    while s < samples {
-        let end = samples.min(s + PACKET as u32);
-        for &(color, _) in scratch.colors(integrator, pixel, s..end, bundle, rays) {
-            sum += color;
-        }
-        s = end;
-    }
-    sum * (1.0 / samples as f32)
 }
 
 #[cfg(test)]

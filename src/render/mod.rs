@@ -301,7 +301,7 @@ impl Integrator<'_> {
 /// What rendering a tile needs besides its own pixels, kept by each worker thread from tile to
 /// tile: made afresh, the packet lanes alone took longer to clear than a small tile's shading.
 pub(super) struct TileScratch {
-    /// A refined pixel's camera rays, their hits and colors.
+    /// A packet of refined pixels' camera rays, their hits and colors.
     rays: [Ray; PACKET],
     hits: [Option<Hit>; PACKET],
     colors: [(Vec3, u32); PACKET],
