@@ -352,9 +352,9 @@ struct RefinedBlock {
     pixels: Vec<(u32, u32)>,
     /// Each pixel's sum of colors and their lowest and highest value, per channel.
     sums: Vec<(Vec3, Vec3, Vec3)>,
-    /// The pixels whose first samples show a high contrast (positions in `pixels`), and their
-    /// coordinates.
+    /// The pixels whose first samples show a high contrast, as positions in `pixels`.
     contrast: Vec<usize>,
+    /// The same pixels' coordinates, for their second half of samples.
     contrast_pixels: Vec<(u32, u32)>,
     /// Each pixel's final color.
     colors: Vec<Vec3>,
