@@ -239,10 +239,9 @@ pub(super) fn center_tile<K: Kernels>(
     let (mut pixels, mut objects) = (vec![Vec3::ZERO; n], vec![0; n]);
     let mut border_edges = Vec::new();
     let bundles = TileBundles::new(integrator, tile);
-    let mut centers = Vec::with_capacity(n);
+    let (mut centers, mut by_block) = scratch.take_tile_buffers(n);
     // Sample 0 of 1 is the pixel's center.
     bundles.camera_rays(&integrator.camera, 0, 1, &mut centers);
-    let mut by_block = vec![(Vec3::ZERO, 0); n];
     bundles.colors(
         integrator,
         &centers,
@@ -253,6 +252,7 @@ pub(super) fn center_tile<K: Kernels>(
     for (&(color, object), &at) in by_block.iter().zip(bundles.order()) {
         (pixels[at as usize], objects[at as usize]) = (color, object);
     }
+    (scratch.tile_rays, scratch.tile_colors) = (centers, by_block);
     for (i, (x, y)) in tile.pixels().enumerate() {
         // Only pixels on the film's border have outer sides.
         if x > 0 && y > 0 && x + 1 < film.width && y + 1 < film.height {
@@ -302,13 +302,17 @@ pub(super) fn refine_tile<K: Kernels>(
     let mut rays = RayCounts::default();
     let mut refined = 0;
     let mut pixels = Vec::with_capacity(tile.pixel_count());
-    let mut need = Vec::with_capacity(tile.width as usize);
     let xs = tile.x as usize..(tile.x + tile.width) as usize;
     let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
-    // The refined pixels of each block of the current row of blocks.
     let first_column = tile.x / BLOCK;
-    let mut columns = vec![Vec::new(); (x_end.div_ceil(BLOCK) - first_column) as usize];
-    let mut block = RefinedBlock::default();
+    // Taken from the thread's scratch and put back at the end, so that their vectors keep
+    // their capacity from tile to tile instead of being allocated for each.
+    let RefineScratch {
+        mut need,
+        mut columns,
+        mut block,
+    } = std::mem::take(&mut scratch.refine);
+    columns.resize_with((x_end.div_ceil(BLOCK) - first_column) as usize, Vec::new);
     for y in tile.y..y_end {
         let local = y - pass.first_traced;
         // Rows outside those asked for were traced only for their centers.
@@ -342,7 +346,24 @@ pub(super) fn refine_tile<K: Kernels>(
             std::mem::swap(&mut block.pixels, column);
         }
     }
+    scratch.refine = RefineScratch {
+        need,
+        columns,
+        block,
+    };
     TileResult::pixels(pixels, rays, refined)
+}
+
+/// What [`refine_tile`] works in, kept by the thread from tile to tile.
+#[derive(Default)]
+pub(super) struct RefineScratch {
+    /// Which pixels of the current row are refined.
+    need: Vec<bool>,
+    /// The refined pixels of each block of the current row of blocks (each emptied once its
+    /// block is traced).
+    columns: Vec<Vec<(u32, u32)>>,
+    /// The block being traced.
+    block: RefinedBlock,
 }
 
 /// The refined pixels of one block and what their samples add up to.

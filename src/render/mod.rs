@@ -309,9 +309,24 @@ pub(super) struct TileScratch {
     shading: BlockShading,
     /// A packet's lanes.
     lanes: PacketLanes,
+    /// Refinement's per-tile lists.
+    refine: adaptive::RefineScratch,
+    /// A tile's camera rays of one sample index, in block order, and their colors.
+    tile_rays: Vec<Ray>,
+    tile_colors: Vec<(Vec3, u32)>,
 }
 
 impl TileScratch {
+    /// The tile's ray and color buffers, out of the scratch until they are put back: empty
+    /// rays and `n` cleared colors.
+    #[inline(always)]
+    fn take_tile_buffers(&mut self, n: usize) -> (Vec<Ray>, Vec<(Vec3, u32)>) {
+        let mut colors = std::mem::take(&mut self.tile_colors);
+        colors.clear();
+        colors.resize(n, (Vec3::ZERO, 0));
+        (std::mem::take(&mut self.tile_rays), colors)
+    }
+
     fn new() -> Self {
         Self {
             rays: [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET],
@@ -319,6 +334,9 @@ impl TileScratch {
             colors: [(Vec3::ZERO, 0); PACKET],
             shading: BlockShading::default(),
             lanes: PacketLanes::default(),
+            refine: adaptive::RefineScratch::default(),
+            tile_rays: Vec::new(),
+            tile_colors: Vec::new(),
         }
     }
 }
@@ -360,8 +378,8 @@ fn uniform_tile<K: Kernels>(
     let n = tile.pixel_count();
     let bundles = TileBundles::new(integrator, tile);
     let mut sums = vec![Vec3::ZERO; n];
-    let mut rays = Vec::with_capacity(n);
-    let mut colors = vec![(Vec3::ZERO, 0); n];
+    // Locals while the tile is traced, which the compiler keeps in registers.
+    let (mut rays, mut colors) = scratch.take_tile_buffers(n);
     for s in 0..samples {
         bundles.camera_rays(&integrator.camera, s, samples, &mut rays);
         bundles.colors(
@@ -375,6 +393,7 @@ fn uniform_tile<K: Kernels>(
             sums[i] += colors[i].0;
         }
     }
+    (scratch.tile_rays, scratch.tile_colors) = (rays, colors);
     let scale = 1.0 / samples as f32;
     let mut pixels = vec![Vec3::ZERO; n];
     for (sum, &at) in sums.iter().zip(bundles.order()) {

@@ -89,7 +89,7 @@ pub fn measure(options: &ReportOptions) -> Result<Vec<Throughput>, Error> {
             let (ratio_low, ratio_high) = range(ratios.iter().copied());
             let ratio = median(ratios);
             eprintln!(
-                "{name} {WIDTH}x{HEIGHT} {spp} spp: phongrt {phongrt_seconds:.3} s, Mitsuba {mitsuba_seconds:.3} s, pairs' ratio {ratio:.3} ({ratio_low:.3}-{ratio_high:.3})"
+                "{name} {WIDTH}x{HEIGHT} {spp} spp: phongrt {phongrt_seconds:.3} s, Mitsuba {mitsuba_seconds:.3} s, pairs' ratio {ratio:.3} ({ratio_low:.3}–{ratio_high:.3})"
             );
             out.push(Throughput {
                 scene: name.clone(),
