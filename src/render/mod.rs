@@ -378,7 +378,8 @@ fn uniform_tile<K: Kernels>(
     let n = tile.pixel_count();
     let bundles = TileBundles::new(integrator, tile);
     let mut sums = vec![Vec3::ZERO; n];
-    // Locals while the tile is traced, which the compiler keeps in registers.
+    // Moved out for the tile: borrowed in place, the loops reread each vector's pointer and
+    // length through the scratch.
     let (mut rays, mut colors) = scratch.take_tile_buffers(n);
     for s in 0..samples {
         bundles.camera_rays(&integrator.camera, s, samples, &mut rays);
