@@ -318,7 +318,8 @@ pub(super) struct TileScratch {
 
 impl TileScratch {
     /// The tile's ray and color buffers, out of the scratch until they are put back: empty
-    /// rays and `n` cleared colors.
+    /// rays and `n` cleared colors. Moved out rather than borrowed in place, where the tile's
+    /// loops reread each vector's pointer and length through the scratch.
     #[inline(always)]
     fn take_tile_buffers(&mut self, n: usize) -> (Vec<Ray>, Vec<(Vec3, u32)>) {
         let mut colors = std::mem::take(&mut self.tile_colors);
@@ -378,8 +379,6 @@ fn uniform_tile<K: Kernels>(
     let n = tile.pixel_count();
     let bundles = TileBundles::new(integrator, tile);
     let mut sums = vec![Vec3::ZERO; n];
-    // Moved out for the tile: borrowed in place, the loops reread each vector's pointer and
-    // length through the scratch.
     let (mut rays, mut colors) = scratch.take_tile_buffers(n);
     for s in 0..samples {
         bundles.camera_rays(&integrator.camera, s, samples, &mut rays);
