@@ -9,7 +9,8 @@
 //! that passes is tested against the rays that entered the node, a group of sixteen at a time
 //! (one register or two), each lane with the single-ray slab test's own arithmetic, and entered
 //! with the rays that hit it. A leaf tests each of its triangles against all those rays at once,
-//! each lane with the watertight test's arithmetic. A subtree whose rays are few or scattered
+//! each lane with the watertight test's arithmetic; shadow rays test the leaves a node lets
+//! them enter before any of its inner children. A subtree whose rays are few or scattered
 //! over the registers of rays (see [`scattered`]) is traversed by them one by one. The group
 //! tests are [`Kernels`]: AVX-512 and AVX2 in `crate::simd`, and here portable loops that
 //! compute the same bits.
@@ -682,23 +683,42 @@ impl<'a, A: Answer> Packet<'a, A> {
         out
     }
 
+    /// Traces the rays in `mask` through `child` where no node test of the packet is needed:
+    /// one by one where they are [`scattered`], or against the triangles of a leaf. Returns
+    /// whether it did (or no ray is left to trace); otherwise `child` is a node for the packet.
+    #[inline(always)]
+    fn alone_or_leaf<K: Kernels>(
+        &mut self,
+        kernels: K,
+        bvh: &WideBvh,
+        child: u32,
+        mask: u64,
+        offset: usize,
+    ) -> bool {
+        let mask = if A::ANY { mask & self.live } else { mask };
+        if mask == 0 {
+            return true;
+        }
+        if scattered::<K>(mask) {
+            self.single_rays(kernels, bvh, child, mask, offset);
+            return true;
+        }
+        if child & LEAF != 0 {
+            self.leaf(kernels, child, mask, offset);
+            return true;
+        }
+        false
+    }
+
     /// The rays in `mask` traverse `bvh` (whose leaves start at `offset`).
     #[inline(always)]
     fn traverse<K: Kernels>(&mut self, kernels: K, bvh: &WideBvh, mask: u64, offset: usize) {
         let mut stack = Stack::new((0u32, mask));
         while let Some((child, mask)) = stack.pop() {
+            if self.alone_or_leaf(kernels, bvh, child, mask, offset) {
+                continue;
+            }
             let mask = if A::ANY { mask & self.live } else { mask };
-            if mask == 0 {
-                continue;
-            }
-            if scattered::<K>(mask) {
-                self.single_rays(kernels, bvh, child, mask, offset);
-                continue;
-            }
-            if child & LEAF != 0 {
-                self.leaf(kernels, child, mask, offset);
-                continue;
-            }
             let node = &bvh.nodes[child as usize];
             let (candidates, keys) = match &self.bounds {
                 Some(bounds) => bounds.children(node, self.negative, self.farthest::<K>(mask)),
@@ -719,6 +739,17 @@ impl<'a, A: Answer> Packet<'a, A> {
                     }
                     let hit = self.groups[g].child_hits(kernels, node, c, self.negative, from);
                     masks[c] |= ((hit & active) as u64) << (r * K::RAY_LANES);
+                }
+            }
+            if A::ANY {
+                // Leaves entered are tested at once, as in the single-ray any-hit traversal:
+                // the answers do not depend on the order, and rays that retire here skip the
+                // inner children.
+                for c in 0..8 {
+                    if masks[c] != 0 && node.child[c] & LEAF != 0 {
+                        self.alone_or_leaf(kernels, bvh, node.child[c], masks[c], offset);
+                        masks[c] = 0;
+                    }
                 }
             }
             // The children entered, farthest first, so that the nearest is on top.
