@@ -745,10 +745,10 @@ impl<'a, A: Answer> Packet<'a, A> {
                 // Leaves entered are tested at once, as in the single-ray any-hit traversal:
                 // the answers do not depend on the order, and rays that retire here skip the
                 // inner children.
-                for c in 0..8 {
-                    if masks[c] != 0 && node.child[c] & LEAF != 0 {
-                        self.alone_or_leaf(kernels, bvh, node.child[c], masks[c], offset);
-                        masks[c] = 0;
+                for (mask, &child) in masks.iter_mut().zip(&node.child) {
+                    if *mask != 0 && child & LEAF != 0 {
+                        self.alone_or_leaf(kernels, bvh, child, *mask, offset);
+                        *mask = 0;
                     }
                 }
             }
