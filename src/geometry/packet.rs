@@ -684,8 +684,8 @@ impl<'a, A: Answer> Packet<'a, A> {
     }
 
     /// Traces the rays in `mask` through `child` where no node test of the packet is needed:
-    /// one by one where they are [`scattered`], or against the triangles of a leaf. Returns
-    /// whether it did (or no ray is left to trace); otherwise `child` is a node for the packet.
+    /// one by one where they are [`scattered`], or against the triangles of a leaf. Otherwise
+    /// `child` is a node for the packet, and the rays of `mask` still looking are returned.
     #[inline(always)]
     fn alone_or_leaf<K: Kernels>(
         &mut self,
@@ -694,20 +694,20 @@ impl<'a, A: Answer> Packet<'a, A> {
         child: u32,
         mask: u64,
         offset: usize,
-    ) -> bool {
+    ) -> Option<u64> {
         let mask = if A::ANY { mask & self.live } else { mask };
         if mask == 0 {
-            return true;
+            return None;
         }
         if scattered::<K>(mask) {
             self.single_rays(kernels, bvh, child, mask, offset);
-            return true;
+            return None;
         }
         if child & LEAF != 0 {
             self.leaf(kernels, child, mask, offset);
-            return true;
+            return None;
         }
-        false
+        Some(mask)
     }
 
     /// The rays in `mask` traverse `bvh` (whose leaves start at `offset`).
@@ -715,10 +715,9 @@ impl<'a, A: Answer> Packet<'a, A> {
     fn traverse<K: Kernels>(&mut self, kernels: K, bvh: &WideBvh, mask: u64, offset: usize) {
         let mut stack = Stack::new((0u32, mask));
         while let Some((child, mask)) = stack.pop() {
-            if self.alone_or_leaf(kernels, bvh, child, mask, offset) {
+            let Some(mask) = self.alone_or_leaf(kernels, bvh, child, mask, offset) else {
                 continue;
-            }
-            let mask = if A::ANY { mask & self.live } else { mask };
+            };
             let node = &bvh.nodes[child as usize];
             let (candidates, keys) = match &self.bounds {
                 Some(bounds) => bounds.children(node, self.negative, self.farthest::<K>(mask)),
