@@ -953,24 +953,42 @@ impl<K: Kernels> Integrator<'_, K> {
         })
     }
 
-    /// The texture coordinates of `hit` and, when `tangents` is set, the tangents ∂p/∂u, ∂p/∂v
-    /// there (zero otherwise); `outward` is a sphere hit's outward unit normal (triangle hits
-    /// do not read it).
+    /// The texture coordinates of `hit` when `uv` is set and the tangents ∂p/∂u, ∂p/∂v there
+    /// when `tangents` is (zero otherwise); `outward` is a sphere hit's outward unit normal
+    /// (triangle hits do not read it).
     #[inline(always)]
-    fn parameterization(&self, hit: Hit, outward: Vec3, tangents: bool) -> (glam::Vec2, [Vec3; 2]) {
+    fn parameterization(
+        &self,
+        hit: Hit,
+        outward: Vec3,
+        uv: bool,
+        tangents: bool,
+    ) -> (glam::Vec2, [Vec3; 2]) {
         match hit.kind {
-            HitKind::Sphere(_) if !tangents => (sphere_uv(outward), [Vec3::ZERO; 2]),
-            HitKind::Sphere(index) => {
-                sphere_uv_and_tangents(outward, self.geometry.sphere(index).radius)
-            }
+            HitKind::Sphere(index) => (
+                if uv {
+                    sphere_uv(outward)
+                } else {
+                    glam::Vec2::ZERO
+                },
+                if tangents {
+                    sphere_tangents(outward, self.geometry.sphere(index).radius)
+                } else {
+                    [Vec3::ZERO; 2]
+                },
+            ),
             HitKind::Triangle { index, b1, b2 } => {
                 let (triangle, info) = self.geometry.triangle(index);
                 let mesh = &self.scene.meshes[info.mesh as usize];
-                let uv = mesh.face_uvs(info.face as usize);
-                let [w0, w1, w2] = barycentric_weights(b1, b2);
-                let at = w0 * uv[0] + w1 * uv[1] + w2 * uv[2];
+                let uvs = mesh.face_uvs(info.face as usize);
+                let at = if uv {
+                    let [w0, w1, w2] = barycentric_weights(b1, b2);
+                    w0 * uvs[0] + w1 * uvs[1] + w2 * uvs[2]
+                } else {
+                    glam::Vec2::ZERO
+                };
                 if tangents {
-                    (at, triangle_tangents(triangle.vertices, uv))
+                    (at, triangle_tangents(triangle.vertices, uvs))
                 } else {
                     (at, [Vec3::ZERO; 2])
                 }
@@ -989,10 +1007,11 @@ impl<K: Kernels> Integrator<'_, K> {
         hit: Hit,
         outward: Vec3,
     ) -> (Material, Vec3, Option<Vec3>) {
-        // Only a bump map and an anisotropic lobe read the tangents.
+        // Only textures and a bump map read the coordinates (a sphere's take an arc tangent
+        // and an arc cosine), only a bump map and an anisotropic lobe the tangents.
         let maps = &surface.material.maps;
         let tangents = maps.bump.is_some() || maps.exponent_v.is_some();
-        let (uv, tangents) = self.parameterization(hit, outward, tangents);
+        let (uv, tangents) = self.parameterization(hit, outward, maps.reads_uv(), tangents);
         self.kernels.apart(TexturedAt {
             material: surface.material,
             textures: &self.scene.textures,
@@ -1220,26 +1239,22 @@ fn triangle_tangents(vertices: [Vec3; 3], uvs: [glam::Vec2; 3]) -> [Vec3; 2] {
     [(d2.y * e1 - d1.y * e2) / det, (d1.x * e2 - d2.x * e1) / det]
 }
 
-/// [`sphere_uv`] and the tangents ∂p/∂u, ∂p/∂v of a sphere of `radius` at outward unit normal
-/// `n`: with n = (cos φ sin θ, cos θ, −sin φ sin θ), u = φ/2π and v = 1 − θ/π, ∂p/∂φ =
-/// r·(n_z, 0, −n_x) and ∂p/∂θ = r·(n_x n_y / sin θ, −sin θ, n_z n_y / sin θ), sin θ = |(n_x, n_z)|.
-/// Zero at the poles, where the parameterization has no tangents.
+/// The tangents ∂p/∂u, ∂p/∂v of a sphere of `radius` at outward unit normal `n`, for the
+/// parameterization of [`sphere_uv`]: with n = (cos φ sin θ, cos θ, −sin φ sin θ), u = φ/2π and
+/// v = 1 − θ/π, ∂p/∂φ = r·(n_z, 0, −n_x) and ∂p/∂θ = r·(n_x n_y / sin θ, −sin θ, n_z n_y / sin θ),
+/// sin θ = |(n_x, n_z)|. Zero at the poles, where the parameterization has no tangents.
 #[inline(always)]
-fn sphere_uv_and_tangents(n: Vec3, radius: f32) -> (glam::Vec2, [Vec3; 2]) {
-    let uv = sphere_uv(n);
+fn sphere_tangents(n: Vec3, radius: f32) -> [Vec3; 2] {
     let sin_theta = glam::Vec2::new(n.x, n.z).length();
     if sin_theta == 0.0 {
-        return (uv, [Vec3::ZERO; 2]);
+        return [Vec3::ZERO; 2];
     }
     let dp_dphi = radius * Vec3::new(n.z, 0.0, -n.x);
     let dp_dtheta = radius * Vec3::new(n.x * n.y / sin_theta, -sin_theta, n.z * n.y / sin_theta);
-    (
-        uv,
-        [
-            std::f32::consts::TAU * dp_dphi,
-            -std::f32::consts::PI * dp_dtheta,
-        ],
-    )
+    [
+        std::f32::consts::TAU * dp_dphi,
+        -std::f32::consts::PI * dp_dtheta,
+    ]
 }
 
 #[cfg(test)]
@@ -1248,6 +1263,42 @@ mod tests {
     use crate::PreparedScene;
     use crate::geometry::PACKET;
     use crate::simd::Simd;
+
+    /// The sphere's texture coordinates invert its parameterization p(u, v) = r·(cos φ sin θ,
+    /// cos θ, −sin φ sin θ), φ = 2πu, θ = π(1 − v), and its tangents are that map's central
+    /// differences (in f64, against the f32 closed forms).
+    #[test]
+    fn sphere_coordinates_and_tangents_match_the_parameterization() {
+        let radius = 1.7_f64;
+        let p = |u: f64, v: f64| {
+            let (phi, theta) = (std::f64::consts::TAU * u, std::f64::consts::PI * (1.0 - v));
+            [
+                radius * phi.cos() * theta.sin(),
+                radius * theta.cos(),
+                -radius * phi.sin() * theta.sin(),
+            ]
+        };
+        for (u, v) in [(0.1, 0.3), (0.45, 0.8), (0.7, 0.55), (0.93, 0.12)] {
+            let [x, y, z] = p(u, v);
+            let n = Vec3::new(x as f32, y as f32, z as f32) / radius as f32;
+            let uv = sphere_uv(n);
+            assert!(
+                (uv.x as f64 - u).abs() < 1e-5 && (uv.y as f64 - v).abs() < 1e-5,
+                "{uv}"
+            );
+            let tangents = sphere_tangents(n, radius as f32);
+            let h = 1e-6;
+            let (u_plus, u_minus) = (p(u + h, v), p(u - h, v));
+            let (v_plus, v_minus) = (p(u, v + h), p(u, v - h));
+            for k in 0..3 {
+                let dp_du = (u_plus[k] - u_minus[k]) / (2.0 * h);
+                let dp_dv = (v_plus[k] - v_minus[k]) / (2.0 * h);
+                assert!((tangents[0][k] as f64 - dp_du).abs() < 1e-4, "{k}");
+                assert!((tangents[1][k] as f64 - dp_dv).abs() < 1e-4, "{k}");
+            }
+        }
+        assert_eq!(sphere_tangents(Vec3::Y, 2.0), [Vec3::ZERO; 2]);
+    }
 
     /// The blocks of a 64 × 48 view of `scene`, every ray shaded alone ([`Integrator::color_of`])
     /// and each block's shaded together ([`Integrator::block_colors`]), at every instruction set

@@ -87,15 +87,18 @@ pub struct ColorMaps {
 }
 
 impl ColorMaps {
-    /// Whether any color is a texture or there is a bump map (and so hits need texture
-    /// coordinates).
+    /// Whether anything depends on the parameterization: a texture, a bump map or an
+    /// anisotropic exponent.
     #[inline(always)]
     pub fn any(&self) -> bool {
-        self.ka.is_some()
-            || self.kd.is_some()
-            || self.ks.is_some()
-            || self.bump.is_some()
-            || self.exponent_v.is_some()
+        self.reads_uv() || self.exponent_v.is_some()
+    }
+
+    /// Whether a texture or the bump map is looked up, and so hits need their texture
+    /// coordinates (an anisotropic lobe needs only the tangents).
+    #[inline(always)]
+    pub fn reads_uv(&self) -> bool {
+        self.ka.is_some() || self.kd.is_some() || self.ks.is_some() || self.bump.is_some()
     }
 }
 
