@@ -13,8 +13,9 @@ use crate::geometry::{
 };
 use crate::scene::Scene;
 use crate::shade::{
-    Light, LightSample, LightTerm, Material, POINT_LANES, PointLanes, SampleLanes, ShadingLanes,
-    ShadingTerms, ShadingVertex, TowardsLanes, reflected_lanes, shade_gouraud_terms, shade_terms,
+    ColorMaps, Light, LightSample, LightTerm, Material, POINT_LANES, PointLanes, SampleLanes,
+    ShadingLanes, ShadingTerms, ShadingVertex, TowardsLanes, reflected_lanes, shade_gouraud_terms,
+    shade_terms,
 };
 use crate::simd::{Kernels, Portable, SimdWork};
 
@@ -953,17 +954,21 @@ impl<K: Kernels> Integrator<'_, K> {
         })
     }
 
-    /// The texture coordinates of `hit` when `uv` is set and the tangents ∂p/∂u, ∂p/∂v there
-    /// when `tangents` is (zero otherwise); `outward` is a sphere hit's outward unit normal
-    /// (triangle hits do not read it).
+    /// What of `hit`'s parameterization `maps` read: its texture coordinates (for textures and
+    /// a bump map) and its tangents ∂p/∂u (for a bump map and an anisotropic lobe) and ∂p/∂v
+    /// (for a bump map), each zero where it is not read; `outward` is a sphere hit's outward
+    /// unit normal (triangle hits do not read it). A sphere's coordinates take an arc tangent
+    /// and an arc cosine, and its ∂p/∂v a square root and two divisions.
     #[inline(always)]
     fn parameterization(
         &self,
         hit: Hit,
         outward: Vec3,
-        uv: bool,
-        tangents: bool,
+        maps: &ColorMaps,
     ) -> (glam::Vec2, [Vec3; 2]) {
+        let uv = maps.reads_uv();
+        let along_v = maps.bump.is_some();
+        let tangents = along_v || maps.exponent_v.is_some();
         match hit.kind {
             HitKind::Sphere(index) => (
                 if uv {
@@ -972,7 +977,8 @@ impl<K: Kernels> Integrator<'_, K> {
                     glam::Vec2::ZERO
                 },
                 if tangents {
-                    sphere_tangents(outward, self.geometry.sphere(index).radius)
+                    let radius = self.geometry.sphere(index).radius;
+                    sphere_tangents(outward, radius, along_v)
                 } else {
                     [Vec3::ZERO; 2]
                 },
@@ -1007,11 +1013,7 @@ impl<K: Kernels> Integrator<'_, K> {
         hit: Hit,
         outward: Vec3,
     ) -> (Material, Vec3, Option<Vec3>) {
-        // Only textures and a bump map read the coordinates (a sphere's take an arc tangent
-        // and an arc cosine), only a bump map and an anisotropic lobe the tangents.
-        let maps = &surface.material.maps;
-        let tangents = maps.bump.is_some() || maps.exponent_v.is_some();
-        let (uv, tangents) = self.parameterization(hit, outward, maps.reads_uv(), tangents);
+        let (uv, tangents) = self.parameterization(hit, outward, &surface.material.maps);
         self.kernels.apart(TexturedAt {
             material: surface.material,
             textures: &self.scene.textures,
@@ -1242,19 +1244,25 @@ fn triangle_tangents(vertices: [Vec3; 3], uvs: [glam::Vec2; 3]) -> [Vec3; 2] {
 /// The tangents ∂p/∂u, ∂p/∂v of a sphere of `radius` at outward unit normal `n`, for the
 /// parameterization of [`sphere_uv`]: with n = (cos φ sin θ, cos θ, −sin φ sin θ), u = φ/2π and
 /// v = 1 − θ/π, ∂p/∂φ = r·(n_z, 0, −n_x) and ∂p/∂θ = r·(n_x n_y / sin θ, −sin θ, n_z n_y / sin θ),
-/// sin θ = |(n_x, n_z)|. Zero at the poles, where the parameterization has no tangents.
+/// sin θ = |(n_x, n_z)|. Zero at the poles, where the parameterization has no tangents; ∂p/∂v
+/// is left zero unless `along_v` is set (an anisotropic lobe reads only ∂p/∂u).
 #[inline(always)]
-fn sphere_tangents(n: Vec3, radius: f32) -> [Vec3; 2] {
-    let sin_theta = glam::Vec2::new(n.x, n.z).length();
-    if sin_theta == 0.0 {
+fn sphere_tangents(n: Vec3, radius: f32, along_v: bool) -> [Vec3; 2] {
+    // `Vec2::length`'s square, which is zero exactly where the length is.
+    let sin_theta_squared = n.x * n.x + n.z * n.z;
+    if sin_theta_squared == 0.0 {
         return [Vec3::ZERO; 2];
     }
     let dp_dphi = radius * Vec3::new(n.z, 0.0, -n.x);
-    let dp_dtheta = radius * Vec3::new(n.x * n.y / sin_theta, -sin_theta, n.z * n.y / sin_theta);
-    [
-        std::f32::consts::TAU * dp_dphi,
-        -std::f32::consts::PI * dp_dtheta,
-    ]
+    let dp_dv = if along_v {
+        let sin_theta = sin_theta_squared.sqrt();
+        let dp_dtheta =
+            radius * Vec3::new(n.x * n.y / sin_theta, -sin_theta, n.z * n.y / sin_theta);
+        -std::f32::consts::PI * dp_dtheta
+    } else {
+        Vec3::ZERO
+    };
+    [std::f32::consts::TAU * dp_dphi, dp_dv]
 }
 
 #[cfg(test)]
@@ -1286,7 +1294,7 @@ mod tests {
                 (uv.x as f64 - u).abs() < 1e-5 && (uv.y as f64 - v).abs() < 1e-5,
                 "{uv}"
             );
-            let tangents = sphere_tangents(n, radius as f32);
+            let tangents = sphere_tangents(n, radius as f32, true);
             let h = 1e-6;
             let (u_plus, u_minus) = (p(u + h, v), p(u - h, v));
             let (v_plus, v_minus) = (p(u, v + h), p(u, v - h));
@@ -1297,7 +1305,10 @@ mod tests {
                 assert!((tangents[1][k] as f64 - dp_dv).abs() < 1e-4, "{k}");
             }
         }
-        assert_eq!(sphere_tangents(Vec3::Y, 2.0), [Vec3::ZERO; 2]);
+        let n = Vec3::new(0.6, 0.0, -0.8);
+        let u_only = sphere_tangents(n, 2.0, false);
+        assert_eq!(u_only, [sphere_tangents(n, 2.0, true)[0], Vec3::ZERO]);
+        assert_eq!(sphere_tangents(Vec3::Y, 2.0, true), [Vec3::ZERO; 2]);
     }
 
     /// The blocks of a 64 × 48 view of `scene`, every ray shaded alone ([`Integrator::color_of`])
