@@ -1183,8 +1183,9 @@ fn sphere_uv(n: Vec3) -> glam::Vec2 {
 }
 
 /// [`Material::textured`] at `uv`, the shading normal `normal` perturbed by the material's
-/// bump map if it has one (`tangents` are ∂p/∂u and ∂p/∂v there), and for anisotropic
-/// materials the unit u tangent perpendicular to that normal. Run out of line through
+/// bump map if it has one (`tangents` are ∂p/∂u and ∂p/∂v there, as far as the material reads
+/// them: see [`Integrator::parameterization`]), and for anisotropic materials the unit u
+/// tangent perpendicular to that normal. Run out of line through
 /// [`Kernels::apart`], so that the code of scenes without textures stays small (texture lookups
 /// cost far more than the call) while the lookups are still compiled for the level.
 struct TexturedAt<'a> {
