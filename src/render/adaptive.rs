@@ -12,7 +12,7 @@ use glam::Vec3;
 
 use super::sampler::SAMPLE_LANES;
 use super::tiles::{Runner, Tile};
-use super::{Integrator, RayCounts, RenderError, TileResult, TileScratch};
+use super::{Integrator, RayCounts, RenderError, TilePass, TileResult, TileScratch};
 use crate::geometry::PACKET;
 use crate::image::Image;
 use crate::simd::Kernels;
@@ -48,7 +48,7 @@ pub(super) fn render(
     let width = integrator.scene.film.width;
     let threshold = pass.threshold;
     let mut first = runner.run(tiles, |_, tile| {
-        integrator.dispatch(tile, super::Pass::Centers { threshold })
+        integrator.dispatch(tile, CenterPass { threshold })
     })?;
     // The second pass reuses the first's bundles, tile by tile.
     let bundles: Vec<Option<TileBundles>> = first.iter_mut().map(|r| r.bundles.take()).collect();
@@ -69,7 +69,7 @@ pub(super) fn render(
         border_edges: &border_edges,
     };
     runner.run(tiles, |index, tile| {
-        let refine = super::Pass::Refine {
+        let refine = RefinePass {
             pass,
             centers: &centers,
             bundles: bundles[index].as_ref(),
@@ -224,10 +224,53 @@ pub fn colors_differ(a: Vec3, b: Vec3, threshold: f32) -> bool {
         .any()
 }
 
+/// Pass 1: pixel centers, objects and border probes ([`center_tile`]).
+struct CenterPass {
+    threshold: f32,
+}
+
+impl TilePass for CenterPass {
+    #[inline(always)]
+    fn render<K: Kernels>(
+        self,
+        integrator: &Integrator<K>,
+        tile: &Tile,
+        scratch: &mut TileScratch,
+    ) -> TileResult {
+        center_tile(integrator, tile, self.threshold, scratch)
+    }
+}
+
+/// Pass 2: refinement where the first pass saw edges ([`refine_tile`]).
+struct RefinePass<'a> {
+    pass: &'a Pass,
+    centers: &'a Centers<'a>,
+    bundles: Option<&'a TileBundles>,
+}
+
+impl TilePass for RefinePass<'_> {
+    #[inline(always)]
+    fn render<K: Kernels>(
+        self,
+        integrator: &Integrator<K>,
+        tile: &Tile,
+        scratch: &mut TileScratch,
+    ) -> TileResult {
+        refine_tile(
+            integrator,
+            tile,
+            self.pass,
+            self.centers,
+            self.bundles,
+            scratch,
+        )
+    }
+}
+
 /// Pass 1: one sample at each pixel center and the object it hit, and for border pixels a probe
 /// at the middle of each outer side.
 #[inline(always)]
-pub(super) fn center_tile<K: Kernels>(
+fn center_tile<K: Kernels>(
     integrator: &Integrator<K>,
     tile: &Tile,
     threshold: f32,
@@ -291,7 +334,7 @@ pub(super) fn center_tile<K: Kernels>(
 /// Pass 2: refined pixels get stratified samples (see [`refine_block`]), block by block; the
 /// others keep their center sample.
 #[inline(always)]
-pub(super) fn refine_tile<K: Kernels>(
+fn refine_tile<K: Kernels>(
     integrator: &Integrator<K>,
     tile: &Tile,
     pass: &Pass,

@@ -192,7 +192,7 @@ pub fn render(
             // film's worth of fresh pages for the kernel to clear.
             let pasted = std::sync::Mutex::new(&mut image);
             runner.run(&tiles, |_, tile| {
-                let mut result = integrator.dispatch(tile, Pass::Uniform);
+                let mut result = integrator.dispatch(tile, UniformPass);
                 let pixels = std::mem::take(&mut result.pixels);
                 let mut image = pasted.lock().unwrap_or_else(|e| e.into_inner());
                 tile.paste(&mut image, traced.start, &pixels);
@@ -253,41 +253,44 @@ impl TileResult {
     }
 }
 
-/// Which pass a tile is rendered for.
-enum Pass<'a> {
-    /// `film.samples` uniform samples per pixel.
-    Uniform,
-    /// Adaptive pass 1: pixel centers, objects and border probes.
-    Centers { threshold: f32 },
-    /// Adaptive pass 2: refinement where the first pass saw edges.
-    Refine {
-        pass: &'a adaptive::Pass,
-        centers: &'a adaptive::Centers<'a>,
-        bundles: Option<&'a TileBundles>,
-    },
+/// A pass over the tiles: what it does to one tile, with the kernels of the level it runs at.
+/// [`Integrator::dispatch`] compiles each pass into a function of its own at each level: the
+/// three passes inlined into one function per level took LLVM twice as long to optimize.
+trait TilePass {
+    /// Renders `tile`.
+    fn render<K: Kernels>(
+        self,
+        integrator: &Integrator<K>,
+        tile: &Tile,
+        scratch: &mut TileScratch,
+    ) -> TileResult;
+}
+
+/// `film.samples` uniform samples per pixel.
+struct UniformPass;
+
+impl TilePass for UniformPass {
+    #[inline(always)]
+    fn render<K: Kernels>(
+        self,
+        integrator: &Integrator<K>,
+        tile: &Tile,
+        scratch: &mut TileScratch,
+    ) -> TileResult {
+        uniform_tile(integrator, tile, scratch)
+    }
 }
 
 impl Integrator<'_> {
     /// Renders `tile` for `pass` at the geometry's instruction set level.
-    fn dispatch(&self, tile: &Tile, pass: Pass) -> TileResult {
-        struct Work<'a>(&'a Integrator<'a>, &'a Tile, Pass<'a>, &'a mut TileScratch);
-        impl SimdWork for Work<'_> {
+    fn dispatch<P: TilePass>(&self, tile: &Tile, pass: P) -> TileResult {
+        struct Work<'a, P>(&'a Integrator<'a>, &'a Tile, P, &'a mut TileScratch);
+        impl<P: TilePass> SimdWork for Work<'_, P> {
             type Output = TileResult;
             #[inline(always)]
             fn run<K: Kernels>(self, kernels: K) -> TileResult {
                 let Work(integrator, tile, pass, scratch) = self;
-                let integrator = integrator.with_kernels(kernels);
-                match pass {
-                    Pass::Uniform => uniform_tile(&integrator, tile, scratch),
-                    Pass::Centers { threshold } => {
-                        adaptive::center_tile(&integrator, tile, threshold, scratch)
-                    }
-                    Pass::Refine {
-                        pass,
-                        centers,
-                        bundles,
-                    } => adaptive::refine_tile(&integrator, tile, pass, centers, bundles, scratch),
-                }
+                pass.render(&integrator.with_kernels(kernels), tile, scratch)
             }
         }
         let simd = self.geometry.simd();

@@ -3,14 +3,14 @@
 //! version in `crate::geometry`.
 //!
 //! They are `#[inline(always)]` functions without `#[target_feature]` (which would forbid
-//! forced inlining): each is inlined into a function compiled for AVX2 (`run_avx2` or
-//! `run_avx512`), where the intrinsics compile to single instructions. A `#[target_feature]`
+//! forced inlining): each is inlined into a function compiled for AVX2 or AVX-512 (`run_avx2` or
+//! `run_avx512_groups`), where the intrinsics compile to single instructions. A `#[target_feature]`
 //! function of their size was left out of line in the tile loop, a call per node.
 //!
 //! # Safety
 //!
 //! Each may be called only on a CPU with AVX2: its callers are the kernels of [`super::Avx2`]
-//! and [`super::Avx512`], whose values exist only on such CPUs.
+//! and [`super::Avx512Groups`], whose values exist only on such CPUs.
 
 use std::arch::x86_64::*;
 

@@ -10,11 +10,13 @@
 //! compiled for it too. Every kernel has a portable version, compiled on every platform, and each
 //! level's kernels compute exactly the same bits, so images never depend on the CPU.
 //!
-//! The AVX-512 level runs the AVX2 level's code, compiled for x86-64-v3, except the packet
+//! The AVX-512 level runs the AVX2 level's functions, compiled for x86-64-v3, except the packet
 //! traversals that test a group of rays against a box or triangle: [`Kernels::groups`] runs
 //! those in functions compiled for x86-64-v4 whose group tests take sixteen rays in one register
 //! (`avx512.rs`). The rest stays compiled for AVX2 because LLVM left the sphere tests' lane
-//! loops scalar under AVX-512, which made the sphere scenes slower (docs/performance.md).
+//! loops scalar under AVX-512, which made the sphere scenes slower (docs/performance.md); and
+//! because it is the same code, it is compiled once for both levels, whose [`Avx2`] kernels
+//! choose the group traversals at run time.
 //!
 //! Code reaches a level's function only by being inlined into it; anything compiled apart (a
 //! closure the optimizer keeps out of line, an iterator adaptor such as `Iterator::any` or
@@ -34,9 +36,9 @@
 //! those features, so Rust makes such calls `unsafe` from code compiled without them. A [`Simd`]
 //! holds a level only after [`Level::is_supported`] asked the CPU for every feature that level's
 //! functions enable, and its field is private, so no other code can make one that claims more. The
-//! kernel tokens ([`Avx2`], [`Avx512`], [`Avx512Groups`]) have private fields too and are only
-//! made by `dispatch` after that check, or from a token of the same level: holding one proves
-//! the CPU has the features its kernels use.
+//! kernel tokens ([`Avx2`], [`Avx512Groups`]) have private fields too and are only made by
+//! `dispatch` after that check, or from a token of the same level: holding one proves the CPU
+//! has the features its kernels use.
 
 #![allow(unsafe_code)]
 
@@ -152,10 +154,11 @@ impl Simd {
             Level::Portable => work.run(Portable),
             #[cfg(target_arch = "x86_64")]
             // SAFETY: a Simd holds Avx2 only when the CPU has every feature run_avx2 enables.
-            Level::Avx2 => unsafe { x86::run_avx2(work) },
+            Level::Avx2 => unsafe { x86::run_avx2(Avx2::new(false), work) },
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: likewise for Avx512 and run_avx512.
-            Level::Avx512 => unsafe { x86::run_avx512(work) },
+            // SAFETY: likewise, and it holds Avx512 only when the CPU has AVX-512 too, which
+            // is what `Avx2::new(true)` asks of its caller.
+            Level::Avx512 => unsafe { x86::run_avx2(Avx2::new(true), work) },
             #[cfg(not(target_arch = "x86_64"))]
             Level::Avx2 | Level::Avx512 => work.run(Portable),
         }
@@ -297,35 +300,74 @@ fn run_portable<W: SimdWork>(work: W) -> W::Output {
     work.run(Portable)
 }
 
-/// The AVX2 kernels; a value exists only on a CPU with [`Level::Avx2`].
+/// The kernels of the AVX2 level, and of the AVX-512 level outside [`Kernels::groups`]: a value
+/// exists only on a CPU with [`Level::Avx2`], and one whose `groups` run sixteen rays to a
+/// register ([`Avx512Groups`]) only on a CPU with [`Level::Avx512`].
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx2 {
-    _proof: (),
+    /// Whether [`Kernels::groups`] runs its work with [`Avx512Groups`].
+    wide_groups: bool,
 }
 
-/// The AVX-512 level's kernels outside [`Kernels::groups`]: the AVX2 ones (the group tests
-/// run sixteen to a register only inside it, with [`Avx512Groups`]). A value exists only on a
-/// CPU with [`Level::Avx512`], which includes everything [`Level::Avx2`] has.
 #[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy, Debug)]
-pub struct Avx512 {
-    _proof: (),
+impl Avx2 {
+    /// The kernels, with the AVX-512 group traversals when `wide_groups`. Safety: the CPU has
+    /// what [`Level::Avx2`] needs, and what [`Level::Avx512`] needs when `wide_groups`.
+    #[inline(always)]
+    unsafe fn new(wide_groups: bool) -> Avx2 {
+        Avx2 { wide_groups }
+    }
+
+    /// [`Kernels::groups`]: with [`Avx512Groups`] in their own function when the CPU has
+    /// AVX-512, else where they are.
+    #[inline(always)]
+    fn run_groups<W: SimdWork>(self, work: W) -> W::Output {
+        if self.wide_groups {
+            // SAFETY: an Avx2 with wide groups exists only on a CPU with what
+            // run_avx512_groups enables (see `Avx2::new`).
+            unsafe { x86::run_avx512_groups(work) }
+        } else {
+            work.run(self)
+        }
+    }
+
+    /// The kernels [`Kernels::apart`] runs with.
+    #[inline(always)]
+    fn outside_groups(self) -> Avx2 {
+        self
+    }
 }
 
-/// The AVX-512 kernels inside [`Kernels::groups`]: [`Avx512`]'s, with group tests of sixteen
-/// rays inlined into code compiled for AVX-512 (their [`Kernels::apart`] runs with
-/// [`Avx512`]'s). A value exists only on a CPU with [`Level::Avx512`].
+/// The AVX-512 kernels inside [`Kernels::groups`]: [`Avx2`]'s, with group tests of sixteen
+/// rays inlined into code compiled for AVX-512 (their [`Kernels::apart`] runs with the
+/// [`Avx2`] kernels of the AVX-512 level). A value exists only on a CPU with [`Level::Avx512`].
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512Groups {
     _proof: (),
 }
 
+#[cfg(target_arch = "x86_64")]
+impl Avx512Groups {
+    /// Runs its work in place, already inside the AVX-512 function.
+    #[inline(always)]
+    fn run_groups<W: SimdWork>(self, work: W) -> W::Output {
+        work.run(self)
+    }
+
+    /// The kernels [`Kernels::apart`] runs with: the AVX-512 level's outside the groups.
+    #[inline(always)]
+    fn outside_groups(self) -> Avx2 {
+        // SAFETY: an Avx512Groups exists only on a CPU with AVX-512 (see the type).
+        unsafe { Avx2::new(true) }
+    }
+}
+
 /// Both x86 levels use the AVX2 node test (AVX-512 has nothing to add to an 8-wide test of one
 /// ray) and the AVX2 shading kernels; AVX-512 tests a group of rays in one register.
 macro_rules! x86_kernels {
-    ($($level:ty: $run:ident, $groups:path, $ray_lanes:literal, $box_hits:path, $triangle:path;)*) => {$(
+    ($($level:ty: $ray_lanes:literal, $box_hits:path, $triangle:path;)*) => {$(
         #[cfg(target_arch = "x86_64")]
         impl Kernels for $level {
             const RAY_LANES: usize = $ray_lanes;
@@ -382,22 +424,20 @@ macro_rules! x86_kernels {
 
             #[inline(always)]
             fn groups<W: SimdWork>(self, work: W) -> W::Output {
-                $groups(self, work)
+                self.run_groups(work)
             }
 
             #[inline(always)]
             fn apart<W: SimdWork>(self, work: W) -> W::Output {
-                // SAFETY: as for `wide_node_hits`; the function enables this level's features.
-                unsafe { x86::$run(work) }
+                // SAFETY: as for `wide_node_hits`; the function enables the AVX2 features.
+                unsafe { x86::run_avx2(self.outside_groups(), work) }
             }
         }
     )*};
 }
 x86_kernels!(
-    Avx2: run_avx2, x86::in_place, 8, avx2::lanes_box_hits_avx2, avx2::lanes_triangle_avx2;
-    Avx512: run_avx512, x86::groups_avx512, 8, avx2::lanes_box_hits_avx2, avx2::lanes_triangle_avx2;
-    Avx512Groups: run_avx512, x86::in_place, 16,
-        avx512::lanes_box_hits_avx512, avx512::lanes_triangle_avx512;
+    Avx2: 8, avx2::lanes_box_hits_avx2, avx2::lanes_triangle_avx2;
+    Avx512Groups: 16, avx512::lanes_box_hits_avx512, avx512::lanes_triangle_avx512;
 );
 
 /// The eight lanes of an AVX register as an array.
@@ -418,7 +458,7 @@ pub(crate) fn from_lanes(lanes: [f32; 8]) -> std::arch::x86_64::__m256 {
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Avx2, Avx512, Avx512Groups, Kernels, SimdWork};
+    use super::{Avx2, Avx512Groups, SimdWork};
 
     /// Whether the CPU reports every one of the features.
     macro_rules! detected {
@@ -435,26 +475,15 @@ mod x86 {
         detected!("avx512f", "avx512vl", "avx512bw", "avx512dq", "avx512cd")
     }
 
-    /// `work` compiled for x86-64-v3. Caller: the CPU has what [`has_avx2`] checks. Never
-    /// inlined, so that each work is one function however many callers it has.
+    /// `work` compiled for x86-64-v3 with `kernels`: at the AVX2 level, and at the AVX-512
+    /// level outside the packet traversals ([`run_avx512_groups`]), whose sphere tests' lane
+    /// loops compiled for AVX-512 ran slower (docs/performance.md). Caller: the CPU has what
+    /// [`has_avx2`] checks (which an [`Avx2`] proves). Never inlined, so that each work is one
+    /// function however many callers it has.
     #[inline(never)]
     #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2")]
-    pub unsafe fn run_avx2<W: SimdWork>(work: W) -> W::Output {
-        work.run(Avx2 { _proof: () })
-    }
-
-    /// `work` with `kernels`, where it is: [`Kernels::groups`] of the levels whose group tests
-    /// inline anywhere.
-    #[inline(always)]
-    pub fn in_place<K: Kernels, W: SimdWork>(kernels: K, work: W) -> W::Output {
+    pub unsafe fn run_avx2<W: SimdWork>(kernels: Avx2, work: W) -> W::Output {
         work.run(kernels)
-    }
-
-    /// [`Kernels::groups`] at the AVX-512 level.
-    #[inline(always)]
-    pub fn groups_avx512<W: SimdWork>(_: Avx512, work: W) -> W::Output {
-        // SAFETY: an Avx512 exists only on a CPU with what run_avx512_groups enables.
-        unsafe { run_avx512_groups(work) }
     }
 
     /// `work` compiled for x86-64-v4, with the AVX-512 group tests inlined: the packet
@@ -465,16 +494,6 @@ mod x86 {
     )]
     pub unsafe fn run_avx512_groups<W: SimdWork>(work: W) -> W::Output {
         work.run(Avx512Groups { _proof: () })
-    }
-
-    /// `work` compiled for x86-64-v3 with the AVX-512 kernels: the tile loop, whose sphere
-    /// tests' lane loops compiled for AVX-512 ran slower (docs/performance.md); the packet
-    /// traversals in it run compiled for AVX-512 ([`run_avx512_groups`]). Caller: the CPU has
-    /// what [`has_avx2`] and [`has_avx512`] check. Never inlined, as [`run_avx2`].
-    #[inline(never)]
-    #[target_feature(enable = "avx2,avx,fma,bmi1,bmi2,lzcnt,popcnt,sse4.2")]
-    pub unsafe fn run_avx512<W: SimdWork>(work: W) -> W::Output {
-        work.run(Avx512 { _proof: () })
     }
 }
 
