@@ -988,8 +988,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 let mesh = &self.scene.meshes[info.mesh as usize];
                 let uvs = mesh.face_uvs(info.face as usize);
                 let at = if uv {
-                    let [w0, w1, w2] = barycentric_weights(b1, b2);
-                    w0 * uvs[0] + w1 * uvs[1] + w2 * uvs[2]
+                    interpolated(uvs, barycentric_weights(b1, b2))
                 } else {
                     glam::Vec2::ZERO
                 };
@@ -1149,10 +1148,15 @@ fn signed_normals(mesh: &crate::geometry::Mesh, face: u32, sign: f32) -> [Vec3; 
     [sign * a, sign * b, sign * c]
 }
 
-/// The vertex `normals` interpolated with `weights` (not normalized).
+/// Values at a triangle's vertices (normals or texture coordinates) interpolated with
+/// `weights`; normals come out not normalized.
 #[inline(always)]
-fn interpolated(normals: [Vec3; 3], weights: [f32; 3]) -> Vec3 {
-    weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2]
+fn interpolated<T>(values: [T; 3], weights: [f32; 3]) -> T
+where
+    T: Copy + std::ops::Add<Output = T>,
+    f32: std::ops::Mul<T, Output = T>,
+{
+    weights[0] * values[0] + weights[1] * values[1] + weights[2] * values[2]
 }
 
 /// The BVH position of the triangle `hit` met, if it met one.
