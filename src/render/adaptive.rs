@@ -13,7 +13,7 @@ use glam::Vec3;
 use super::sampler::SAMPLE_LANES;
 use super::tiles::{Runner, Tile};
 use super::{Integrator, RayCounts, RenderError, TilePass, TileResult, TileScratch};
-use crate::geometry::PACKET;
+use crate::geometry::{PACKET, Ray};
 use crate::image::Image;
 use crate::simd::Kernels;
 
@@ -447,39 +447,35 @@ fn refine_block<K: Kernels>(
     block
         .sums
         .resize(block.pixels.len(), (Vec3::ZERO, lowest, highest));
-    let sums = &mut block.sums;
-    scratch.sample_pixels(
-        integrator,
-        &block.pixels,
-        0..first,
-        bundle,
-        counts,
-        |k, color| {
-            let (sum, lo, hi) = &mut sums[k];
-            (*lo, *hi) = (lo.min(color), hi.max(color));
-            *sum += color;
-        },
-    );
-    block.contrast.clear();
-    block.contrast_pixels.clear();
-    for (k, &(_, lo, hi)) in block.sums.iter().enumerate() {
-        if colors_differ(lo, hi, HIGH_CONTRAST) {
-            block.contrast.push(k);
-            block.contrast_pixels.push(block.pixels[k]);
+    // One call of `sample_pixels` for both halves, so that the tracing and shading it inlines
+    // are compiled into the refinement pass once, not once per half.
+    for second in [false, true] {
+        let (sums, contrast) = (&mut block.sums, &block.contrast);
+        let (pixels, indices) = match second {
+            false => (&block.pixels, 0..first),
+            true => (&block.contrast_pixels, first..samples),
+        };
+        scratch.sample_pixels(integrator, pixels, indices, bundle, counts, |k, color| {
+            if second {
+                sums[contrast[k]].0 += color;
+            } else {
+                let (sum, lo, hi) = &mut sums[k];
+                (*lo, *hi) = (lo.min(color), hi.max(color));
+                *sum += color;
+            }
+        });
+        if second {
+            break;
+        }
+        block.contrast.clear();
+        block.contrast_pixels.clear();
+        for (k, &(_, lo, hi)) in block.sums.iter().enumerate() {
+            if colors_differ(lo, hi, HIGH_CONTRAST) {
+                block.contrast.push(k);
+                block.contrast_pixels.push(block.pixels[k]);
+            }
         }
     }
-    let (sums, contrast) = (&mut block.sums, &block.contrast);
-    let pixels = &block.contrast_pixels;
-    scratch.sample_pixels(
-        integrator,
-        pixels,
-        first..samples,
-        bundle,
-        counts,
-        |j, color| {
-            sums[contrast[j]].0 += color;
-        },
-    );
     block.colors.clear();
     block.colors.extend(
         block
@@ -510,51 +506,50 @@ impl TileScratch {
     ) {
         let samples = integrator.scene.film.samples;
         let mut owners = [0usize; PACKET];
-        let mut n = 0;
-        for (k, &(x, y)) in pixels.iter().enumerate() {
-            for s in indices.clone().step_by(SAMPLE_LANES) {
-                let mut index = [s; SAMPLE_LANES];
-                for (l, i) in index.iter_mut().enumerate() {
-                    *i += l as u32;
-                }
-                let lane_rays = super::sample_rays(
-                    &integrator.camera,
-                    ([x; SAMPLE_LANES], [y; SAMPLE_LANES]),
-                    index,
-                    samples,
-                );
-                let valid = SAMPLE_LANES.min((indices.end - s) as usize);
-                let mut from = 0;
-                while from < valid {
-                    if n == PACKET {
-                        self.flush(integrator, (n, &owners), bundle, counts, &mut add);
-                        n = 0;
+        // The next pixel and first sample index of a group of SAMPLE_LANES samples, and the
+        // group's rays from `from` not yet in a packet (`valid` of them are samples).
+        let (mut k, mut s) = (0, indices.start);
+        let mut lane_rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); SAMPLE_LANES];
+        let (mut owner, mut from, mut valid) = (0, 0, 0);
+        // Packets filled in the samples' order and traced at one place, so that the tracing
+        // and shading are inlined here once.
+        loop {
+            let mut n = 0;
+            while n < PACKET {
+                if from == valid {
+                    if k == pixels.len() || indices.is_empty() {
+                        break;
                     }
-                    let take = (valid - from).min(PACKET - n);
-                    self.rays[n..n + take].copy_from_slice(&lane_rays[from..from + take]);
-                    owners[n..n + take].fill(k);
-                    (n, from) = (n + take, from + take);
+                    let (x, y) = pixels[k];
+                    let mut index = [s; SAMPLE_LANES];
+                    for (l, i) in index.iter_mut().enumerate() {
+                        *i += l as u32;
+                    }
+                    lane_rays = super::sample_rays(
+                        &integrator.camera,
+                        ([x; SAMPLE_LANES], [y; SAMPLE_LANES]),
+                        index,
+                        samples,
+                    );
+                    (owner, from) = (k, 0);
+                    valid = SAMPLE_LANES.min((indices.end - s) as usize);
+                    s += SAMPLE_LANES as u32;
+                    if s >= indices.end {
+                        (k, s) = (k + 1, indices.start);
+                    }
+                    continue;
                 }
+                let take = (valid - from).min(PACKET - n);
+                self.rays[n..n + take].copy_from_slice(&lane_rays[from..from + take]);
+                owners[n..n + take].fill(owner);
+                (n, from) = (n + take, from + take);
             }
-        }
-        if n > 0 {
-            self.flush(integrator, (n, &owners), bundle, counts, &mut add);
-        }
-    }
-
-    /// Traces the first `n` of the scratch's camera rays (rays of one block) and passes each
-    /// ray's color to `add` with its owner.
-    #[inline(always)]
-    fn flush<K: Kernels>(
-        &mut self,
-        integrator: &Integrator<K>,
-        (n, owners): (usize, &[usize; PACKET]),
-        bundle: Option<&crate::geometry::Bundle>,
-        counts: &mut RayCounts,
-        add: &mut impl FnMut(usize, Vec3),
-    ) {
-        for (i, &(color, _)) in self.trace(integrator, n, bundle, counts).iter().enumerate() {
-            add(owners[i], color);
+            if n == 0 {
+                break;
+            }
+            for (i, &(color, _)) in self.trace(integrator, n, bundle, counts).iter().enumerate() {
+                add(owners[i], color);
+            }
         }
     }
 
