@@ -164,12 +164,35 @@ impl HitTerms for Now<'_> {
 }
 
 /// One light's terms of a block's rays, in ray order, waiting for their shadow rays: one packet.
-#[derive(Default)]
+/// Arrays of a block's size with a count, since a block has at most one term per light and
+/// ray, rather than vectors whose every push checks their capacity.
 struct LightTerms {
+    /// How many terms there are.
+    len: usize,
     /// Each term's ray (its position in the block) and contribution.
-    terms: Vec<(u32, Vec3)>,
+    terms: [(u32, Vec3); crate::geometry::PACKET],
     /// Each term's shadow ray.
-    shadows: Vec<Ray>,
+    shadows: [Ray; crate::geometry::PACKET],
+}
+
+impl Default for LightTerms {
+    fn default() -> Self {
+        Self {
+            len: 0,
+            terms: [(0, Vec3::ZERO); crate::geometry::PACKET],
+            shadows: [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); crate::geometry::PACKET],
+        }
+    }
+}
+
+impl LightTerms {
+    /// Adds the term `contribution` of the block's ray `ray`, seen along `shadow`.
+    #[inline(always)]
+    fn push(&mut self, ray: u32, contribution: Vec3, shadow: Ray) {
+        self.terms[self.len] = (ray, contribution);
+        self.shadows[self.len] = shadow;
+        self.len += 1;
+    }
 }
 
 /// What shading a block needs besides its rays, kept from block to block so that it allocates
@@ -209,11 +232,11 @@ impl HitTerms for Later<'_> {
 
     #[inline(always)]
     fn light<K: Kernels>(&mut self, _: &Integrator<K>, surface: &Surface, term: LightTerm) {
-        let light = &mut self.lights[term.light];
-        light.terms.push((self.ray as u32, term.contribution));
-        light
-            .shadows
-            .push(surface.shadow.ray(term.direction, term.distance));
+        self.lights[term.light].push(
+            self.ray as u32,
+            term.contribution,
+            surface.shadow.ray(term.direction, term.distance),
+        );
     }
 
     #[inline(always)]
@@ -465,8 +488,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 .lights
                 .resize_with(self.scene.lights.len(), LightTerms::default);
             for light in &mut shading.lights {
-                light.terms.clear();
-                light.shadows.clear();
+                light.len = 0;
             }
         }
         for start in (0..rays.len()).step_by(POINT_LANES) {
@@ -506,15 +528,15 @@ impl<K: Kernels> Integrator<'_, K> {
         // onto their rays.
         let mut occluded = [false; crate::geometry::PACKET];
         for light in &shading.lights {
-            let n = light.shadows.len();
+            let n = light.len;
             counts.shadow += n as u64;
             self.geometry.packet_occluded_with(
                 self.kernels,
-                &light.shadows,
+                &light.shadows[..n],
                 &mut occluded[..n],
                 lanes,
             );
-            for (&blocked, &(ray, contribution)) in occluded[..n].iter().zip(&light.terms) {
+            for (&blocked, &(ray, contribution)) in occluded[..n].iter().zip(&light.terms[..n]) {
                 if !blocked {
                     colors[ray as usize].0 += contribution;
                 }
@@ -606,10 +628,12 @@ impl<K: Kernels> Integrator<'_, K> {
                 if (terms >> l) & 1 == 0 {
                     continue;
                 }
-                list.terms
-                    .push(((group.start + l) as u32, lane(&contributions, l)));
                 let (origin, direction) = (lane(&origins, l), lane(&samples.direction, l));
-                list.shadows.push(Ray::new(origin, direction, tmax[l]));
+                list.push(
+                    (group.start + l) as u32,
+                    lane(&contributions, l),
+                    Ray::new(origin, direction, tmax[l]),
+                );
             }
         }
         true
