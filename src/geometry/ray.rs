@@ -18,6 +18,14 @@ pub struct Ray {
 }
 
 impl Ray {
+    /// A ray that meets nothing (an empty interval), for buffers of rays before they are filled.
+    pub const UNUSED: Ray = Ray {
+        origin: Vec3::ZERO,
+        direction: Vec3::Z,
+        tmin: 0.0,
+        tmax: 0.0,
+    };
+
     /// A ray from `origin` along the unit vector `direction` up to `tmax`.
     #[inline(always)]
     pub fn new(origin: Vec3, direction: Vec3, tmax: f32) -> Self {

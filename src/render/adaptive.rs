@@ -464,15 +464,14 @@ fn refine_block<K: Kernels>(
                 *sum += color;
             }
         });
-        if second {
-            break;
-        }
-        block.contrast.clear();
-        block.contrast_pixels.clear();
-        for (k, &(_, lo, hi)) in block.sums.iter().enumerate() {
-            if colors_differ(lo, hi, HIGH_CONTRAST) {
-                block.contrast.push(k);
-                block.contrast_pixels.push(block.pixels[k]);
+        if !second {
+            block.contrast.clear();
+            block.contrast_pixels.clear();
+            for (k, &(_, lo, hi)) in block.sums.iter().enumerate() {
+                if colors_differ(lo, hi, HIGH_CONTRAST) {
+                    block.contrast.push(k);
+                    block.contrast_pixels.push(block.pixels[k]);
+                }
             }
         }
     }
@@ -504,12 +503,15 @@ impl TileScratch {
         counts: &mut RayCounts,
         mut add: impl FnMut(usize, Vec3),
     ) {
+        if indices.is_empty() {
+            return;
+        }
         let samples = integrator.scene.film.samples;
         let mut owners = [0usize; PACKET];
         // The next pixel and first sample index of a group of SAMPLE_LANES samples, and the
         // group's rays from `from` not yet in a packet (`valid` of them are samples).
         let (mut k, mut s) = (0, indices.start);
-        let mut lane_rays = [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); SAMPLE_LANES];
+        let mut lane_rays = [Ray::UNUSED; SAMPLE_LANES];
         let (mut owner, mut from, mut valid) = (0, 0, 0);
         // Packets filled in the samples' order and traced at one place, so that the tracing
         // and shading are inlined here once.
@@ -517,7 +519,7 @@ impl TileScratch {
             let mut n = 0;
             while n < PACKET {
                 if from == valid {
-                    if k == pixels.len() || indices.is_empty() {
+                    if k == pixels.len() {
                         break;
                     }
                     let (x, y) = pixels[k];

@@ -180,7 +180,7 @@ impl Default for LightTerms {
         Self {
             len: 0,
             terms: [(0, Vec3::ZERO); crate::geometry::PACKET],
-            shadows: [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); crate::geometry::PACKET],
+            shadows: [Ray::UNUSED; crate::geometry::PACKET],
         }
     }
 }

@@ -333,7 +333,7 @@ impl TileScratch {
 
     fn new() -> Self {
         Self {
-            rays: [Ray::new(Vec3::ZERO, Vec3::Z, 0.0); PACKET],
+            rays: [Ray::UNUSED; PACKET],
             hits: [None; PACKET],
             colors: [(Vec3::ZERO, 0); PACKET],
             shading: BlockShading::default(),
