@@ -69,15 +69,24 @@ impl ShadingLanes {
     ) {
         self.set(l, normal, view, material);
         if let Some(lobe) = Anisotropic::of(material, normal, tangent) {
-            let across = lobe.normal.cross(lobe.tangent);
-            for axis in 0..3 {
-                self.tangent[axis][l] = lobe.tangent[axis];
-                self.across[axis][l] = across[axis];
-            }
             self.exponent[l] = lobe.pu;
-            self.exponent_v[l] = lobe.pv;
-            self.anisotropic |= 1 << l;
+            self.orient(l, lobe.tangent, lobe.pv);
         }
+    }
+
+    /// Gives lane `l`, already [`set`](ShadingLanes::set) with its exponent along the u
+    /// direction, an anisotropic lobe with unit `tangent` (that u direction) and exponent `pv`
+    /// across it, as [`ShadingLanes::set_oriented`] does.
+    #[inline(always)]
+    pub fn orient(&mut self, l: usize, tangent: Vec3, pv: f32) {
+        let normal = Vec3::new(self.normal[0][l], self.normal[1][l], self.normal[2][l]);
+        let across = normal.cross(tangent);
+        for axis in 0..3 {
+            self.tangent[axis][l] = tangent[axis];
+            self.across[axis][l] = across[axis];
+        }
+        self.exponent_v[l] = pv;
+        self.anisotropic |= 1 << l;
     }
 }
 
