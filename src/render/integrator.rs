@@ -576,11 +576,9 @@ impl<K: Kernels> Integrator<'_, K> {
         let mut shaded = 0u32;
         // The group's ambient terms and objects, written only once every hit is known to fit.
         let mut first = [(scene.background, 0); POINT_LANES];
-        // Anisotropic lobes that read no texture: their tangents projected off the normal, made
-        // unit in lanes after the loop (one at a time, each square root and division held up
-        // the hit's shading).
-        let mut tangents = [[0.0; POINT_LANES]; 3];
-        let mut across_exponents = [0.0; POINT_LANES];
+        // Anisotropic lobes that read no texture: their tangents projected off the normal wait
+        // in the lanes and are made unit there after the loop (one at a time, each square root
+        // and division held up the hit's shading).
         let mut oriented = 0u32;
         for (l, k) in group.clone().enumerate() {
             let Some(hit) = hits[k] else {
@@ -592,40 +590,42 @@ impl<K: Kernels> Integrator<'_, K> {
                 return false;
             }
             first[l].1 = self.object(hit);
-            let maps = &surface.material.maps;
-            if let (Some(pv), false) = (maps.exponent_v, maps.reads_uv()) {
-                // What `textured` gives without textures or a bump map: the material and
-                // normal as they are, and the tangent made unit below.
-                first[l].0 = surface.material.ka * scene.ambient;
-                lanes.set(l, surface.normal, -ray.direction, surface.material);
-                if surface.material.is_anisotropic() {
-                    let (_, [along_u, _]) = self.parameterization(hit, outward, maps);
-                    let normal = surface.normal;
-                    let tangent = along_u - normal * normal.dot(along_u);
-                    for axis in 0..3 {
-                        tangents[axis][l] = tangent[axis];
-                    }
-                    across_exponents[l] = pv;
-                    oriented |= 1 << l;
-                }
-            } else if maps.any() {
+            let material = surface.material;
+            if !material.maps.any() {
+                first[l].0 = material.ka * scene.ambient;
+                lanes.set(l, surface.normal, -ray.direction, material);
+            } else if material.maps.reads_uv() {
                 let (material, normal, tangent) = self.textured(&surface, hit, outward);
                 first[l].0 = material.ka * scene.ambient;
                 lanes.set_oriented(l, normal, tangent, -ray.direction, &material);
             } else {
-                first[l].0 = surface.material.ka * scene.ambient;
-                lanes.set(l, surface.normal, -ray.direction, surface.material);
+                // What `textured` gives without textures or a bump map: the material and
+                // normal as they are, and an anisotropic lobe's tangent made unit below.
+                first[l].0 = material.ka * scene.ambient;
+                lanes.set(l, surface.normal, -ray.direction, material);
+                if material.is_anisotropic()
+                    && let Some(pv) = material.maps.exponent_v
+                {
+                    let (_, [along_u, _]) = self.parameterization(hit, outward, &material.maps);
+                    let normal = surface.normal;
+                    let tangent = along_u - normal * normal.dot(along_u);
+                    for axis in 0..3 {
+                        lanes.tangent[axis][l] = tangent[axis];
+                    }
+                    lanes.exponent_v[l] = pv;
+                    oriented |= 1 << l;
+                }
             }
             starts.set(l, &surface.shadow);
             shaded |= 1 << l;
         }
         if oriented != 0 {
             // `try_normalize`'s operations: the lanes it gives none stay isotropic.
-            let (unit, valid) = self.kernels.normalize_lanes(&tangents);
+            let (unit, valid) = self.kernels.normalize_lanes(&lanes.tangent);
             for l in 0..POINT_LANES {
                 if (oriented & valid) >> l & 1 != 0 {
                     let tangent = Vec3::new(unit[0][l], unit[1][l], unit[2][l]);
-                    lanes.orient(l, tangent, across_exponents[l]);
+                    lanes.orient(l, tangent, lanes.exponent_v[l]);
                 }
             }
         }
