@@ -1448,4 +1448,45 @@ mod tests {
         // default); elsewhere each ray is shaded alone.
         assert!(deferred >= 5, "{deferred}");
     }
+
+    /// The same for anisotropic lobes on meshes (their u direction from texture coordinates)
+    /// and spheres, with and without a texture, under a point and a directional light: the
+    /// lanes' tangents made unit together give each hit what shading it alone gives.
+    #[test]
+    fn anisotropic_meshes_shaded_together_get_the_colors_of_their_rays_shaded_alone() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        let dir = std::env::temp_dir().join(format!("phongrt-anisotropic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let at = |file: &str| root.join(file).display().to_string();
+        let scene = format!(
+            r#"Scene(
+                camera: (position: (0.0, 2.4, 5.5), look_at: (0.0, 0.5, 0.0), fov: 45.0),
+                film: (width: 64, height: 48, samples: 1),
+                materials: {{
+                    "a": (kd: (0.3, 0.3, 0.6), ks: (0.6, 0.6, 0.6), exponent: 8.0, exponent_v: 300.0),
+                    "b": (kd: (0.6, 0.3, 0.2), ks: (0.5, 0.5, 0.5), exponent: 500.0, exponent_v: 7.5),
+                    "c": (kd: Texture(path: "{checker}"), ks: (0.5, 0.5, 0.5), exponent: 20.0, exponent_v: 200.0),
+                }},
+                objects: [
+                    Mesh(path: "{floor}", material: "a"),
+                    Mesh(path: "{crate_mesh}", material: "b",
+                         transform: [Rotate(axis: (0.0, 1.0, 0.0), degrees: 30.0), Translate((-1.0, 0.5, 0.0))]),
+                    Sphere(center: (1.0, 0.7, 0.3), radius: 0.7, material: "c"),
+                    Sphere(center: (0.0, 1.9, -0.5), radius: 0.4, material: "a"),
+                ],
+                lights: [
+                    Point(position: (3.0, 6.0, 4.0), color: (40.0, 40.0, 38.0), falloff: InverseSquare),
+                    Directional(direction: (-0.3, -1.0, -0.2), color: (0.5, 0.5, 0.5)),
+                ],
+            )"#,
+            checker = at("textures/checker.png"),
+            floor = at("meshes/textured_floor.obj"),
+            crate_mesh = at("meshes/crate.obj"),
+        );
+        let path = dir.join("anisotropic_meshes.ron");
+        std::fs::write(&path, scene).unwrap();
+        let prepared = PreparedScene::load(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(compare_blocks(&prepared) > 1000);
+    }
 }
