@@ -607,8 +607,7 @@ impl<K: Kernels> Integrator<'_, K> {
                     && let Some(pv) = material.maps.exponent_v
                 {
                     let (_, [along_u, _]) = self.parameterization(hit, outward, &material.maps);
-                    let normal = surface.normal;
-                    let tangent = along_u - normal * normal.dot(along_u);
+                    let tangent = in_tangent_plane(along_u, surface.normal);
                     for axis in 0..3 {
                         lanes.tangent[axis][l] = tangent[axis];
                     }
@@ -1283,10 +1282,17 @@ fn textured_at(
         None => normal,
     };
     let tangent = match material.maps.exponent_v {
-        Some(_) => (tangents[0] - normal * normal.dot(tangents[0])).try_normalize(),
+        Some(_) => in_tangent_plane(tangents[0], normal).try_normalize(),
         None => None,
     };
     (material.textured(textures, uv), normal, tangent)
+}
+
+/// The part of `tangent` perpendicular to the unit `normal` (not normalized): an anisotropic
+/// lobe's u direction on the shading surface, found one way for a hit alone and in lanes.
+#[inline(always)]
+fn in_tangent_plane(tangent: Vec3, normal: Vec3) -> Vec3 {
+    tangent - normal * normal.dot(tangent)
 }
 
 /// ∂p/∂u and ∂p/∂v of the triangle with `vertices` and texture coordinates `uvs`; zero when its
