@@ -145,7 +145,14 @@ impl Centers<'_> {
             let objects = [&o[span(y - 1)], &o[span(y)], &o[span(y + 1)]];
             let pixels = [&p[span(y - 1)], &p[span(y)], &p[span(y + 1)]];
             let edges = &self.border_edges[y * w + lo..y * w + hi];
-            for (i, &edge) in edges.iter().enumerate() {
+            let whole = edges.len() - edges.len() % EDGE_LANES;
+            for i in (0..whole).step_by(EDGE_LANES) {
+                let refined = refines_lanes(objects, pixels, i, threshold);
+                for (&edge, refined) in edges[i..i + EDGE_LANES].iter().zip(refined) {
+                    need.push(edge || refined);
+                }
+            }
+            for (i, &edge) in edges.iter().enumerate().skip(whole) {
                 need.push(
                     edge || refines(
                         (objects[1][i + 1], around(objects, i)),
@@ -212,6 +219,74 @@ fn refines(
         }
     }
     false
+}
+
+/// Interior pixels that [`refines_lanes`] tests at once.
+const EDGE_LANES: usize = 8;
+
+/// [`refines`] for the [`EDGE_LANES`] pixels from `i + 1` of the middle one of three rows of
+/// `objects` and `pixels`, every test run for every pixel instead of stopping at the first that
+/// refines: the same comparisons of the same values, so the same answers, in loops over plain
+/// arrays of channels that compile to vector instructions (one pixel at a time, each test
+/// waited on its branch).
+#[inline(always)]
+fn refines_lanes(
+    objects: [&[u32]; 3],
+    pixels: [&[Vec3]; 3],
+    i: usize,
+    threshold: f32,
+) -> [bool; EDGE_LANES] {
+    const CHANNELS: usize = 3 * EDGE_LANES;
+    let mut refined = [false; EDGE_LANES];
+    let center = &objects[1][i + 1..i + 1 + EDGE_LANES];
+    // [`NEIGHBORS`] as (row, offset from `i`).
+    for (row, offset) in [
+        (0, 0),
+        (0, 1),
+        (0, 2),
+        (1, 0),
+        (1, 2),
+        (2, 0),
+        (2, 1),
+        (2, 2),
+    ] {
+        let neighbors = &objects[row][i + offset..i + offset + EDGE_LANES];
+        for ((refined, &n), &o) in refined.iter_mut().zip(neighbors).zip(center) {
+            *refined |= n != o;
+        }
+    }
+    // The pixels' channels one after another, as the image stores them.
+    let channels = |row: usize, offset: usize| -> [f32; CHANNELS] {
+        let mut out = [0.0; CHANNELS];
+        let run = &pixels[row][i + offset..i + offset + EDGE_LANES];
+        for (out, p) in out.chunks_exact_mut(3).zip(run) {
+            out.copy_from_slice(&p.to_array());
+        }
+        out
+    };
+    let color = channels(1, 1);
+    // [`refines`]' opposite neighbors, (row, offset) each: horizontally, vertically and along
+    // both diagonals.
+    let pairs = [
+        ((1, 0), (1, 2)),
+        ((0, 1), (2, 1)),
+        ((0, 0), (2, 2)),
+        ((2, 0), (0, 2)),
+    ];
+    let mut differ = [false; CHANNELS];
+    for ((row_a, offset_a), (row_b, offset_b)) in pairs {
+        let (a, b) = (channels(row_a, offset_a), channels(row_b, offset_b));
+        for e in 0..CHANNELS {
+            // `colors_differ(color, 0.5 * (a + b), threshold)`, channel by channel.
+            let mean = 0.5 * (a[e] + b[e]);
+            let larger = if color[e] > mean { color[e] } else { mean };
+            differ[e] |= (color[e] - mean).abs() > threshold * (larger + 0.1);
+        }
+    }
+    for (refined, channels) in refined.iter_mut().zip(differ.chunks_exact(3)) {
+        *refined |= channels[0] | channels[1] | channels[2];
+    }
+    refined
 }
 
 /// Whether two colors disagree by more than `threshold`, relative to `max(a, b) + 0.1` per
@@ -593,16 +668,22 @@ mod tests {
     #[test]
     fn rows_refine_as_pixels_do() {
         let mut random = crate::geometry::test_random(0x5eed_0001);
-        let (w, h) = (11usize, 7usize);
+        let (w, h) = (29usize, 7usize);
         let mut image = Image::new(w as u32, h as u32);
         // A smooth gradient with a few jumps, over two objects split by a slanted edge, so that
-        // some pixels refine and some do not.
+        // some pixels refine and some do not; wide enough for several groups of
+        // `EDGE_LANES` interior pixels and a rest.
         let mut objects = vec![0; w * h];
         for (i, p) in image.pixels.iter_mut().enumerate() {
             let (x, y) = ((i % w) as f32, (i / w) as f32);
             let jump = if random() > 0.8 { 0.5 } else { 0.0 };
             *p = Vec3::new(0.3 + 0.01 * x + jump, 0.2 + 0.01 * y, 0.5);
             objects[i] = 1 + u32::from(x > 6.0 + 0.5 * y);
+            // Lone pixels of a third object, which only one neighbor of each pixel around
+            // them sees.
+            if random() > 0.95 {
+                objects[i] = 3;
+            }
         }
         let border_edges: Vec<bool> = (0..w * h).map(|_| random() > 0.9).collect();
         let centers = Centers {
@@ -614,7 +695,7 @@ mod tests {
         let (mut refined, mut kept) = (0, 0);
         for threshold in [0.0, 0.2, 1.0] {
             for y in 0..h {
-                for xs in [0..w, 0..1, 1..w - 1, 3..8, w - 1..w, 4..4] {
+                for xs in [0..w, 0..1, 1..w - 1, 3..8, 2..21, 5..w, w - 1..w, 4..4] {
                     centers.row_needs_refinement(y, xs.clone(), threshold, &mut need);
                     assert_eq!(need.len(), xs.len());
                     for (x, &row) in xs.zip(&need) {
