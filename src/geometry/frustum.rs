@@ -25,17 +25,16 @@ impl Frustum {
     /// The pyramid from `origin` through `edges`, four directions in cyclic order (either way
     /// round); `None` when they do not span a proper pyramid (parallel or degenerate edges).
     pub fn new(origin: Vec3, edges: [Vec3; 4]) -> Option<Self> {
-        let center = edges.iter().map(|e| e.normalize_or_zero()).sum::<Vec3>();
+        // Each edge's unit direction once: every plane below checks all four.
+        let units = edges.map(Vec3::normalize_or_zero);
+        let center = units.iter().sum::<Vec3>();
         let mut normals = [Vec3::ZERO; 4];
         for (i, normal) in normals.iter_mut().enumerate() {
             let n = edges[i].cross(edges[(i + 1) % 4]).normalize_or_zero();
             // Inward: the pyramid's central direction lies on the positive side.
             let n = if n.dot(center) < 0.0 { -n } else { n };
             // Every edge must lie on the inner side too, or the corners were not cyclic.
-            if n == Vec3::ZERO
-                || !n.is_finite()
-                || edges.iter().any(|e| n.dot(e.normalize_or_zero()) < -SLACK)
-            {
+            if n == Vec3::ZERO || !n.is_finite() || units.iter().any(|&e| n.dot(e) < -SLACK) {
                 return None;
             }
             *normal = n;

@@ -371,7 +371,13 @@ fn center_tile<K: Kernels>(
         (pixels[at as usize], objects[at as usize]) = (color, object);
     }
     (scratch.tile_rays, scratch.tile_colors) = (centers, by_block);
-    for (i, (x, y)) in tile.pixels().enumerate() {
+    // Only tiles on the film's border hold pixels with outer sides.
+    let on_border = tile.x == 0
+        || tile.y == 0
+        || tile.x + tile.width >= film.width
+        || tile.y + tile.height >= film.height;
+    let border = if on_border { n } else { 0 };
+    for (i, (x, y)) in tile.pixels().enumerate().take(border) {
         // Only pixels on the film's border have outer sides.
         if x > 0 && y > 0 && x + 1 < film.width && y + 1 < film.height {
             continue;
