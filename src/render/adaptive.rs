@@ -446,12 +446,14 @@ fn refine_tile<K: Kernels>(
             need.clear();
             need.resize(xs.len(), false);
         }
+        // The row's centers, of which the refined pixels' are replaced below.
+        let start = local as usize * centers.image.width as usize;
+        pixels.extend_from_slice(&centers.image.pixels[start + xs.start..start + xs.end]);
         for (x, &refine) in (tile.x..).zip(&need) {
             if refine {
                 refined += 1;
                 columns[(x / BLOCK - first_column) as usize].push((x, y));
             }
-            pixels.push(centers.image.get(x, local));
         }
         if (y + 1) % BLOCK != 0 && y + 1 != y_end {
             continue;
