@@ -40,6 +40,46 @@ fn no_arguments_renders_the_default_scene_with_a_summary() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Ctrl-C (SIGINT) stops a render at the next tile: exit status 130, a message, and the image
+/// already at the output path left as it was, with nothing written beside it.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_render_exits_with_130_and_keeps_the_old_image() {
+    let dir = temp_dir("interrupt");
+    let image = dir.join("image.exr");
+    std::fs::write(&image, b"the old image").unwrap();
+    let scene = common::root().join("scenes/spheres.ron");
+    // Minutes of work, so that the signal comes while it renders.
+    let child = phongrt()
+        .args(["render", scene.to_str().unwrap()])
+        .args(["--size", "3840x2160", "--samples", "1024", "-o"])
+        .arg(&image)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("sh")
+        .args(["-c", &format!("kill -INT {}", child.id())])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(
+        stderr.contains("interrupted; no image was written"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read(&image).unwrap(), b"the old image");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "a file was left"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn render_writes_png_and_exr_from_one_render_with_overrides() {
     let dir = temp_dir("both");

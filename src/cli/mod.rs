@@ -14,7 +14,8 @@ mod render;
 mod report;
 mod sphere;
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, LazyLock};
 
 use clap::{Parser, Subcommand};
 
@@ -26,8 +27,8 @@ use crate::scene::InputError;
 
 pub use render::summary;
 
-/// Set by Ctrl-C; renders stop at the next tile.
-pub static CANCEL: AtomicBool = AtomicBool::new(false);
+/// Set by Ctrl-C (SIGINT); renders stop at the next tile.
+pub static CANCEL: LazyLock<Arc<AtomicBool>> = LazyLock::new(Arc::default);
 
 /// phongrt: a CPU ray tracer for Phong-shaded scenes.
 ///
@@ -114,7 +115,9 @@ impl AppError {
 /// reported in one line without a backtrace and exits with status 1.
 pub fn main() -> i32 {
     let cli = Cli::parse();
-    let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
+    // The handler only sets the flag, so no thread of its own waits for the signal (starting
+    // one was a measurable share of a short render).
+    let _ = signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&CANCEL));
     std::panic::set_hook(Box::new(|info| {
         let message = info
             .payload()
