@@ -36,7 +36,8 @@ pub(super) struct Pass {
 
 /// Both adaptive passes over `tiles` (the rows asked for and one more above and below where the
 /// film has them); writes the first pass's pixels into `image` (whose first row is the first
-/// traced row) and its rays into `rays`, and returns the second pass's tiles.
+/// traced row) and its rays into `rays`, and returns the second pass's tiles, whose refined
+/// pixels replace those centers.
 pub(super) fn render(
     integrator: &Integrator,
     runner: &Runner,
@@ -47,21 +48,32 @@ pub(super) fn render(
 ) -> Result<Vec<TileResult>, RenderError> {
     let width = integrator.scene.film.width;
     let threshold = pass.threshold;
+    let mut objects = vec![0u32; image.pixels.len()];
+    // Each tile's centers and objects go into the image as soon as they are done, and their
+    // buffers are freed on the thread that made them, which the next tile's then reuse: held to
+    // the end of the pass, they took fresh allocator pages for the kernel to clear.
+    let pasted = std::sync::Mutex::new((&mut *image, &mut objects[..]));
     let mut first = runner.run(tiles, |_, tile| {
-        integrator.dispatch(tile, CenterPass { threshold })
+        let mut result = integrator.dispatch(tile, CenterPass { threshold });
+        let (pixels, tile_objects) = (
+            std::mem::take(&mut result.pixels),
+            std::mem::take(&mut result.objects),
+        );
+        let mut guard = pasted.lock().unwrap_or_else(|e| e.into_inner());
+        let (image, objects) = &mut *guard;
+        tile.paste(image, pass.first_traced, &pixels);
+        tile.paste_rows(objects, width, pass.first_traced, &tile_objects);
+        result
     })?;
     // The second pass reuses the first's bundles, tile by tile.
     let bundles: Vec<Option<TileBundles>> = first.iter_mut().map(|r| r.bundles.take()).collect();
-    let mut objects = vec![0u32; image.pixels.len()];
     let mut border_edges = vec![false; image.pixels.len()];
     let at = |x: u32, y: u32| ((y - pass.first_traced) * width + x) as usize;
-    for (tile, result) in tiles.iter().zip(first) {
+    for result in first {
         *rays += result.rays;
         for &(x, y) in &result.border_edges {
             border_edges[at(x, y)] = true;
         }
-        tile.paste(image, pass.first_traced, &result.pixels);
-        tile.paste_rows(&mut objects, width, pass.first_traced, &result.objects);
     }
     let centers = Centers {
         image,
@@ -405,6 +417,7 @@ fn center_tile<K: Kernels>(
     TileResult {
         pixels,
         objects,
+        replaced: Vec::new(),
         border_edges,
         bundles: Some(bundles),
         rays,
@@ -425,7 +438,8 @@ fn refine_tile<K: Kernels>(
 ) -> TileResult {
     let mut rays = RayCounts::default();
     let mut refined = 0;
-    let mut pixels = Vec::with_capacity(tile.pixel_count());
+    let mut replaced = Vec::new();
+    let width = centers.image.width;
     let xs = tile.x as usize..(tile.x + tile.width) as usize;
     let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
     let first_column = tile.x / BLOCK;
@@ -446,9 +460,6 @@ fn refine_tile<K: Kernels>(
             need.clear();
             need.resize(xs.len(), false);
         }
-        // The row's centers, of which the refined pixels' are replaced below.
-        let start = local as usize * centers.image.width as usize;
-        pixels.extend_from_slice(&centers.image.pixels[start + xs.start..start + xs.end]);
         for (x, &refine) in (tile.x..).zip(&need) {
             if refine {
                 refined += 1;
@@ -466,7 +477,7 @@ fn refine_tile<K: Kernels>(
             let bundle = bundles.and_then(|b| b.at(x, y));
             refine_block(integrator, &mut block, bundle, &mut rays, scratch);
             for (&(x, y), &color) in block.pixels.iter().zip(&block.colors) {
-                pixels[((y - tile.y) * tile.width + (x - tile.x)) as usize] = color;
+                replaced.push(((y - pass.first_traced) * width + x, color));
             }
             block.pixels.clear();
             std::mem::swap(&mut block.pixels, column);
@@ -477,7 +488,10 @@ fn refine_tile<K: Kernels>(
         columns,
         block,
     };
-    TileResult::pixels(pixels, rays, refined)
+    TileResult {
+        replaced,
+        ..TileResult::pixels(Vec::new(), rays, refined)
+    }
 }
 
 /// What [`refine_tile`] works in, kept by the thread from tile to tile.

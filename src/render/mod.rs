@@ -213,6 +213,9 @@ pub fn render(
         rays += result.rays;
         refined_pixels += result.refined;
         tile.paste(&mut image, traced.start, &result.pixels);
+        for &(at, color) in &result.replaced {
+            image.pixels[at as usize] = color;
+        }
     }
     let image = image.rows(first - traced.start, end - first);
     Ok(RenderOutput {
@@ -229,10 +232,13 @@ pub fn render(
 
 /// What rendering one tile gives: its pixels row by row, the object seen at each pixel center
 /// and the border pixels whose outer side sees another object (first adaptive pass only), the
-/// rays traced and the pixels refined.
+/// pixels that replace their centers (second adaptive pass only), the rays traced and the
+/// pixels refined.
 struct TileResult {
     pixels: Vec<Vec3>,
     objects: Vec<u32>,
+    /// Positions in the traced image and the colors that replace the centers there.
+    replaced: Vec<(u32, Vec3)>,
     border_edges: Vec<(u32, u32)>,
     /// The tile's camera-ray bundles (first adaptive pass only, for the second to reuse).
     bundles: Option<TileBundles>,
@@ -245,6 +251,7 @@ impl TileResult {
         Self {
             pixels,
             objects: Vec::new(),
+            replaced: Vec::new(),
             border_edges: Vec::new(),
             bundles: None,
             rays,
