@@ -603,9 +603,7 @@ impl<K: Kernels> Integrator<'_, K> {
                 // normal as they are, and an anisotropic lobe's tangent made unit below.
                 first[l].0 = material.ka * scene.ambient;
                 lanes.set(l, surface.normal, -ray.direction, material);
-                if material.is_anisotropic()
-                    && let Some(pv) = material.maps.exponent_v
-                {
+                if let Some(pv) = material.anisotropic_exponent() {
                     let (_, [along_u, _]) = self.parameterization(hit, outward, &material.maps);
                     let tangent = in_tangent_plane(along_u, surface.normal);
                     for axis in 0..3 {

@@ -68,8 +68,8 @@ impl ShadingLanes {
         material: &Material,
     ) {
         self.set(l, normal, view, material);
+        // `set` already gave the lane `exponent`, the lobe's exponent along u.
         if let Some(lobe) = Anisotropic::of(material, normal, tangent) {
-            self.exponent[l] = lobe.pu;
             self.orient(l, lobe.tangent, lobe.pv);
         }
     }

@@ -60,11 +60,12 @@ impl Material {
         self.ks != Vec3::ZERO
     }
 
-    /// Whether the specular exponent depends on the direction: an `exponent_v` across the u
-    /// direction that differs from `exponent` along it.
+    /// The exponent across the u direction where the specular exponent depends on the
+    /// direction: an `exponent_v` that differs from `exponent` along u; none for an isotropic
+    /// lobe.
     #[inline(always)]
-    pub fn is_anisotropic(&self) -> bool {
-        self.maps.exponent_v.is_some_and(|pv| pv != self.exponent)
+    pub fn anisotropic_exponent(&self) -> Option<f32> {
+        self.maps.exponent_v.filter(|&pv| pv != self.exponent)
     }
 
     /// Whether the diffuse lobe contributes at all.

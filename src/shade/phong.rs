@@ -62,8 +62,8 @@ impl Anisotropic {
     /// isotropic (no `exponent_v`, or one equal to `exponent`) or there is no tangent.
     #[inline(always)]
     pub(super) fn of(material: &Material, normal: Vec3, tangent: Option<Vec3>) -> Option<Self> {
-        match (material.maps.exponent_v, tangent) {
-            (Some(pv), Some(tangent)) if material.is_anisotropic() => Some(Self {
+        match (material.anisotropic_exponent(), tangent) {
+            (Some(pv), Some(tangent)) => Some(Self {
                 pu: material.exponent,
                 pv,
                 normal,
