@@ -36,8 +36,8 @@ pub(super) struct Pass {
 
 /// Both adaptive passes over `tiles` (the rows asked for and one more above and below where the
 /// film has them); writes the first pass's pixels into `image` (whose first row is the first
-/// traced row) and its rays into `rays`, and returns the second pass's tiles, whose refined
-/// pixels replace those centers.
+/// traced row), then the second pass's refined pixels over those centers, and its rays into
+/// `rays`; returns the second pass's tiles (for their rays and refined pixel counts).
 pub(super) fn render(
     integrator: &Integrator,
     runner: &Runner,
@@ -80,14 +80,20 @@ pub(super) fn render(
         objects: &objects,
         border_edges: &border_edges,
     };
-    runner.run(tiles, |index, tile| {
+    let refined = runner.run(tiles, |index, tile| {
         let refine = RefinePass {
             pass,
             centers: &centers,
             bundles: bundles[index].as_ref(),
         };
         integrator.dispatch(tile, refine)
-    })
+    })?;
+    for result in &refined {
+        for &(at, color) in &result.replaced {
+            image.pixels[at as usize] = color;
+        }
+    }
+    Ok(refined)
 }
 
 /// The first pass over the traced rows: pixel-center colors and objects. Its image's rows are
@@ -192,6 +198,23 @@ const NEIGHBORS: [(isize, isize); 8] = [
     (1, 1),
 ];
 
+/// Pairs of opposite [`NEIGHBORS`], by their positions there: horizontally, vertically and along
+/// both diagonals.
+const OPPOSITE: [(usize, usize); 4] = [(3, 4), (1, 6), (0, 7), (5, 2)];
+
+/// Row (of three, from the one above) and column (of three, from the one left) of each of the
+/// [`NEIGHBORS`] around a pixel at row 1, column 1.
+const NEIGHBOR_CELLS: [(usize, usize); 8] = {
+    let mut cells = [(0, 0); 8];
+    let mut n = 0;
+    while n < 8 {
+        let (dx, dy) = NEIGHBORS[n];
+        cells[n] = ((dy + 1) as usize, (dx + 1) as usize);
+        n += 1;
+    }
+    cells
+};
+
 /// The [`NEIGHBORS`] of the pixel at `i + 1` of the middle one of three `rows`.
 #[inline(always)]
 fn around<T: Copy>([above, at, below]: [&[T]; 3], i: usize) -> [T; 8] {
@@ -223,8 +246,7 @@ fn refines(
     if other_object {
         return true;
     }
-    // Opposite neighbors: horizontally, vertically and along both diagonals.
-    for (a, b) in [(3, 4), (1, 6), (0, 7), (5, 2)] {
+    for (a, b) in OPPOSITE {
         let mean = 0.5 * (colors[a] + colors[b]);
         if colors_differ(color, mean, threshold) {
             return true;
@@ -251,17 +273,7 @@ fn refines_lanes(
     const CHANNELS: usize = 3 * EDGE_LANES;
     let mut refined = [false; EDGE_LANES];
     let center = &objects[1][i + 1..i + 1 + EDGE_LANES];
-    // [`NEIGHBORS`] as (row, offset from `i`).
-    for (row, offset) in [
-        (0, 0),
-        (0, 1),
-        (0, 2),
-        (1, 0),
-        (1, 2),
-        (2, 0),
-        (2, 1),
-        (2, 2),
-    ] {
+    for (row, offset) in NEIGHBOR_CELLS {
         let neighbors = &objects[row][i + offset..i + offset + EDGE_LANES];
         for ((refined, &n), &o) in refined.iter_mut().zip(neighbors).zip(center) {
             *refined |= n != o;
@@ -277,16 +289,9 @@ fn refines_lanes(
         out
     };
     let color = channels(1, 1);
-    // [`refines`]' opposite neighbors, (row, offset) each: horizontally, vertically and along
-    // both diagonals.
-    let pairs = [
-        ((1, 0), (1, 2)),
-        ((0, 1), (2, 1)),
-        ((0, 0), (2, 2)),
-        ((2, 0), (0, 2)),
-    ];
     let mut differ = [false; CHANNELS];
-    for ((row_a, offset_a), (row_b, offset_b)) in pairs {
+    for (a, b) in OPPOSITE {
+        let ((row_a, offset_a), (row_b, offset_b)) = (NEIGHBOR_CELLS[a], NEIGHBOR_CELLS[b]);
         let (a, b) = (channels(row_a, offset_a), channels(row_b, offset_b));
         for e in 0..CHANNELS {
             // `colors_differ(color, 0.5 * (a + b), threshold)`, channel by channel.

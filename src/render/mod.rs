@@ -209,13 +209,10 @@ pub fn render(
         }
     };
     runner.finish();
-    for (tile, result) in tiles.iter().zip(results) {
+    // Every pass has put its pixels into the image already.
+    for result in results {
         rays += result.rays;
         refined_pixels += result.refined;
-        tile.paste(&mut image, traced.start, &result.pixels);
-        for &(at, color) in &result.replaced {
-            image.pixels[at as usize] = color;
-        }
     }
     let image = image.rows(first - traced.start, end - first);
     Ok(RenderOutput {
